@@ -6,11 +6,13 @@
 //! * [`plant`]: the discrete LTI plant (eq. 3), relative degree (eq. 6), Markov parameters and
 //!   the lifted simulation Y = G U + d (eqs. 11–14);
 //! * [`lifted`]: the lifted operator G and Gᵀ, matrix-free or dense;
+//! * [`norm_optimal`]: the exact O(N)-per-trial norm-optimal ILC update (Riccati sweeps);
 //!
 //! The Python binding lives in `python/` and is compiled only with the `python` feature.
 
 pub mod error;
 pub mod lifted;
+pub mod norm_optimal;
 pub mod plant;
 
 #[cfg(feature = "python")]

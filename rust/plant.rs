@@ -233,6 +233,12 @@ impl LiftedRealization {
         self.d_l
     }
 
+    /// A (row-major n×n), B, C_l and D_l = g_l of the recursion above, for solvers that work on
+    /// the realisation itself (e.g. the Riccati sweep of `norm_optimal`).
+    pub fn matrices(&self) -> (&[f64], &[f64], &[f64], f64) {
+        (&self.a, &self.b, &self.c_l, self.d_l)
+    }
+
     /// `y += G u` (forward recursion).
     pub fn accumulate_forward(&self, u: &[f64], y: &mut [f64]) {
         let n = self.n;
