@@ -1,1 +1,38 @@
-fn main(){}
+//! G v and Gᵀ v by recursion, FFT and dense at N = 1000 … 10⁶ (dense only where it fits).
+//! Run: `cargo bench --bench operators`.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use poilc_rs::lifted::{LiftedOperator, LinearOperator, Method};
+use poilc_rs::StateSpace;
+
+/// The paper-consistent HSSV model of the notes, discretised by ZOH at 1 ms.
+fn hssv() -> StateSpace {
+    let a = [0.84546, 1.00776, -195.340, -1.79393];
+    let b = [1.69092, 603.777];
+    StateSpace::from_continuous(&a, &b, &[0.0, 1.0], 0.0, 1e-3).unwrap()
+}
+
+fn operators(c: &mut Criterion) {
+    let plant = hssv();
+    let mut group = c.benchmark_group("lifted");
+    group.sample_size(20);
+    for n in [1_000usize, 5_000, 20_000, 100_000, 1_000_000] {
+        let x: Vec<f64> = (0..n).map(|i| (i as f64 * 1e-3).sin()).collect();
+        let mut y = vec![0.0; n];
+        let rec = LiftedOperator::from_plant(&plant, n).unwrap();
+        group.bench_with_input(BenchmarkId::new("recursion/G", n), &n, |b, _| b.iter(|| rec.apply(&x, &mut y)));
+        group.bench_with_input(BenchmarkId::new("recursion/GT", n), &n, |b, _| {
+            b.iter(|| rec.apply_transpose(&x, &mut y))
+        });
+        let fft = LiftedOperator::from_markov(rec.markov_parameters(), Method::Fft).unwrap();
+        group.bench_with_input(BenchmarkId::new("fft/G", n), &n, |b, _| b.iter(|| fft.apply(&x, &mut y)));
+        if n <= 5_000 {
+            let dense = LiftedOperator::from_markov(rec.markov_parameters(), Method::Dense).unwrap();
+            group.bench_with_input(BenchmarkId::new("dense/G", n), &n, |b, _| b.iter(|| dense.apply(&x, &mut y)));
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, operators);
+criterion_main!(benches);

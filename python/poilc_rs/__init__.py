@@ -1,0 +1,14 @@
+"""poilc_rs: parameter-optimal iterative learning control on lifted linear systems.
+
+A Rust core (``poilc_rs._core``) behind a small typed NumPy API, implementing Yahyazadeh &
+Ranjbar Noei, "High-performance tracking of high-speed supercavitating vehicles with uncertain
+parameters using novel parameter-optimal iterative learning control", Robotica (2014).
+``poilc_rs.reference`` holds a plain NumPy transcription of every algorithm for cross-checks.
+"""
+
+from . import reference
+from ._core import __version__
+from .lifted import DENSE_MAX_DIM, LiftedOperator
+from .plant import StateSpace
+
+__all__ = ["DENSE_MAX_DIM", "LiftedOperator", "StateSpace", "reference", "__version__"]

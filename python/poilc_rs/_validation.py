@@ -1,0 +1,93 @@
+"""Argument checks shared by the public API and the NumPy reference.
+
+Every public function converts its array arguments here, so that bad input gets a
+``TypeError`` (wrong kind of object or dtype) or ``ValueError`` (wrong shape, size or value)
+that names the argument, before anything reaches the Rust core. Integer arrays are converted
+to float64, complex ones refused, non-contiguous ones copied.
+"""
+
+from __future__ import annotations
+
+import numbers
+from typing import Any, Optional
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+def as_float_array(value: Any, name: str, ndim: Optional[int] = None) -> FloatArray:
+    """``value`` as a C-contiguous float64 array with every entry finite.
+
+    Raises ``TypeError`` for complex, boolean, object or string data and ``ValueError`` for a
+    wrong number of dimensions, an empty array or a non-finite entry.
+    """
+    if isinstance(value, (str, bytes)):
+        raise TypeError(f"{name}: expected an array of real numbers, got a string")
+    try:
+        array = np.asarray(value)
+    except Exception as exc:  # ragged nested sequences and the like
+        raise ValueError(f"{name}: could not be read as an array ({exc})") from None
+    kind = array.dtype.kind
+    if kind == "c":
+        raise TypeError(f"{name}: complex values are not supported (dtype {array.dtype})")
+    if kind not in "fiu":
+        raise TypeError(f"{name}: expected real numbers, got dtype {array.dtype}")
+    if ndim is not None and array.ndim != ndim:
+        raise ValueError(f"{name}: expected a {ndim}-D array, got shape {array.shape}")
+    if array.size == 0:
+        raise ValueError(f"{name}: is empty")
+    array = np.ascontiguousarray(array, dtype=np.float64)
+    if not np.all(np.isfinite(array)):
+        bad = np.flatnonzero(~np.isfinite(array.ravel()))[0]
+        raise ValueError(
+            f"{name}: entry {np.unravel_index(bad, array.shape)} is "
+            f"{array.ravel()[bad]}; every entry must be finite"
+        )
+    return array
+
+
+def as_vector(value: Any, name: str, length: Optional[int] = None) -> FloatArray:
+    """A finite 1-D float64 vector, optionally of a given ``length``."""
+    vector = as_float_array(value, name, ndim=1)
+    if length is not None and vector.shape[0] != length:
+        raise ValueError(f"{name}: has length {vector.shape[0]}, expected {length}")
+    return vector
+
+
+def as_count(value: Any, name: str) -> int:
+    """A positive integer number of samples (or trials); ``bool`` is refused."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name}: expected a positive integer, got {type(value).__name__}")
+    value = int(value)
+    if value <= 0:
+        raise ValueError(f"{name}: must be a positive integer, got {value}")
+    return value
+
+
+def as_real(value: Any, name: str, minimum: Optional[float] = None, strict: bool = False) -> float:
+    """A finite real number, optionally ``>= minimum`` (``> minimum`` when ``strict``)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        if isinstance(value, numbers.Complex):
+            raise TypeError(f"{name}: complex values are not supported")
+        if isinstance(value, np.ndarray) and value.shape == ():
+            return as_real(value.item(), name, minimum, strict)
+        raise TypeError(f"{name}: expected a real number, got {type(value).__name__}")
+    value = float(value)
+    if not np.isfinite(value):
+        raise ValueError(f"{name}: must be finite, got {value}")
+    if minimum is not None:
+        if strict and not value > minimum:
+            raise ValueError(f"{name}: must be > {minimum:g}, got {value:g}")
+        if not strict and not value >= minimum:
+            raise ValueError(f"{name}: must be >= {minimum:g}, got {value:g}")
+    return value
+
+
+def as_choice(value: Any, name: str, choices: tuple[str, ...]) -> str:
+    """One of the strings ``choices``."""
+    if not isinstance(value, str) or value not in choices:
+        options = ", ".join(repr(c) for c in choices)
+        raise ValueError(f"{name}: expected one of {options}, got {value!r}")
+    return value

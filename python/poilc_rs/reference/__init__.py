@@ -1,0 +1,11 @@
+"""``poilc_rs.reference``: a plain NumPy transcription of every algorithm of the library.
+
+Dense matrices, written for clarity, not speed; the same names and signatures as the public
+API. It is the oracle the tests compare the Rust core against, and it needs nothing from the
+compiled extension.
+"""
+
+from .lifted import LiftedOperator
+from .plant import StateSpace, expm, lower_toeplitz
+
+__all__ = ["LiftedOperator", "StateSpace", "expm", "lower_toeplitz"]
