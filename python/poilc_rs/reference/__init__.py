@@ -6,6 +6,7 @@ compiled extension.
 """
 
 from .lifted import LiftedOperator
+from .norm_optimal import norm_optimal_update
 from .plant import StateSpace, expm, lower_toeplitz
 
-__all__ = ["LiftedOperator", "StateSpace", "expm", "lower_toeplitz"]
+__all__ = ["LiftedOperator", "StateSpace", "expm", "lower_toeplitz", "norm_optimal_update"]

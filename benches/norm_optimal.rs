@@ -1,0 +1,47 @@
+//! The norm-optimal update on the 2-state HSSV model at N = 5000 and 10⁶: the Riccati sweep
+//! (`new`, once per model and weights), one trial's update (`update_with_scratch`: a backward
+//! and a forward sweep) and, for scale, one bare `LiftedRealization::apply` (G u) at the same N.
+//! Run: `cargo bench --bench norm_optimal`.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use poilc_rs::norm_optimal::NormOptimalUpdate;
+use poilc_rs::StateSpace;
+
+/// The paper-consistent HSSV model of the notes, discretised by ZOH at 1 ms.
+fn hssv() -> StateSpace {
+    let a = [0.84546, 1.00776, -195.340, -1.79393];
+    let b = [1.69092, 603.777];
+    StateSpace::from_continuous(&a, &b, &[0.0, 1.0], 0.0, 1e-3).unwrap()
+}
+
+fn norm_optimal(c: &mut Criterion) {
+    let realization = hssv().lifted_realization().unwrap();
+    let (w, input_weight) = (1.0, 1e-3);
+    let mut group = c.benchmark_group("norm_optimal");
+    group.sample_size(20);
+    for n in [5_000usize, 1_000_000] {
+        let e: Vec<f64> = (0..n).map(|i| (i as f64 * 1e-3).sin()).collect();
+        let u0: Vec<f64> = (0..n).map(|i| (i as f64 * 7e-4).cos()).collect();
+        let mut y = vec![0.0; n];
+        group.bench_with_input(BenchmarkId::new("new", n), &n, |b, _| {
+            b.iter(|| NormOptimalUpdate::new(&realization, n, w, input_weight).unwrap())
+        });
+        let update = NormOptimalUpdate::new(&realization, n, w, input_weight).unwrap();
+        let mut u = u0.clone();
+        let mut scratch = Vec::with_capacity(n);
+        group.bench_with_input(BenchmarkId::new("update", n), &n, |b, _| {
+            b.iter(|| {
+                u.copy_from_slice(&u0);
+                update.update_with_scratch(&mut u, &e, &mut scratch)
+            })
+        });
+        group.bench_with_input(BenchmarkId::new("apply_G", n), &n, |b, _| {
+            b.iter(|| realization.apply(&u0, &mut y))
+        });
+        eprintln!("N = {n}: {} of {n} Riccati steps stored", update.stored_gains());
+    }
+    group.finish();
+}
+
+criterion_group!(benches, norm_optimal);
+criterion_main!(benches);
