@@ -32,6 +32,37 @@ def oracle_zero_order_hold(a, b, c, d, dt):
     return phi[:n, :n], phi[:n, n].copy(), np.asarray(c, dtype=float).copy(), float(d)
 
 
+class OracleStateSpace:
+    """Stand-in for ``poilc_rs.StateSpace`` (SISO, D = 0 or not) built on the oracle ZOH."""
+
+    def __init__(self, a, b, c, d, dt):
+        self.a, self.b, self.c, self.d, self.dt = a, b, c, float(d), dt
+
+    @classmethod
+    def from_continuous(cls, a, b, c, d, dt):
+        return cls(*oracle_zero_order_hold(a, b, c, d, dt), dt)
+
+    def matrices(self):
+        return self.a, self.b, self.c, self.d
+
+    def relative_degree(self):
+        if self.d != 0.0:
+            return 0
+        x = self.b.copy()
+        for s in range(1, len(self.b) + 1):
+            if abs(self.c @ x) > 1e-12 * np.linalg.norm(self.c) * np.linalg.norm(x):
+                return s
+            x = self.a @ x
+        raise ValueError("zero transfer function")
+
+    def markov_parameters(self, count):
+        l = self.relative_degree()
+        if l == 0:
+            return np.concatenate([[self.d], markov_parameters(self.a, self.b, self.c, count - 1)])
+        x = np.linalg.matrix_power(self.a, l - 1) @ self.b
+        return markov_parameters(self.a, x, self.c, count)
+
+
 def library_has_zoh() -> bool:
     try:
         from poilc_rs import StateSpace
@@ -41,11 +72,11 @@ def library_has_zoh() -> bool:
 
 
 def use_library_zoh_or_oracle(monkeypatch) -> None:
-    """Leave the library ZOH in place when the extension has it, else patch in the oracle."""
+    """Leave the library StateSpace in place when the extension has it, else patch in the oracle."""
     if not library_has_zoh():
         from poilc_rs import hssv
 
-        monkeypatch.setattr(hssv, "_zero_order_hold", oracle_zero_order_hold)
+        monkeypatch.setattr(hssv, "_state_space_class", lambda: OracleStateSpace)
 
 
 def printed_tolerance(printed: str) -> float:

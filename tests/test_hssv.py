@@ -199,6 +199,13 @@ def test_model_is_the_library_zoh_and_agrees_with_the_oracle(variant):
     assert plant.relative_degree() == 1
 
 
+@pytest.mark.parametrize("variant", hssv.PRESETS)
+def test_model_has_relative_degree_one_and_the_notes_g1(zoh, variant):
+    plant = hssv.model(variant, dt=0.001)
+    assert plant.relative_degree() == 1
+    assert_matches_printed(float(plant.markov_parameters(3)[0]), NOTES[variant]["g1"], f"{variant} model g_1")
+
+
 def test_bad_sampling_time_is_rejected():
     for dt in (0.0, -1e-3, math.nan):
         with pytest.raises(ValueError, match="dt"):

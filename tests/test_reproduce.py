@@ -1,0 +1,209 @@
+"""``poilc-rs reproduce``: option checking, a tiny run, and REPORT.md printing results.json."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from _hssv_support import assert_matches_printed, dense_lifted, use_library_zoh_or_oracle
+from poilc_rs import hssv, reproduce
+from poilc_rs.__main__ import main
+
+PYTHON_SOURCE = Path(__file__).resolve().parents[1] / "python"
+
+
+@pytest.fixture
+def zoh(monkeypatch):
+    use_library_zoh_or_oracle(monkeypatch)
+
+
+def run_cli(capsys, *argv):
+    """(exit code, stderr) of ``poilc-rs`` run in-process."""
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:
+        code = exc.code
+    return code, capsys.readouterr().err
+
+
+# --- bad options -----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "argv, option, words",
+    [
+        (["--trials", "0"], "--trials", "positive integer"),
+        (["--trials", "-3"], "--trials", "positive integer"),
+        (["--trials", "many"], "--trials", "positive integer"),
+        (["--horizon", "0"], "--horizon", "positive integer"),
+        (["--horizon", "2.5"], "--horizon", "positive integer"),
+        (["--preset", "nonphysical"], "--preset", "invalid choice"),
+        (["--seed", "-1"], "--seed", "non-negative integer"),
+    ],
+)
+def test_bad_options_exit_2_naming_the_option(capsys, tmp_path, argv, option, words):
+    code, err = run_cli(capsys, "reproduce", "--out", str(tmp_path), *argv)
+    assert code == 2
+    assert f"argument {option}:" in err and words in err
+    assert not (tmp_path / "results.json").exists()
+
+
+def test_unwritable_out_dir_exits_2_naming_the_option(capsys, tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a directory")
+    code, err = run_cli(capsys, "reproduce", "--out", str(blocker / "sub"))
+    assert code == 2 and "argument --out:" in err and "cannot write" in err
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root can write to a read-only directory")
+def test_read_only_out_dir_exits_2(capsys, tmp_path):
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    try:
+        code, err = run_cli(capsys, "reproduce", "--out", str(locked))
+    finally:
+        locked.chmod(0o700)
+    assert code == 2 and "argument --out:" in err
+
+
+def test_missing_subcommand_exits_2(capsys):
+    code, err = run_cli(capsys)
+    assert code == 2 and "COMMAND" in err
+
+
+def test_python_dash_m_runs_the_same_parser(tmp_path):
+    environment = dict(os.environ, PYTHONPATH=str(PYTHON_SOURCE) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    completed = subprocess.run(
+        [sys.executable, "-m", "poilc_rs", "reproduce", "--out", str(tmp_path), "--horizon", "-5"],
+        capture_output=True, text=True, env=environment, timeout=120,
+    )
+    assert completed.returncode == 2
+    assert "argument --horizon: must be a positive integer, got -5" in completed.stderr
+
+
+def test_missing_matplotlib_names_the_plot_extra(capsys, tmp_path, monkeypatch, zoh):
+    monkeypatch.setitem(sys.modules, "matplotlib", None)  # makes `import matplotlib` fail
+    code, err = run_cli(capsys, "reproduce", "--out", str(tmp_path), "--horizon", "20", "--trials", "1")
+    assert code == 1 and "pip install poilc_rs[plot]" in err
+    assert not (tmp_path / "results.json").exists()
+
+
+# --- a tiny run ------------------------------------------------------------------------------
+
+
+@pytest.fixture
+def tiny_run(tmp_path_factory, capsys, zoh):
+    out = tmp_path_factory.mktemp("reproduction")
+    code, err = run_cli(capsys, "reproduce", "--out", str(out), "--horizon", "300", "--trials", "2")
+    assert code == 0, err
+    return out, json.loads((out / "results.json").read_text()), (out / "REPORT.md").read_text()
+
+
+def test_tiny_run_writes_results_report_and_figures(tiny_run):
+    out, results, report = tiny_run
+    assert results["config"]["horizon"] == 300 and results["config"]["trials"] == 2
+    assert results["config"]["presets"] == list(hssv.PRESETS)
+    by_key = {(r["name"], r["preset"]) for r in results["experiments"]}
+    assert ("fig2_command", None) in by_key
+    assert {("model_facts", p) for p in hssv.PRESETS} <= by_key
+    for record in results["experiments"]:
+        if record["status"] == "done":
+            assert record["figure"] and (out / record["figure"]).stat().st_size > 0
+            assert f"({record['figure']})" in report
+    assert report.startswith("# poilc_rs")
+
+
+def test_law_experiments_are_reported_as_not_implemented_without_numbers(tiny_run):
+    _, results, report = tiny_run
+    pending = [r for r in results["experiments"] if r["status"] != "done"]
+    assert {r["name"] for r in pending} >= {"fig3_owens_feng_vs_adaptive", "fig4_fig5_case1", "fig6_case2_eq66",
+                                             "fig7_fig9_case2_eq67", "fig8_case3_noise", "fig10_weight"}
+    for record in pending:
+        assert record["status"] == "not implemented"
+        assert record["numbers"] == {} and record["claims"] == [] and record["figure"] is None
+        assert record["description"] and record["description"] in report
+
+
+def _report_sections(report: str) -> dict[tuple[str, str], str]:
+    pieces = re.split(r"<!-- experiment: (\S+) preset: (\S+) -->\n", report)
+    return {(pieces[i], pieces[i + 1]): pieces[i + 2] for i in range(1, len(pieces), 3)}
+
+
+def test_report_prints_exactly_the_numbers_of_results_json(tiny_run):
+    _, results, report = tiny_run
+    sections = _report_sections(report)
+    done = [r for r in results["experiments"] if r["status"] == "done"]
+    assert len(sections) == len(done)
+    for record in done:
+        section = sections[(record["name"], str(record["preset"]))]
+        rows = dict(re.findall(r"^\| `(\w+)` \| (.*) \|$", section, flags=re.MULTILINE))
+        assert set(rows) == set(record["numbers"])
+        for key, value in record["numbers"].items():
+            assert rows[key] == reproduce.format_value(value), key
+            if isinstance(value, float):
+                assert float(rows[key]) == pytest.approx(value, rel=5e-6), key
+        claim_rows = re.findall(r"^\| \"(.*)\" \((.*?)\) \| (.*) \| (.*) \| (.*) \|$", section, flags=re.MULTILINE)
+        assert len(claim_rows) == len(record["claims"])
+        for row, expected in zip(claim_rows, record["claims"]):
+            assert row[0] == expected["claim"] and row[1] == expected["source"]
+            assert row[2] == expected["measured"]
+            assert row[3] == {None: "n/a", True: "yes", False: "**no**"}[expected["held"]]
+            assert row[4] == expected["open_choice"]
+
+
+def test_tiny_run_model_facts_are_the_model_figures(tiny_run):
+    _, results, _ = tiny_run
+    facts = {r["preset"]: r["numbers"] for r in results["experiments"] if r["name"] == "model_facts"}
+    assert_matches_printed(facts["physical"]["leading_markov_parameter"], "0.603381", "g_1 physical")
+    assert_matches_printed(facts["paper-consistent"]["leading_markov_parameter"], "0.603051", "g_1 paper-consistent")
+    assert_matches_printed(facts["physical"]["zero_q_over_delta_c"], "-1.3925", "zero physical")
+    assert_matches_printed(facts["paper-consistent"]["zero_q_over_delta_c"], "1.3925", "zero paper-consistent")
+    for preset in hssv.PRESETS:
+        assert facts[preset]["relative_degree"] == 1
+        assert facts[preset]["continuous_stable"] and facts[preset]["discrete_spectral_radius"] < 1
+    assert facts["physical"]["minimum_phase"] and not facts["paper-consistent"]["minimum_phase"]
+    # N = 300 is enough to see the sign of G + G^T (the notes' ranges are for N = 5000).
+    assert facts["physical"]["sign_definiteness"] == "positive definite"
+    assert facts["paper-consistent"]["sign_definiteness"] == "indefinite"
+
+
+def test_tiny_run_command_facts(tiny_run):
+    _, results, _ = tiny_run
+    (record,) = [r for r in results["experiments"] if r["name"] == "fig2_command"]
+    numbers = record["numbers"]
+    assert numbers["first_time_s"] == pytest.approx(0.001) and numbers["last_time_s"] == pytest.approx(0.3)
+    assert numbers["peak_rad_per_s"] == pytest.approx(float(hssv.pitch_rate_command(0.3)))
+    # N = 300 covers 0.3 s, not the paper's 5 s: the Fig. 2 claim does not hold on this grid.
+    assert record["claims"][0]["held"] is False and record["claims"][1]["held"] is None
+
+
+def test_single_preset_and_no_figures(capsys, tmp_path, zoh):
+    code, err = run_cli(capsys, "reproduce", "--out", str(tmp_path), "--preset", "physical", "--horizon", "50",
+                        "--trials", "1", "--no-figures")
+    assert code == 0, err
+    results = json.loads((tmp_path / "results.json").read_text())
+    assert {r["preset"] for r in results["experiments"]} == {None, "physical"}
+    assert all(r["figure"] is None for r in results["experiments"])
+    assert not (tmp_path / "figures").exists()
+
+
+def test_full_horizon_command_peaks_at_half_period(tmp_path):
+    config = reproduce.ReproduceConfig(out=tmp_path, figures=False)
+    numbers = reproduce.command_figure(None, config)["numbers"]
+    assert numbers["peak_time_s"] == pytest.approx(2.5) and numbers["peak_rad_per_s"] == pytest.approx(0.4)
+    assert numbers["last_time_s"] == pytest.approx(5.0) and numbers["samples_after_T"] == 0
+
+
+def test_lower_toeplitz_is_eq_13():
+    g = np.array([1.0, 2.0, 3.0])
+    np.testing.assert_array_equal(reproduce._lower_toeplitz(g), [[1, 0, 0], [2, 1, 0], [3, 2, 1]])
+    random = np.random.default_rng(5).standard_normal(37)
+    np.testing.assert_array_equal(reproduce._lower_toeplitz(random), dense_lifted(random))
