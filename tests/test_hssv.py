@@ -14,11 +14,10 @@ import pytest
 from _hssv_support import (
     assert_matches_printed,
     dense_lifted,
-    library_has_zoh,
     markov_parameters,
     oracle_zero_order_hold,
-    use_library_zoh_or_oracle,
 )
+import poilc_rs
 from poilc_rs import hssv
 
 # The table of the notes, one column per preset, as printed there.
@@ -46,11 +45,6 @@ NOTES = {
         "sign_definite": False,
     },
 }
-
-
-@pytest.fixture
-def zoh(monkeypatch):
-    use_library_zoh_or_oracle(monkeypatch)
 
 
 # --- parameters ------------------------------------------------------------------------------
@@ -171,14 +165,14 @@ def test_physical_zero_is_the_lift_moment_formula():
 
 
 @pytest.mark.parametrize("variant", hssv.PRESETS)
-def test_leading_markov_parameter_after_zoh_at_1ms(zoh, variant):
+def test_leading_markov_parameter_after_zoh_at_1ms(variant):
     a_d, b_d, c, d = hssv.discrete_matrices(variant, 0.001)
     assert d == 0.0
     assert_matches_printed(float(c @ b_d), NOTES[variant]["g1"], f"{variant} g_1 = C B_d")
 
 
 @pytest.mark.parametrize("variant", hssv.PRESETS)
-def test_relative_degree_is_one_and_discrete_model_is_stable(zoh, variant):
+def test_relative_degree_is_one_and_discrete_model_is_stable(variant):
     a_d, b_d, c, d = hssv.discrete_matrices(variant, 0.001)
     assert d == 0.0 and abs(c @ b_d) > 1e-3  # eq. 6: D = 0, C B != 0  ->  l = 1
     assert np.max(np.abs(np.linalg.eigvals(a_d))) < 1.0
@@ -188,21 +182,26 @@ def test_relative_degree_is_one_and_discrete_model_is_stable(zoh, variant):
     )
 
 
-@pytest.mark.skipif(not library_has_zoh(), reason="poilc_rs.StateSpace.from_continuous not built yet")
 @pytest.mark.parametrize("variant", hssv.PRESETS)
 def test_model_is_the_library_zoh_and_agrees_with_the_oracle(variant):
     plant = hssv.model(variant, dt=0.001)
+    assert isinstance(plant, poilc_rs.StateSpace) and plant.dt == 0.001
     a_d, b_d, c, d = hssv.discrete_matrices(variant, 0.001)
+    np.testing.assert_array_equal(a_d, plant.A)
+    np.testing.assert_array_equal(b_d, plant.B.ravel())
     oa, ob, oc, od = oracle_zero_order_hold(*hssv.continuous_matrices(None, variant), 0.001)
     np.testing.assert_allclose(a_d, oa, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(b_d, ob, rtol=1e-12, atol=1e-15)
-    assert plant.relative_degree() == 1
+    np.testing.assert_array_equal(c, oc)
+    assert d == od == 0.0
+    reference = poilc_rs.reference.StateSpace.from_continuous(*hssv.continuous_matrices(None, variant), dt=0.001)
+    np.testing.assert_allclose(plant.markov_parameters(200), reference.markov_parameters(200), rtol=1e-10)
 
 
 @pytest.mark.parametrize("variant", hssv.PRESETS)
-def test_model_has_relative_degree_one_and_the_notes_g1(zoh, variant):
+def test_model_has_relative_degree_one_and_the_notes_g1(variant):
     plant = hssv.model(variant, dt=0.001)
-    assert plant.relative_degree() == 1
+    assert plant.relative_degree == 1
     assert_matches_printed(float(plant.markov_parameters(3)[0]), NOTES[variant]["g1"], f"{variant} model g_1")
 
 
@@ -214,7 +213,7 @@ def test_bad_sampling_time_is_rejected():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("variant", hssv.PRESETS)
-def test_eigenvalue_ranges_of_the_lifted_operator_at_N_5000(zoh, variant):
+def test_eigenvalue_ranges_of_the_lifted_operator_at_N_5000(variant):
     """Dense N = 5000 eigvalsh of G + Gᵀ and GᵀG (about a minute per preset on 2 cores)."""
     a_d, b_d, c, _ = hssv.discrete_matrices(variant, 0.001)
     g = dense_lifted(markov_parameters(a_d, b_d, c, 5000))
@@ -230,7 +229,7 @@ def test_eigenvalue_ranges_of_the_lifted_operator_at_N_5000(zoh, variant):
 
 
 @pytest.mark.parametrize("variant", hssv.PRESETS)
-def test_sign_of_g_plus_gt_is_already_visible_at_small_N(zoh, variant):
+def test_sign_of_g_plus_gt_is_already_visible_at_small_N(variant):
     # Quick (non-slow) version of the definiteness claim, N = 400.
     a_d, b_d, c, _ = hssv.discrete_matrices(variant, 0.001)
     g = dense_lifted(markov_parameters(a_d, b_d, c, 400))
@@ -281,7 +280,7 @@ def test_continuous_perturbation_scales_each_matrix(variant):
     assert pd == d
 
 
-def test_discrete_perturbation_scales_the_zoh_matrices(zoh):
+def test_discrete_perturbation_scales_the_zoh_matrices():
     deltas = (-0.21, 0.23, -0.2)
     a_d, b_d, c, _ = hssv.discrete_matrices("paper-consistent", 0.001)
     pa, pb, pc, _ = hssv.perturbed_matrices(deltas, domain="discrete", variant="paper-consistent", dt=0.001)
@@ -290,7 +289,7 @@ def test_discrete_perturbation_scales_the_zoh_matrices(zoh):
     np.testing.assert_allclose(pc, c * 0.8, rtol=1e-15)
 
 
-def test_domains_differ_and_must_be_named(zoh):
+def test_domains_differ_and_must_be_named():
     deltas = (0.21, 0.0, 0.0)
     continuous = oracle_zero_order_hold(*hssv.perturbed_matrices(deltas, domain="continuous"), 0.001)[0]
     discrete = hssv.perturbed_matrices(deltas, domain="discrete")[0]

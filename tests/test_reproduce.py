@@ -12,16 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from _hssv_support import assert_matches_printed, dense_lifted, use_library_zoh_or_oracle
+from _hssv_support import assert_matches_printed, dense_lifted
 from poilc_rs import hssv, reproduce
 from poilc_rs.__main__ import main
-
-PYTHON_SOURCE = Path(__file__).resolve().parents[1] / "python"
-
-
-@pytest.fixture
-def zoh(monkeypatch):
-    use_library_zoh_or_oracle(monkeypatch)
 
 
 def run_cli(capsys, *argv):
@@ -80,16 +73,15 @@ def test_missing_subcommand_exits_2(capsys):
 
 
 def test_python_dash_m_runs_the_same_parser(tmp_path):
-    environment = dict(os.environ, PYTHONPATH=str(PYTHON_SOURCE) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     completed = subprocess.run(
         [sys.executable, "-m", "poilc_rs", "reproduce", "--out", str(tmp_path), "--horizon", "-5"],
-        capture_output=True, text=True, env=environment, timeout=120,
+        capture_output=True, text=True, timeout=120,
     )
     assert completed.returncode == 2
     assert "argument --horizon: must be a positive integer, got -5" in completed.stderr
 
 
-def test_missing_matplotlib_names_the_plot_extra(capsys, tmp_path, monkeypatch, zoh):
+def test_missing_matplotlib_names_the_plot_extra(capsys, tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "matplotlib", None)  # makes `import matplotlib` fail
     code, err = run_cli(capsys, "reproduce", "--out", str(tmp_path), "--horizon", "20", "--trials", "1")
     assert code == 1 and "pip install poilc_rs[plot]" in err
@@ -100,7 +92,7 @@ def test_missing_matplotlib_names_the_plot_extra(capsys, tmp_path, monkeypatch, 
 
 
 @pytest.fixture
-def tiny_run(tmp_path_factory, capsys, zoh):
+def tiny_run(tmp_path_factory, capsys):
     out = tmp_path_factory.mktemp("reproduction")
     code, err = run_cli(capsys, "reproduce", "--out", str(out), "--horizon", "300", "--trials", "2")
     assert code == 0, err
@@ -185,7 +177,7 @@ def test_tiny_run_command_facts(tiny_run):
     assert record["claims"][0]["held"] is False and record["claims"][1]["held"] is None
 
 
-def test_single_preset_and_no_figures(capsys, tmp_path, zoh):
+def test_single_preset_and_no_figures(capsys, tmp_path):
     code, err = run_cli(capsys, "reproduce", "--out", str(tmp_path), "--preset", "physical", "--horizon", "50",
                         "--trials", "1", "--no-figures")
     assert code == 0, err
@@ -207,3 +199,10 @@ def test_lower_toeplitz_is_eq_13():
     np.testing.assert_array_equal(reproduce._lower_toeplitz(g), [[1, 0, 0], [2, 1, 0], [3, 2, 1]])
     random = np.random.default_rng(5).standard_normal(37)
     np.testing.assert_array_equal(reproduce._lower_toeplitz(random), dense_lifted(random))
+
+
+def test_console_script_points_at_main():
+    from importlib.metadata import entry_points
+
+    (script,) = [e for e in entry_points(group="console_scripts") if e.name == "poilc-rs"]
+    assert script.value == "poilc_rs.__main__:main"

@@ -10,5 +10,6 @@ from . import reference
 from ._core import __version__
 from .lifted import DENSE_MAX_DIM, LiftedOperator
 from .plant import StateSpace
+from . import hssv  # noqa: E402  (the section-5 vehicle model; needs StateSpace)
 
-__all__ = ["DENSE_MAX_DIM", "LiftedOperator", "StateSpace", "reference", "__version__"]
+__all__ = ["DENSE_MAX_DIM", "LiftedOperator", "StateSpace", "hssv", "reference", "__version__"]

@@ -53,13 +53,12 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal, Sequence
+from typing import Literal, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-if TYPE_CHECKING:  # pragma: no cover - typing only
-    from poilc_rs import StateSpace
+from .plant import StateSpace
 
 __all__ = [
     "HSSVParameters",
@@ -214,31 +213,6 @@ def continuous_matrices(
     return a, b, c, 0.0
 
 
-def _state_space_class() -> type:
-    try:
-        from poilc_rs import StateSpace
-    except ImportError as exc:  # pragma: no cover - depends on the build
-        raise ImportError(
-            "poilc_rs.StateSpace (the compiled extension) is needed to discretise the HSSV model; "
-            "build it with `maturin develop --release`"
-        ) from exc
-    return StateSpace
-
-
-def _zero_order_hold(
-    a: NDArray[np.float64], b: NDArray[np.float64], c: NDArray[np.float64], d: float, dt: float
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float]:
-    """(A_d, B_d, C, D) of the library's ZOH, ``poilc_rs.StateSpace.from_continuous``."""
-    plant = _state_space_class().from_continuous(a, b, c, d, dt)
-    a_d, b_d, c_d, d_d = plant.matrices()
-    return (
-        np.asarray(a_d, dtype=float).reshape(len(b), len(b)),
-        np.asarray(b_d, dtype=float).reshape(-1),
-        np.asarray(c_d, dtype=float).reshape(-1),
-        float(np.asarray(d_d, dtype=float).reshape(-1)[0]),
-    )
-
-
 def _check_dt(dt: float) -> None:
     if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
         raise ValueError(f"dt must be a finite positive sampling time, got {dt!r}")
@@ -247,23 +221,29 @@ def _check_dt(dt: float) -> None:
 def discrete_matrices(
     variant: Variant = "physical", dt: float = SAMPLING_TIME, params: HSSVParameters | None = None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float]:
-    """(A_d, B_d, C, D) of :func:`continuous_matrices` after zero-order hold at ``dt``."""
-    _check_dt(dt)
-    return _zero_order_hold(*continuous_matrices(params, variant), dt)
+    """(A_d, B_d, C, D) of :func:`model` as NumPy arrays: A_d n×n, B_d and C of length n."""
+    plant = model(variant, dt, params)
+    return (
+        np.array(plant.A, dtype=float),
+        np.array(plant.B, dtype=float).reshape(-1),
+        np.array(plant.C, dtype=float).reshape(-1),
+        float(plant.D[0, 0]),
+    )
 
 
 def model(
     variant: Variant = "physical", dt: float = SAMPLING_TIME, params: HSSVParameters | None = None
-) -> "StateSpace":
-    """The discrete plant of eq. 3 for section 5: :func:`continuous_matrices` under ZOH at dt."""
+) -> StateSpace:
+    """The discrete plant of eq. 3 for section 5: :func:`continuous_matrices` under the
+    library's zero-order hold (``StateSpace.from_continuous``) at ``dt`` (the paper: 1 ms)."""
     _check_variant(variant)
     _check_dt(dt)
     a, b, c, d = continuous_matrices(params, variant)
-    return _state_space_class().from_continuous(a, b, c, d, dt)
+    return StateSpace.from_continuous(a, b, c, d, dt)
 
 
 def poles(variant: Variant = "physical", params: HSSVParameters | None = None) -> NDArray[np.complex128]:
-    """Continuous-time poles (eigenvalues of A), sorted by imaginary part."""
+    """Continuous-time poles (eigenvalues of A), in ``np.sort_complex`` order."""
     a, _, _, _ = continuous_matrices(params, variant)
     return np.sort_complex(np.linalg.eigvals(a).astype(complex))
 

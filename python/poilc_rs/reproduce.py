@@ -217,8 +217,8 @@ def model_facts(preset: Optional[str], config: ReproduceConfig) -> dict:
     poles = hssv.poles(preset)
     zeros = hssv.pitch_rate_zeros(preset)
     plant = hssv.model(preset, config.dt)
-    a_d = np.asarray(plant.matrices()[0], dtype=float)
-    relative_degree = int(plant.relative_degree())
+    a_d = np.asarray(plant.A, dtype=float)
+    relative_degree = int(plant.relative_degree)
     markov = np.asarray(plant.markov_parameters(config.horizon), dtype=float)
     numbers: dict[str, Any] = {
         "pole_real": float(poles[-1].real),
