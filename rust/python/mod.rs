@@ -14,6 +14,7 @@ use pyo3::prelude::*;
 use crate::error::Error;
 
 mod lifted;
+mod norm_optimal;
 mod plant;
 
 /// Maps a core error to the Python exception the public API documents.
@@ -52,5 +53,6 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     plant::register(m)?;
     lifted::register(m)?;
+    norm_optimal::register(m)?;
     Ok(())
 }
