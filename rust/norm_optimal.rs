@@ -64,7 +64,8 @@
 //!
 //! Storage: the Riccati map is deterministic, so as soon as P_i equals P_{i+1} bit for bit every
 //! earlier P, k, R repeats exactly; the gains are then stored only for the steps after that point
-//! (for stable, lightly damped plants a few thousand), which changes no bit of the result.
+//! (the HSSV model at w = 1: about 12 000 steps, so N = 10⁶ stores 1.2 %), which changes no bit
+//! of the result.
 //!
 //! # w = ρ = 0
 //!
