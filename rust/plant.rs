@@ -18,6 +18,10 @@ use crate::error::{ensure_finite, Error, Result};
 /// between `Cᵀ` and `A^(s-1) B` is below this tolerance. `D` counts as zero only when exactly 0.
 pub const RELATIVE_DEGREE_RTOL: f64 = 1e-12;
 
+/// [`StateSpace::from_continuous`] refuses `‖[A B]·dt‖₁` beyond this (about 2⁴⁰ times the
+/// range where the ZOH series converges without squaring).
+pub const ZOH_MAX_NORM: f64 = 1e12;
+
 /// A discrete-time single-input single-output state-space model (eq. 3).
 #[derive(Debug, Clone, PartialEq)]
 pub struct StateSpace {
@@ -76,6 +80,18 @@ impl StateSpace {
         let mut augmented = DMatrix::<f64>::zeros(n + 1, n + 1);
         augmented.view_mut((0, 0), (n, n)).copy_from(&(&continuous.a * dt));
         augmented.view_mut((0, n), (n, 1)).copy_from(&(&continuous.b * dt));
+        // Guard the exponential: a non-finite or enormous A·dt is a units mistake, and
+        // nalgebra's scaling and squaring does not terminate on such input (found by fuzzing).
+        let norm1 = (0..=n).map(|j| augmented.column(j).iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max);
+        if !(norm1 <= ZOH_MAX_NORM) {
+            return Err(Error::argument(
+                "dt",
+                format!(
+                    "‖[A B]·dt‖₁ = {norm1:e} exceeds {ZOH_MAX_NORM:e}: the sampling time is far too \
+                     long for these dynamics (or A, B are in the wrong units)"
+                ),
+            ));
+        }
         let phi = augmented.exp();
         if phi.iter().any(|v| !v.is_finite()) {
             return Err(Error::Numerical(
@@ -370,6 +386,16 @@ mod tests {
         let (a, b, _, _) = p.matrices();
         assert!((a[(0, 0)] - 1.0).abs() < 1e-15);
         assert!((b[(0, 0)] - 0.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn absurd_sampling_times_are_refused_not_looped_on() {
+        // The fuzzer's case: A·dt ≈ 1e169 made the exponential spin.
+        let err = StateSpace::from_continuous(&[-3e-294, 1.4e46, -1.7e306, 1e-309], &[-1.6e-293, -5.8e303], &[1.0, 0.0], 0.0, 1.3e-137)
+            .unwrap_err();
+        assert!(err.to_string().starts_with("dt:"), "{err}");
+        let err = StateSpace::from_continuous(&[-1.0], &[1.0], &[1.0], 0.0, 1e300).unwrap_err();
+        assert!(err.to_string().starts_with("dt:"), "{err}");
     }
 
     #[test]
