@@ -12,6 +12,7 @@
 pub mod error;
 pub mod lifted;
 pub mod plant;
+pub mod spectral;
 
 #[cfg(feature = "python")]
 mod python;

@@ -1,0 +1,976 @@
+//! Spectral bounds of the lifted plant G (eq. 14) that the paper's laws need:
+//!
+//! * S² = λ_max(GᵀG), the largest singular value of G squared (eq. 28);
+//! * λ_max and λ_min of the symmetric Toeplitz matrix G + Gᵀ (for F_j of eq. 28, and for the
+//!   sign-definiteness that decides whether the Owens–Feng POILC of eq. 25 reaches zero error).
+//!
+//! Each quantity comes as an estimate with a bracket `[lower, upper]` that contains it. Three
+//! tools, combined by [`spectral_bounds`]:
+//!
+//! * **Lanczos** ([`lanczos_extremes`]) over the O(N) operator, three-term recurrence without a
+//!   stored basis (O(N) memory at any N). Its extreme Ritz values are *inner* bounds
+//!   (λ_min ≤ θ_min, θ_max ≤ λ_max up to rounding, see [`RITZ_ROUNDING_FACTOR`]).
+//! * **The Toeplitz symbol** ([`symbol_bounds`]): with ĝ(ω) = Σ_k g_k e^{−ikω} over the N
+//!   Markov parameters in use, every eigenvalue of G + Gᵀ lies in [min 2 Re ĝ, max 2 Re ĝ] and
+//!   σ_max(G) ≤ max |ĝ|. Made rigorous on an FFT grid by bounding the symbol between grid points
+//!   (documented on [`symbol_bounds`]). Cheap at any N, loose on lightly damped plants.
+//! * **Exact inertia by Levinson–Durbin** ([`toeplitz_inertia`]): G + Gᵀ − σI is symmetric
+//!   Toeplitz, its LDLᵀ pivots are the Levinson prediction errors, so by Sylvester's law of
+//!   inertia their number of negative signs is the number of eigenvalues below σ. O(N²) time,
+//!   O(N) memory. It certifies definiteness (one count at σ = 0), turns a Ritz value into a
+//!   bracket as tight as asked (one count just below it), and finds λ_min to any tolerance by a
+//!   safeguarded regula falsi on the last pivot ([`toeplitz_min_eigenvalue`]) where Lanczos stalls.
+//!
+//! The dense route (faer `self_adjoint_eigenvalues`, `singular_values`) is kept for checks and
+//! small N.
+
+use faer::{Mat, Side};
+use realfft::RealFftPlanner;
+
+use crate::error::{ensure_finite, Error, Result};
+use crate::lifted::{lower_toeplitz, LiftedOperator, LinearOperator, DENSE_MAX_DIM};
+
+/// `"auto"` uses the dense route up to this N (exact and fast there), matrix-free beyond.
+pub const AUTO_DENSE_MAX_DIM: usize = 256;
+
+/// Default largest N for which the O(N²) Levinson inertia counts are run (about 2N² flops a
+/// count: 0.8 Gflop at this limit). Beyond it the outer bounds come from the symbol only.
+pub const DEFAULT_INERTIA_MAX_DIM: usize = 20_000;
+
+/// Default cap on Lanczos steps (each step is one application of G + Gᵀ or of GᵀG).
+pub const DEFAULT_MAX_ITERATIONS: usize = 3000;
+
+/// Default relative tolerance of the brackets (see [`SpectralOptions::tol`]).
+pub const DEFAULT_TOL: f64 = 1e-10;
+
+/// Ritz values of finite-precision Lanczos lie within a few ε‖A‖ of the spectrum (Paige); the
+/// inner side of a Lanczos bracket is widened by `RITZ_ROUNDING_FACTOR · ε · √N · ‖A‖`.
+pub const RITZ_ROUNDING_FACTOR: f64 = 16.0;
+
+/// A Levinson pivot E_k counts as zero (its sign untrustworthy) when
+/// `|E_k| ≤ PIVOT_ZERO_FACTOR · ε · (1 + ‖a_k‖₁) · ‖T‖₁`, with a_k the predictor of that step.
+pub const PIVOT_ZERO_FACTOR: f64 = 64.0;
+
+/// On a near-zero pivot the shift σ is moved down by `SHIFT_NUDGE · ‖T‖₁ · 4^attempt`
+/// (attempt = 0, 1, …, [`MAX_SHIFT_NUDGES`] − 1) and the count restarted; the shift actually
+/// used is reported in [`Inertia::shift`].
+pub const SHIFT_NUDGE: f64 = 1e-13;
+
+/// Number of shift nudges tried before giving up with [`Error::Numerical`].
+pub const MAX_SHIFT_NUDGES: usize = 8;
+
+/// A value with a bracket that contains the exact value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bracket {
+    pub estimate: f64,
+    pub lower: f64,
+    pub upper: f64,
+}
+
+impl Bracket {
+    /// Width `upper − lower`.
+    pub fn width(&self) -> f64 {
+        self.upper - self.lower
+    }
+    /// Whether `value` lies in `[lower, upper]`.
+    pub fn contains(&self, value: f64) -> bool {
+        self.lower <= value && value <= self.upper
+    }
+}
+
+/// Sign-definiteness of G + Gᵀ (the condition under eq. 25).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Definiteness {
+    Positive,
+    Negative,
+    Indefinite,
+    /// The brackets straddle zero and no inertia count was allowed.
+    Undetermined,
+}
+
+impl Definiteness {
+    /// The name used by the Python API.
+    pub fn name(self) -> &'static str {
+        match self {
+            Definiteness::Positive => "positive",
+            Definiteness::Negative => "negative",
+            Definiteness::Indefinite => "indefinite",
+            Definiteness::Undetermined => "undetermined",
+        }
+    }
+}
+
+/// How [`spectral_bounds`] computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SpectralMethod {
+    /// Dense for N ≤ [`AUTO_DENSE_MAX_DIM`], matrix-free beyond.
+    Auto,
+    /// faer dense eigenvalues of G + Gᵀ and singular values of G; N ≤ `DENSE_MAX_DIM`.
+    Dense,
+    /// Lanczos + symbol + (for N ≤ `inertia_max_dim`) Levinson inertia.
+    MatrixFree,
+}
+
+impl SpectralMethod {
+    /// Parses `"auto"`, `"dense"`, `"matrix-free"`.
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "auto" => Ok(SpectralMethod::Auto),
+            "dense" => Ok(SpectralMethod::Dense),
+            "matrix-free" => Ok(SpectralMethod::MatrixFree),
+            other => Err(Error::argument(
+                "method",
+                format!("unknown method {other:?}; expected \"auto\", \"dense\" or \"matrix-free\""),
+            )),
+        }
+    }
+    /// The name used by the Python API.
+    pub fn name(self) -> &'static str {
+        match self {
+            SpectralMethod::Auto => "auto",
+            SpectralMethod::Dense => "dense",
+            SpectralMethod::MatrixFree => "matrix-free",
+        }
+    }
+}
+
+/// Options of [`spectral_bounds`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpectralOptions {
+    pub method: SpectralMethod,
+    /// Relative tolerance: a bracket certified by inertia counts is at most
+    /// `tol · max(|value|, 1e-6 · ρ)` wide, ρ the spectral radius of G + Gᵀ; Lanczos stops when
+    /// its extreme Ritz values move less than a hundredth of that over 10 steps.
+    pub tol: f64,
+    /// Cap on Lanczos steps per run.
+    pub max_iterations: usize,
+    /// Largest N for the O(N²) inertia counts.
+    pub inertia_max_dim: usize,
+    /// FFT grid size for the symbol; `None` chooses by [`default_symbol_grid`].
+    pub symbol_grid: Option<usize>,
+}
+
+impl Default for SpectralOptions {
+    fn default() -> Self {
+        SpectralOptions {
+            method: SpectralMethod::Auto,
+            tol: DEFAULT_TOL,
+            max_iterations: DEFAULT_MAX_ITERATIONS,
+            inertia_max_dim: DEFAULT_INERTIA_MAX_DIM,
+            symbol_grid: None,
+        }
+    }
+}
+
+/// The result of [`spectral_bounds`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpectralBounds {
+    /// S² = σ_max(G)² = λ_max(GᵀG) (eq. 28).
+    pub s2: Bracket,
+    /// λ_max(G + Gᵀ).
+    pub lambda_max: Bracket,
+    /// λ_min(G + Gᵀ).
+    pub lambda_min: Bracket,
+    pub definiteness: Definiteness,
+    /// The method actually used (never `Auto`).
+    pub method: SpectralMethod,
+    /// Applications of G or Gᵀ (Lanczos on G + Gᵀ and on GᵀG: two per step).
+    pub operator_applications: usize,
+    /// Levinson inertia counts run.
+    pub inertia_counts: usize,
+    /// Number of negative eigenvalues of G + Gᵀ when it was counted (at σ = [`Self::zero_shift`]).
+    pub negative_eigenvalues: Option<usize>,
+    /// The shift of that count: 0, or 0 nudged down after a near-zero pivot.
+    pub zero_shift: f64,
+}
+
+// ---------------------------------------------------------------------------------------------
+// The symbol.
+
+/// Rigorous bounds from the symbol ĝ(ω) = Σ_{k<N} g_k e^{−ikω} of the lower-triangular Toeplitz G.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SymbolBounds {
+    /// ≤ min_ω 2 Re ĝ(ω) ≤ λ_min(G + Gᵀ).
+    pub lambda_lower: f64,
+    /// ≥ max_ω 2 Re ĝ(ω) ≥ λ_max(G + Gᵀ).
+    pub lambda_upper: f64,
+    /// ≥ max_ω |ĝ(ω)| ≥ σ_max(G).
+    pub sigma_upper: f64,
+    /// The grid size M (ω_j = 2πj/M).
+    pub grid: usize,
+    /// The allowance added between grid points to 2 Re ĝ (and, separately computed, to |ĝ|).
+    pub slack_real: f64,
+    pub slack_abs: f64,
+}
+
+/// The smallest even 2^a 3^b 5^c ≥ `min`.
+fn fast_even_len(min: usize) -> usize {
+    let mut len = min.max(2);
+    loop {
+        let mut m = len;
+        for p in [2, 3, 5] {
+            while m % p == 0 {
+                m /= p;
+            }
+        }
+        if m == 1 && len % 2 == 0 {
+            return len;
+        }
+        len += 1;
+    }
+}
+
+/// The default symbol grid: M with the second-order slack `D₂ h²/4` (h = 2π/M,
+/// D₂ = Σ k²|g_k|) about `1e−5 · Σ|g_k|`, clamped to `[max(8N, 2¹⁶), max(32N, 2²²)]`.
+pub fn default_symbol_grid(g: &[f64]) -> usize {
+    let n = g.len();
+    let s0: f64 = g.iter().map(|v| v.abs()).sum();
+    let d2: f64 = g.iter().enumerate().map(|(k, v)| (k as f64).powi(2) * v.abs()).sum();
+    let lo = (8 * n).max(1 << 16);
+    let hi = (32 * n).max(1 << 22);
+    let want = if s0 > 0.0 {
+        2.0 * std::f64::consts::PI * (d2 / (4.0 * 1e-5 * s0)).sqrt()
+    } else {
+        0.0
+    };
+    let m = if want.is_finite() { (want as usize).clamp(lo, hi) } else { hi };
+    fast_even_len(m)
+}
+
+/// Symbol bounds on an M-point grid (M even, M ≥ N).
+///
+/// The samples ĝ(ω_j), ω_j = 2πj/M, j = 0 … M/2, come from one real FFT; ĝ(−ω) = conj ĝ(ω),
+/// so [0, π] covers the circle. Between neighbouring grid points (spacing h = 2π/M):
+///
+/// * first order: |f′| ≤ 2 D₁ for f = 2 Re ĝ and |ĝ′| ≤ D₁, D₁ = Σ k|g_k|, so f moves at most
+///   D₁ h from its nearest sample and |ĝ| at most D₁ h / 2;
+/// * second order: f is within ‖f″‖ h²/8 ≤ D₂ h²/4 of its linear interpolant (D₂ = Σ k²|g_k|),
+///   which lies between the two samples; for ĝ the real and imaginary parts each are within
+///   D₂ h²/8, so |ĝ| ≤ max(|ĝ_j|, |ĝ_{j+1}|) + √2 D₂ h²/8.
+///
+/// The smaller allowance of the two is used, plus a rounding allowance
+/// `8 ε (log₂ M + 1) Σ|g_k|` for the FFT. The bounds are guaranteed up to that rounding model.
+pub fn symbol_bounds(g: &[f64], grid: usize) -> Result<SymbolBounds> {
+    let n = g.len();
+    if grid < n || grid % 2 != 0 {
+        return Err(Error::argument(
+            "symbol_grid",
+            format!("must be even and at least N = {n}, got {grid}"),
+        ));
+    }
+    let mut planner = RealFftPlanner::<f64>::new();
+    let fft = planner.plan_fft_forward(grid);
+    let mut buf = vec![0.0; grid];
+    buf[..n].copy_from_slice(g);
+    let mut spec = fft.make_output_vec();
+    fft.process(&mut buf, &mut spec).expect("buffer sizes come from the plan");
+    drop(buf);
+    let s0: f64 = g.iter().map(|v| v.abs()).sum();
+    let d1: f64 = g.iter().enumerate().map(|(k, v)| k as f64 * v.abs()).sum();
+    let d2: f64 = g.iter().enumerate().map(|(k, v)| (k as f64).powi(2) * v.abs()).sum();
+    let h = 2.0 * std::f64::consts::PI / grid as f64;
+    let rounding = 8.0 * f64::EPSILON * ((grid as f64).log2() + 1.0) * s0;
+    let slack_real = (d1 * h).min(d2 * h * h / 4.0) + 2.0 * rounding;
+    let slack_abs = (d1 * h / 2.0).min(std::f64::consts::SQRT_2 * d2 * h * h / 8.0) + rounding;
+    let (mut fmin, mut fmax, mut amax) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+    for z in &spec {
+        let f = 2.0 * z.re;
+        fmin = fmin.min(f);
+        fmax = fmax.max(f);
+        amax = amax.max(z.norm());
+    }
+    if !(fmin.is_finite() && fmax.is_finite() && amax.is_finite()) {
+        return Err(Error::Numerical("the symbol of G overflowed".into()));
+    }
+    Ok(SymbolBounds {
+        lambda_lower: fmin - slack_real,
+        lambda_upper: fmax + slack_real,
+        sigma_upper: amax + slack_abs,
+        grid,
+        slack_real,
+        slack_abs,
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// Levinson–Durbin inertia.
+
+/// The result of one inertia count of a symmetric Toeplitz matrix T − σI.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inertia {
+    /// Number of eigenvalues of T below `shift`.
+    pub negative: usize,
+    /// The σ actually used (the requested one, or nudged down after a near-zero pivot).
+    pub shift: f64,
+    /// The last pivot E_{N−1} = det(T_N − σ)/det(T_{N−1} − σ).
+    pub last_pivot: f64,
+    /// Whether the only negative pivot is the last one (then σ lies between λ_min(T_N) and
+    /// λ_min(T_{N−1}), where E_{N−1} is smooth and decreasing in σ).
+    pub only_last_negative: bool,
+}
+
+/// One Levinson–Durbin sweep over T − σI (first column `t`, t_0 replaced by t_0 − σ); `None` on a
+/// near-zero pivot (see [`PIVOT_ZERO_FACTOR`]).
+///
+/// With E_0 = t_0 − σ and predictor a of order k: κ = −(t_{k+1} + Σ_i a_i t_{k+1−i}) / E_k,
+/// a_i ← a_i + κ a_{k+1−i}, a_{k+1} = κ, E_{k+1} = E_k (1 − κ)(1 + κ). E_k is the k-th pivot of
+/// the LDLᵀ factorisation of T − σI (the ratio of consecutive leading principal minors).
+fn levinson_sweep(t: &[f64], sigma: f64, norm: f64, a: &mut Vec<f64>) -> Option<Inertia> {
+    let n = t.len();
+    a.clear();
+    let mut e = t[0] - sigma;
+    let zero = |e: f64, a1: f64| e.abs() <= PIVOT_ZERO_FACTOR * f64::EPSILON * (1.0 + a1) * norm;
+    if !e.is_finite() || zero(e, 0.0) {
+        return None;
+    }
+    let mut negative = usize::from(e < 0.0);
+    let mut last_negative = e < 0.0;
+    for k in 0..n - 1 {
+        // t_{k+1} + Σ_{i=1..k} a_i t_{k+1−i}; a[i−1] holds a_i.
+        let acc = t[k + 1] + a.iter().zip(t[1..=k].iter().rev()).map(|(x, y)| x * y).sum::<f64>();
+        let kappa = -acc / e;
+        let (head, tail) = a.split_at_mut(k / 2);
+        let (middle, tail) = tail.split_at_mut(k % 2);
+        let mut a_norm1 = 0.0;
+        for (x, y) in head.iter_mut().zip(tail.iter_mut().rev()) {
+            let (xo, yo) = (*x, *y);
+            *x = xo + kappa * yo;
+            *y = yo + kappa * xo;
+            a_norm1 += x.abs() + y.abs();
+        }
+        if let Some(m) = middle.first_mut() {
+            *m += kappa * *m;
+            a_norm1 += m.abs();
+        }
+        a.push(kappa);
+        a_norm1 += kappa.abs();
+        e *= (1.0 - kappa) * (1.0 + kappa);
+        if !e.is_finite() || zero(e, a_norm1) {
+            return None;
+        }
+        last_negative = e < 0.0;
+        negative += usize::from(last_negative);
+    }
+    Some(Inertia {
+        negative,
+        shift: sigma,
+        last_pivot: e,
+        only_last_negative: last_negative && negative == 1,
+    })
+}
+
+/// ‖T‖₁ of the symmetric Toeplitz matrix with first column `t` (bounds its spectral radius).
+fn toeplitz_norm1(t: &[f64]) -> f64 {
+    t[0].abs() + 2.0 * t[1..].iter().map(|v| v.abs()).sum::<f64>()
+}
+
+/// The number of eigenvalues below σ of the symmetric Toeplitz matrix with first column `t`
+/// (for G + Gᵀ: `2g_l, g_{l+1}, …`), by the Levinson–Durbin recursion and Sylvester's law of
+/// inertia; O(N²) time, O(N) memory. On a near-zero pivot σ is nudged down (see
+/// [`SHIFT_NUDGE`]) and the shift used is reported.
+pub fn toeplitz_inertia(t: &[f64], sigma: f64) -> Result<Inertia> {
+    if t.is_empty() {
+        return Err(Error::argument("t", "is empty"));
+    }
+    ensure_finite("t", t)?;
+    if !sigma.is_finite() {
+        return Err(Error::argument("sigma", format!("must be finite, got {sigma}")));
+    }
+    let norm = toeplitz_norm1(t) + sigma.abs();
+    let mut a = Vec::with_capacity(t.len());
+    let mut shift = sigma;
+    for attempt in 0..MAX_SHIFT_NUDGES {
+        if let Some(inertia) = levinson_sweep(t, shift, norm, &mut a) {
+            return Ok(inertia);
+        }
+        shift = sigma - SHIFT_NUDGE * norm.max(f64::MIN_POSITIVE) * 4f64.powi(attempt as i32);
+    }
+    Err(Error::Numerical(format!(
+        "the Levinson inertia count of G + Gᵀ − σI met a near-zero pivot at σ = {sigma} and at \
+         {MAX_SHIFT_NUDGES} nudged shifts down to {shift}"
+    )))
+}
+
+/// λ_min of the symmetric Toeplitz matrix with first column `t`, bracketed to width ≤ `abs_tol`
+/// from a starting bracket: `lo` with no eigenvalue below it and `hi` with at least one.
+/// Safeguarded regula falsi (Illinois) on the last Levinson pivot, which is smooth and
+/// decreasing between λ_min(T_{N−1}) and −∞ and vanishes at λ_min(T_N), with bisection whenever
+/// that pivot is not usable. Returns the bracket and the number of counts used.
+pub fn toeplitz_min_eigenvalue(t: &[f64], lo: f64, hi: f64, abs_tol: f64) -> Result<(f64, f64, usize)> {
+    let mut counts = 0usize;
+    let mut count = |s: f64| {
+        counts += 1;
+        toeplitz_inertia(t, s)
+    };
+    let at_lo = count(lo)?;
+    if at_lo.negative != 0 {
+        return Err(Error::Numerical(format!(
+            "inertia count contradicts the lower bound {lo}: {} eigenvalues below it",
+            at_lo.negative
+        )));
+    }
+    let at_hi = count(hi)?;
+    if at_hi.negative == 0 {
+        return Err(Error::Numerical(format!("no eigenvalue below the upper bound {hi}")));
+    }
+    let (mut lo, mut f_lo) = (at_lo.shift, at_lo.last_pivot);
+    let mut hi_state = at_hi;
+    let mut hi = at_hi.shift;
+    let mut f_hi = if at_hi.only_last_negative { Some(at_hi.last_pivot) } else { None };
+    let mut side = 0i32; // which end moved last (Illinois): −1 lo, +1 hi
+    let abs_tol = abs_tol.max(4.0 * f64::EPSILON * lo.abs().max(hi.abs()));
+    let mut iterations = 0;
+    while hi - lo > abs_tol {
+        iterations += 1;
+        if iterations > 400 {
+            return Err(Error::Numerical("λ_min refinement did not converge".into()));
+        }
+        let width = hi - lo;
+        let sigma = match f_hi {
+            Some(fh) if f_lo > 0.0 && fh < 0.0 => {
+                let s = lo + f_lo * width / (f_lo - fh);
+                s.clamp(lo + 1e-3 * width, hi - 1e-3 * width)
+            }
+            _ => 0.5 * (lo + hi),
+        };
+        let probe = count(sigma)?;
+        let moved = if probe.negative == 0 {
+            lo = probe.shift;
+            f_lo = probe.last_pivot;
+            if side == -1 {
+                if let Some(fh) = f_hi.as_mut() {
+                    *fh *= 0.5;
+                }
+            }
+            -1
+        } else {
+            hi = probe.shift;
+            hi_state = probe;
+            f_hi = if probe.only_last_negative { Some(probe.last_pivot) } else { None };
+            if side == 1 {
+                f_lo *= 0.5;
+            }
+            1
+        };
+        side = moved;
+        // Sandwich: after a regula falsi step, probe just across the new end towards the root.
+        if hi - lo > abs_tol && f_hi.is_some() {
+            let s = if moved == -1 { lo + 0.5 * abs_tol } else { hi - 0.5 * abs_tol };
+            if s > lo && s < hi {
+                let p = count(s)?;
+                if p.negative == 0 {
+                    lo = p.shift;
+                    f_lo = p.last_pivot;
+                } else {
+                    hi = p.shift;
+                    hi_state = p;
+                    f_hi = if p.only_last_negative { Some(p.last_pivot) } else { None };
+                }
+            }
+        }
+    }
+    let _ = hi_state;
+    Ok((lo, hi, counts))
+}
+
+// ---------------------------------------------------------------------------------------------
+// Lanczos.
+
+/// Extreme Ritz values of a symmetric operator after a Lanczos run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LanczosExtremes {
+    pub min: f64,
+    pub max: f64,
+    /// Lanczos steps (applications of the symmetric operator).
+    pub steps: usize,
+    /// Whether the stagnation test was met (or an invariant subspace found) before the cap.
+    pub converged: bool,
+}
+
+/// A deterministic start vector (xorshift), so results are reproducible.
+fn start_vector(n: usize) -> Vec<f64> {
+    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+    (0..n)
+        .map(|_| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        })
+        .collect()
+}
+
+/// Number of eigenvalues below x of the symmetric tridiagonal (alpha, beta) (Sturm sequence).
+fn tridiagonal_count_below(alpha: &[f64], beta: &[f64], x: f64) -> usize {
+    let mut count = 0;
+    let mut q = 1.0f64;
+    for (i, &a) in alpha.iter().enumerate() {
+        let b2 = if i == 0 { 0.0 } else { beta[i - 1] * beta[i - 1] };
+        q = a - x - if i == 0 { 0.0 } else { b2 / q };
+        if q == 0.0 {
+            q = -f64::EPSILON * (a.abs() + x.abs()).max(f64::MIN_POSITIVE);
+        }
+        if q < 0.0 {
+            count += 1;
+        }
+    }
+    count
+}
+
+/// The smallest and largest eigenvalue of a symmetric tridiagonal matrix by Sturm bisection.
+fn tridiagonal_extremes(alpha: &[f64], beta: &[f64]) -> (f64, f64) {
+    let k = alpha.len();
+    let (mut glo, mut ghi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for i in 0..k {
+        let r = if i > 0 { beta[i - 1].abs() } else { 0.0 } + if i + 1 < k { beta[i].abs() } else { 0.0 };
+        glo = glo.min(alpha[i] - r);
+        ghi = ghi.max(alpha[i] + r);
+    }
+    let bisect = |target: usize| {
+        // smallest x with count_below(x) ≥ target, i.e. eigenvalue number target (1-based).
+        let (mut lo, mut hi) = (glo, ghi);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            if tridiagonal_count_below(alpha, beta, mid) >= target {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    };
+    (bisect(1), bisect(k))
+}
+
+/// Extreme Ritz values of the symmetric operator `apply` (dimension n) by the Lanczos
+/// three-term recurrence, keeping no basis (O(N) memory; the lost orthogonality only creates
+/// copies of converged Ritz values, the extremes stay valid). Stops when both extreme Ritz values
+/// moved by less than `stall_tol` over the last 10 steps, on an invariant subspace, or after
+/// `max_steps`.
+pub fn lanczos_extremes(
+    n: usize,
+    apply: &mut dyn FnMut(&[f64], &mut [f64]),
+    max_steps: usize,
+    stall_tol: f64,
+) -> Result<LanczosExtremes> {
+    let mut v = start_vector(n);
+    let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    v.iter_mut().for_each(|x| *x /= norm);
+    let mut v_prev = vec![0.0; n];
+    let mut w = vec![0.0; n];
+    let (mut alpha, mut beta) = (Vec::new(), Vec::new());
+    let mut history: Vec<(f64, f64)> = Vec::new();
+    let max_steps = max_steps.max(1);
+    let mut converged = false;
+    let mut beta_prev = 0.0;
+    let mut scale = 0.0f64;
+    for _ in 0..max_steps {
+        apply(&v, &mut w);
+        if w.iter().any(|x| !x.is_finite()) {
+            return Err(Error::Numerical("the operator produced a non-finite value".into()));
+        }
+        let a: f64 = w.iter().zip(&v).map(|(x, y)| x * y).sum();
+        for i in 0..n {
+            w[i] -= a * v[i] + beta_prev * v_prev[i];
+        }
+        // One local re-orthogonalisation against v keeps α accurate.
+        let c: f64 = w.iter().zip(&v).map(|(x, y)| x * y).sum();
+        w.iter_mut().zip(&v).for_each(|(x, y)| *x -= c * y);
+        let a = a + c;
+        alpha.push(a);
+        let b = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+        scale = scale.max(a.abs() + b + beta_prev);
+        let ext = tridiagonal_extremes(&alpha, &beta);
+        history.push(ext);
+        if b <= 1e-14 * scale.max(f64::MIN_POSITIVE) {
+            converged = true;
+            break;
+        }
+        if history.len() > 10 {
+            let old = history[history.len() - 11];
+            if (ext.0 - old.0).abs() <= stall_tol && (ext.1 - old.1).abs() <= stall_tol {
+                converged = true;
+                break;
+            }
+        }
+        beta.push(b);
+        beta_prev = b;
+        std::mem::swap(&mut v_prev, &mut v);
+        v.iter_mut().zip(&w).for_each(|(x, y)| *x = y / b);
+    }
+    let (min, max) = *history.last().expect("at least one step");
+    Ok(LanczosExtremes { min, max, steps: alpha.len(), converged })
+}
+
+// ---------------------------------------------------------------------------------------------
+// The driver.
+
+fn check_markov(g: &[f64]) -> Result<()> {
+    if g.is_empty() {
+        return Err(Error::argument("G", "is empty (N = 0)"));
+    }
+    ensure_finite("G", g)?;
+    if g.iter().all(|&v| v == 0.0) {
+        return Err(Error::argument(
+            "G",
+            "is the zero operator: S² = λ(G + Gᵀ) = 0, so F_j of eq. 28 would be 0, which the \
+             law excludes",
+        ));
+    }
+    Ok(())
+}
+
+/// First column of G + Gᵀ: 2g_l, g_{l+1}, ….
+fn symmetric_part_column(g: &[f64]) -> Vec<f64> {
+    let mut t = g.to_vec();
+    t[0] *= 2.0;
+    t
+}
+
+fn definiteness_from(lambda_min: &Bracket, lambda_max: &Bracket) -> Definiteness {
+    if lambda_min.lower > 0.0 {
+        Definiteness::Positive
+    } else if lambda_max.upper < 0.0 {
+        Definiteness::Negative
+    } else if lambda_min.upper < 0.0 && lambda_max.lower > 0.0 {
+        Definiteness::Indefinite
+    } else {
+        Definiteness::Undetermined
+    }
+}
+
+/// Dense spectral bounds: faer eigenvalues of G + Gᵀ and singular values of G, O(N³) time and
+/// O(N²) memory, refused beyond `DENSE_MAX_DIM`. The brackets are widened by the backward
+/// error allowance `4 N ε ‖·‖₂` of the dense solvers.
+pub fn dense_spectral_bounds(g: &[f64]) -> Result<SpectralBounds> {
+    check_markov(g)?;
+    let n = g.len();
+    if n > DENSE_MAX_DIM {
+        return Err(Error::TooLarge(format!(
+            "dense spectral bounds are limited to N ≤ {DENSE_MAX_DIM}, got N = {n}; use \
+             method=\"matrix-free\""
+        )));
+    }
+    let gm = lower_toeplitz(g)?;
+    let sym = Mat::from_fn(n, n, |i, j| gm[(i, j)] + gm[(j, i)]);
+    let eig = sym
+        .self_adjoint_eigenvalues(Side::Lower)
+        .map_err(|e| Error::Numerical(format!("dense eigenvalues of G + Gᵀ: {e:?}")))?;
+    drop(sym);
+    let sv = gm
+        .singular_values()
+        .map_err(|e| Error::Numerical(format!("dense singular values of G: {e:?}")))?;
+    let (lmin, lmax) = (eig[0], eig[n - 1]);
+    let radius = lmin.abs().max(lmax.abs());
+    let allowance = 4.0 * n as f64 * f64::EPSILON;
+    let e_lambda = allowance * radius;
+    let smax = sv[0];
+    let e_sigma = allowance * smax;
+    let lambda_min = Bracket { estimate: lmin, lower: lmin - e_lambda, upper: lmin + e_lambda };
+    let lambda_max = Bracket { estimate: lmax, lower: lmax - e_lambda, upper: lmax + e_lambda };
+    let s2 = Bracket {
+        estimate: smax * smax,
+        lower: (smax - e_sigma).max(0.0).powi(2),
+        upper: (smax + e_sigma).powi(2),
+    };
+    let negative = eig.iter().filter(|&&v| v < 0.0).count();
+    Ok(SpectralBounds {
+        s2,
+        definiteness: definiteness_from(&lambda_min, &lambda_max),
+        lambda_max,
+        lambda_min,
+        method: SpectralMethod::Dense,
+        operator_applications: 0,
+        inertia_counts: 0,
+        negative_eigenvalues: Some(negative),
+        zero_shift: 0.0,
+    })
+}
+
+/// Certifies λ_min of the symmetric Toeplitz T (first column `t`) from a Ritz value `ritz`
+/// (an upper bound up to `margin`) and the symbol's lower bound: one count just below `ritz`,
+/// and the regula falsi refinement when Lanczos had not reached λ_min.
+fn certify_min(t: &[f64], ritz: f64, margin: f64, floor: f64, abs_tol: f64, counts: &mut usize) -> Result<Bracket> {
+    let below = ritz - margin - abs_tol;
+    let probe = toeplitz_inertia(t, below)?;
+    *counts += 1;
+    if probe.negative == 0 {
+        let lower = probe.shift.max(floor);
+        return Ok(Bracket { estimate: ritz.max(lower), lower, upper: ritz + margin });
+    }
+    let (lo, hi, used) = toeplitz_min_eigenvalue(t, floor, probe.shift, abs_tol)?;
+    *counts += used;
+    Ok(Bracket { estimate: 0.5 * (lo + hi), lower: lo, upper: hi })
+}
+
+/// Spectral bounds of G from any operator and its first column `g` (g_l … g_{l+N−1}).
+pub fn spectral_bounds_of(op: &dyn LinearOperator, g: &[f64], options: &SpectralOptions) -> Result<SpectralBounds> {
+    check_markov(g)?;
+    let n = g.len();
+    if op.dim() != n {
+        return Err(Error::argument("G", format!("operator has dimension {}, first column {n}", op.dim())));
+    }
+    if !(options.tol.is_finite() && options.tol > 0.0 && options.tol < 1.0) {
+        return Err(Error::argument("tol", format!("must be in (0, 1), got {}", options.tol)));
+    }
+    if options.max_iterations == 0 {
+        return Err(Error::argument("max_iterations", "must be positive"));
+    }
+    let method = match options.method {
+        SpectralMethod::Auto if n <= AUTO_DENSE_MAX_DIM => SpectralMethod::Dense,
+        SpectralMethod::Auto => SpectralMethod::MatrixFree,
+        m => m,
+    };
+    if method == SpectralMethod::Dense {
+        return dense_spectral_bounds(g);
+    }
+
+    let grid = match options.symbol_grid {
+        Some(m) => m,
+        None => default_symbol_grid(g),
+    };
+    let symbol = symbol_bounds(g, grid)?;
+    let stall = |scale: f64| 0.01 * options.tol * scale;
+
+    // Lanczos on G + Gᵀ.
+    let mut applications = 0usize;
+    let mut tmp = vec![0.0; n];
+    let radius_guess = symbol.lambda_lower.abs().max(symbol.lambda_upper.abs());
+    let sym = lanczos_extremes(
+        n,
+        &mut |x, y| {
+            op.apply(x, y);
+            op.apply_transpose(x, &mut tmp);
+            y.iter_mut().zip(&tmp).for_each(|(a, b)| *a += b);
+            applications += 2;
+        },
+        options.max_iterations,
+        stall(radius_guess),
+    )?;
+    // Lanczos on GᵀG.
+    let mut gx = vec![0.0; n];
+    let gram = lanczos_extremes(
+        n,
+        &mut |x, y| {
+            op.apply(x, &mut gx);
+            op.apply_transpose(&gx, y);
+            applications += 2;
+        },
+        options.max_iterations,
+        stall(symbol.sigma_upper.powi(2)),
+    )?;
+
+    let radius = sym.min.abs().max(sym.max.abs());
+    let margin_sym = RITZ_ROUNDING_FACTOR * f64::EPSILON * (n as f64).sqrt() * radius;
+    let s2_ritz = gram.max.max(0.0);
+    let margin_gram = RITZ_ROUNDING_FACTOR * f64::EPSILON * (n as f64).sqrt() * s2_ritz;
+    let s2 = Bracket {
+        estimate: s2_ritz,
+        lower: (s2_ritz - margin_gram).max(0.0),
+        upper: symbol.sigma_upper.powi(2).max(s2_ritz),
+    };
+    let abs_tol = |v: f64| options.tol * v.abs().max(1e-6 * radius);
+
+    let mut counts = 0usize;
+    let (lambda_min, lambda_max, negative, zero_shift);
+    if n <= options.inertia_max_dim {
+        let t = symmetric_part_column(g);
+        let neg_t: Vec<f64> = t.iter().map(|v| -v).collect();
+        lambda_min = certify_min(&t, sym.min, margin_sym, symbol.lambda_lower, abs_tol(sym.min), &mut counts)?;
+        let m = certify_min(&neg_t, -sym.max, margin_sym, -symbol.lambda_upper, abs_tol(sym.max), &mut counts)?;
+        lambda_max = Bracket { estimate: -m.estimate, lower: -m.upper, upper: -m.lower };
+        let decided = definiteness_from(&lambda_min, &lambda_max);
+        if decided == Definiteness::Positive {
+            negative = Some(0);
+            zero_shift = 0.0;
+        } else if decided == Definiteness::Negative {
+            negative = Some(n);
+            zero_shift = 0.0;
+        } else {
+            let at_zero = toeplitz_inertia(&t, 0.0)?;
+            counts += 1;
+            negative = Some(at_zero.negative);
+            zero_shift = at_zero.shift;
+        }
+    } else {
+        lambda_min = Bracket {
+            estimate: sym.min,
+            lower: symbol.lambda_lower.min(sym.min),
+            upper: sym.min + margin_sym,
+        };
+        lambda_max = Bracket {
+            estimate: sym.max,
+            lower: sym.max - margin_sym,
+            upper: symbol.lambda_upper.max(sym.max),
+        };
+        negative = None;
+        zero_shift = 0.0;
+    }
+    let mut definiteness = definiteness_from(&lambda_min, &lambda_max);
+    if definiteness == Definiteness::Undetermined {
+        if let Some(neg) = negative {
+            // The count at the (possibly nudged-down) shift s ≤ 0: neg = 0 proves λ_min ≥ s only,
+            // so "positive" needs s = 0 exactly; neg = N means every eigenvalue is below s ≤ 0.
+            definiteness = if neg == 0 && zero_shift == 0.0 {
+                Definiteness::Positive
+            } else if neg == n {
+                Definiteness::Negative
+            } else if neg > 0 && lambda_max.lower > 0.0 {
+                Definiteness::Indefinite
+            } else {
+                Definiteness::Undetermined
+            };
+        }
+    }
+    Ok(SpectralBounds {
+        s2,
+        lambda_max,
+        lambda_min,
+        definiteness,
+        method,
+        operator_applications: applications,
+        inertia_counts: counts,
+        negative_eigenvalues: negative,
+        zero_shift,
+    })
+}
+
+/// Spectral bounds of the lifted operator G (eq. 14): S² of eq. 28 and λ_min, λ_max of G + Gᵀ.
+pub fn spectral_bounds(g: &LiftedOperator, options: &SpectralOptions) -> Result<SpectralBounds> {
+    spectral_bounds_of(g, g.markov_parameters(), options)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lifted::Method;
+    use crate::plant::StateSpace;
+
+    fn random_stable(order: usize, seed: u64) -> StateSpace {
+        // Random A scaled to spectral radius < 1 by a Gershgorin bound; D = 0.
+        let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut a: Vec<f64> = (0..order * order).map(|_| next()).collect();
+        let rowsum = (0..order)
+            .map(|i| (0..order).map(|j| a[i * order + j].abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        let target = 0.5 + 0.45 * (next() + 1.0) / 2.0;
+        a.iter_mut().for_each(|v| *v *= target / rowsum);
+        let b: Vec<f64> = (0..order).map(|_| next()).collect();
+        let c: Vec<f64> = (0..order).map(|_| next()).collect();
+        StateSpace::new(&a, &b, &c, 0.0, None).unwrap()
+    }
+
+    fn matrix_free() -> SpectralOptions {
+        SpectralOptions { method: SpectralMethod::MatrixFree, ..Default::default() }
+    }
+
+    fn close(a: f64, b: f64, rtol: f64, scale: f64) -> bool {
+        (a - b).abs() <= rtol * b.abs().max(1e-6 * scale)
+    }
+
+    #[test]
+    fn scalar_multiple_of_identity() {
+        let mut g = vec![0.0; 40];
+        g[0] = -1.5;
+        let op = LiftedOperator::from_markov(&g, Method::Fft).unwrap();
+        let r = spectral_bounds(&op, &matrix_free()).unwrap();
+        assert!(r.lambda_min.contains(-3.0) && r.lambda_max.contains(-3.0), "{r:?}");
+        assert!(r.s2.contains(2.25), "{r:?}");
+        assert_eq!(r.definiteness, Definiteness::Negative);
+    }
+
+    #[test]
+    fn inertia_matches_dense_counts() {
+        for seed in 0..6 {
+            let p = random_stable(1 + seed as usize % 4, seed);
+            let g = p.markov_parameters(120).unwrap();
+            let t = symmetric_part_column(&g);
+            let d = dense_spectral_bounds(&g).unwrap();
+            let gm = lower_toeplitz(&g).unwrap();
+            let sym = Mat::from_fn(120, 120, |i, j| gm[(i, j)] + gm[(j, i)]);
+            let eig = sym.self_adjoint_eigenvalues(Side::Lower).unwrap();
+            for sigma in [d.lambda_min.estimate - 0.1, 0.0, 0.5 * (eig[3] + eig[4]), eig[119] + 0.1] {
+                let inertia = toeplitz_inertia(&t, sigma).unwrap();
+                let expected = eig.iter().filter(|&&v| v < inertia.shift).count();
+                assert_eq!(inertia.negative, expected, "seed {seed} sigma {sigma}");
+            }
+        }
+    }
+
+    #[test]
+    fn matrix_free_agrees_with_dense_on_random_plants() {
+        for seed in 0..12u64 {
+            let order = 1 + (seed as usize % 6);
+            let n = [300usize, 500, 800][seed as usize % 3];
+            let p = random_stable(order, seed + 100);
+            let op = LiftedOperator::from_plant(&p, n).unwrap();
+            let d = dense_spectral_bounds(op.markov_parameters()).unwrap();
+            let m = spectral_bounds(&op, &matrix_free()).unwrap();
+            let radius = d.lambda_max.estimate.abs().max(d.lambda_min.estimate.abs());
+            for (name, mb, db, scale) in [
+                ("lambda_min", m.lambda_min, d.lambda_min, radius),
+                ("lambda_max", m.lambda_max, d.lambda_max, radius),
+                ("s2", m.s2, d.s2, d.s2.estimate),
+            ] {
+                assert!(mb.contains(db.estimate), "seed {seed} {name}: {mb:?} vs {}", db.estimate);
+                assert!(close(mb.estimate, db.estimate, 1e-8, scale), "seed {seed} {name}: {} vs {}", mb.estimate, db.estimate);
+            }
+            assert_eq!(m.definiteness, d.definiteness, "seed {seed}");
+        }
+    }
+
+    #[test]
+    fn first_order_plant_symbol_is_tight() {
+        // g_k = a^k, a > 0: 2 Re ĝ has its minimum 2/(1+a) at ω = π.
+        let a: f64 = 0.5;
+        let g: Vec<f64> = (0..64).map(|k| a.powi(k)).collect();
+        let s = symbol_bounds(&g, default_symbol_grid(&g)).unwrap();
+        let d = dense_spectral_bounds(&g).unwrap();
+        assert!(s.lambda_lower <= d.lambda_min.estimate && d.lambda_max.estimate <= s.lambda_upper);
+        assert!((s.lambda_lower - 2.0 / (1.0 + a)).abs() < 1e-6, "{s:?}");
+        assert!(s.sigma_upper.powi(2) >= d.s2.estimate);
+    }
+
+    #[test]
+    fn flat_minimum_cluster_lambda_min() {
+        // A deadbeat (FIR) plant g = (1, 0.4, 0.1): 2 Re ĝ(π + x) = 1.4 + 0.1 x⁴ + O(x⁶), a
+        // quartic-flat minimum, so the smallest eigenvalues of G + Gᵀ crowd within ~1e−10 of
+        // each other at N = 1500, where Krylov methods stall.
+        let n = 1500;
+        let mut g = vec![0.0; n];
+        g[..3].copy_from_slice(&[1.0, 0.4, 0.1]);
+        let op = LiftedOperator::from_markov(&g, Method::Fft).unwrap();
+        let gm = lower_toeplitz(&g).unwrap();
+        let sym = Mat::from_fn(n, n, |i, j| gm[(i, j)] + gm[(j, i)]);
+        let eig = sym.self_adjoint_eigenvalues(Side::Lower).unwrap();
+        let gap = eig[1] - eig[0];
+        assert!(gap < 1e-10 && eig[5] - eig[0] < 1e-8, "not clustered: {:?}", &eig[..6]);
+        let options = SpectralOptions { tol: 1e-12, ..matrix_free() };
+        let m = spectral_bounds(&op, &options).unwrap();
+        assert!(m.lambda_min.contains(eig[0]), "{:?} vs {}", m.lambda_min, eig[0]);
+        // Resolves the smallest eigenvalue of the cluster, not just the cluster.
+        assert!((m.lambda_min.estimate - eig[0]).abs() < 0.25 * gap, "{:?} vs {:?}", m, &eig[..3]);
+        assert!(m.lambda_min.width() < 0.5 * gap, "{:?}", m.lambda_min);
+        assert_eq!(m.definiteness, Definiteness::Positive);
+    }
+
+    #[test]
+    fn bad_input_is_refused() {
+        let op = LiftedOperator::from_markov(&[0.0; 8], Method::Fft).unwrap();
+        assert!(matches!(spectral_bounds(&op, &matrix_free()), Err(Error::Argument { .. })));
+        assert!(matches!(dense_spectral_bounds(&[]), Err(Error::Argument { .. })));
+        assert!(matches!(dense_spectral_bounds(&[1.0, f64::NAN]), Err(Error::Argument { .. })));
+        let op = LiftedOperator::from_markov(&[1.0, 0.5], Method::Fft).unwrap();
+        let bad = SpectralOptions { tol: 0.0, ..matrix_free() };
+        assert!(matches!(spectral_bounds(&op, &bad), Err(Error::Argument { .. })));
+    }
+}
