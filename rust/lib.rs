@@ -13,6 +13,7 @@ pub mod error;
 pub mod lifted;
 pub mod plant;
 pub mod spectral;
+pub mod uncertainty;
 
 #[cfg(feature = "python")]
 mod python;

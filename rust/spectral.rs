@@ -706,6 +706,60 @@ fn certify_min(t: &[f64], ritz: f64, margin: f64, floor: f64, abs_tol: f64, coun
     Ok(Bracket { estimate: 0.5 * (lo + hi), lower: lo, upper: hi })
 }
 
+/// S² = λ_max(GᵀG) by Lanczos on GᵀG (inner bound, the estimate) and the symbol (outer).
+fn s2_from_symbol(op: &dyn LinearOperator, symbol: &SymbolBounds, options: &SpectralOptions) -> Result<(Bracket, usize)> {
+    let n = op.dim();
+    let mut applications = 0usize;
+    let mut gx = vec![0.0; n];
+    let upper = symbol.sigma_upper.powi(2);
+    let gram = lanczos_extremes(
+        n,
+        &mut |x, y| {
+            op.apply(x, &mut gx);
+            op.apply_transpose(&gx, y);
+            applications += 2;
+        },
+        options.max_iterations,
+        0.01 * options.tol * upper,
+    )?;
+    let ritz = gram.max.max(0.0);
+    let margin = RITZ_ROUNDING_FACTOR * f64::EPSILON * (n as f64).sqrt() * ritz;
+    Ok((Bracket { estimate: ritz, lower: (ritz - margin).max(0.0), upper: upper.max(ritz) }, applications))
+}
+
+/// ‖G‖² = S² = σ_max(G)² of a lower-triangular Toeplitz operator with first column `g`:
+/// dense (faer singular values) or matrix-free (Lanczos on GᵀG, symbol upper bound), by
+/// `options.method` (`Auto`: dense for N ≤ [`AUTO_DENSE_MAX_DIM`]). Returns the bracket and the
+/// number of operator applications.
+pub fn norm_squared_bounds(op: &dyn LinearOperator, g: &[f64], options: &SpectralOptions) -> Result<(Bracket, usize)> {
+    if g.is_empty() {
+        return Err(Error::argument("G", "is empty (N = 0)"));
+    }
+    ensure_finite("G", g)?;
+    let n = g.len();
+    let dense = match options.method {
+        SpectralMethod::Auto => n <= AUTO_DENSE_MAX_DIM,
+        SpectralMethod::Dense => true,
+        SpectralMethod::MatrixFree => false,
+    };
+    if dense {
+        if n > DENSE_MAX_DIM {
+            return Err(Error::TooLarge(format!("dense norms are limited to N ≤ {DENSE_MAX_DIM}, got {n}")));
+        }
+        let sv = lower_toeplitz(g)?
+            .singular_values()
+            .map_err(|e| Error::Numerical(format!("dense singular values: {e:?}")))?;
+        let e = 4.0 * n as f64 * f64::EPSILON * sv[0];
+        return Ok((
+            Bracket { estimate: sv[0] * sv[0], lower: (sv[0] - e).max(0.0).powi(2), upper: (sv[0] + e).powi(2) },
+            0,
+        ));
+    }
+    let grid = options.symbol_grid.unwrap_or_else(|| default_symbol_grid(g));
+    let symbol = symbol_bounds(g, grid)?;
+    s2_from_symbol(op, &symbol, options)
+}
+
 /// Spectral bounds of G from any operator and its first column `g` (g_l … g_{l+N−1}).
 pub fn spectral_bounds_of(op: &dyn LinearOperator, g: &[f64], options: &SpectralOptions) -> Result<SpectralBounds> {
     check_markov(g)?;
@@ -750,28 +804,10 @@ pub fn spectral_bounds_of(op: &dyn LinearOperator, g: &[f64], options: &Spectral
         options.max_iterations,
         stall(radius_guess),
     )?;
-    // Lanczos on GᵀG.
-    let mut gx = vec![0.0; n];
-    let gram = lanczos_extremes(
-        n,
-        &mut |x, y| {
-            op.apply(x, &mut gx);
-            op.apply_transpose(&gx, y);
-            applications += 2;
-        },
-        options.max_iterations,
-        stall(symbol.sigma_upper.powi(2)),
-    )?;
-
     let radius = sym.min.abs().max(sym.max.abs());
     let margin_sym = RITZ_ROUNDING_FACTOR * f64::EPSILON * (n as f64).sqrt() * radius;
-    let s2_ritz = gram.max.max(0.0);
-    let margin_gram = RITZ_ROUNDING_FACTOR * f64::EPSILON * (n as f64).sqrt() * s2_ritz;
-    let s2 = Bracket {
-        estimate: s2_ritz,
-        lower: (s2_ritz - margin_gram).max(0.0),
-        upper: symbol.sigma_upper.powi(2).max(s2_ritz),
-    };
+    let (s2, gram_applications) = s2_from_symbol(op, &symbol, options)?;
+    applications += gram_applications;
     let abs_tol = |v: f64| options.tol * v.abs().max(1e-6 * radius);
 
     let mut counts = 0usize;
