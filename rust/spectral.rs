@@ -487,6 +487,10 @@ pub struct LanczosExtremes {
     pub converged: bool,
 }
 
+/// Lanczos recomputes its extreme Ritz values every this many steps (the stagnation test
+/// compares values this many steps apart).
+pub const CHECK_EVERY: usize = 10;
+
 /// A deterministic start vector (xorshift), so results are reproducible.
 fn start_vector(n: usize) -> Vec<f64> {
     let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
@@ -529,7 +533,7 @@ fn tridiagonal_extremes(alpha: &[f64], beta: &[f64]) -> (f64, f64) {
     let bisect = |target: usize| {
         // smallest x with count_below(x) ≥ target, i.e. eigenvalue number target (1-based).
         let (mut lo, mut hi) = (glo, ghi);
-        for _ in 0..200 {
+        for _ in 0..100 {
             let mid = 0.5 * (lo + hi);
             if mid <= lo || mid >= hi {
                 break;
@@ -555,6 +559,7 @@ pub fn lanczos_extremes(
     apply: &mut dyn FnMut(&[f64], &mut [f64]),
     max_steps: usize,
     stall_tol: f64,
+    watch_min: bool,
 ) -> Result<LanczosExtremes> {
     let mut v = start_vector(n);
     let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -562,7 +567,7 @@ pub fn lanczos_extremes(
     let mut v_prev = vec![0.0; n];
     let mut w = vec![0.0; n];
     let (mut alpha, mut beta) = (Vec::new(), Vec::new());
-    let mut history: Vec<(f64, f64)> = Vec::new();
+    let mut history: Vec<(usize, (f64, f64))> = Vec::new();
     let max_steps = max_steps.max(1);
     let mut converged = false;
     let mut beta_prev = 0.0;
@@ -583,25 +588,32 @@ pub fn lanczos_extremes(
         alpha.push(a);
         let b = w.iter().map(|x| x * x).sum::<f64>().sqrt();
         scale = scale.max(a.abs() + b + beta_prev);
-        let ext = tridiagonal_extremes(&alpha, &beta);
-        history.push(ext);
-        if b <= 1e-14 * scale.max(f64::MIN_POSITIVE) {
-            converged = true;
-            break;
-        }
-        if history.len() > 10 {
-            let old = history[history.len() - 11];
-            if (ext.0 - old.0).abs() <= stall_tol && (ext.1 - old.1).abs() <= stall_tol {
-                converged = true;
-                break;
+        let invariant = b <= 1e-14 * scale.max(f64::MIN_POSITIVE);
+        let last = alpha.len() == max_steps;
+        // The tridiagonal extremes (O(k) Sturm bisection each) every CHECK_EVERY steps.
+        if alpha.len() % CHECK_EVERY == 0 || invariant || last || alpha.len() < CHECK_EVERY {
+            let ext = tridiagonal_extremes(&alpha, &beta);
+            if let Some(&(k_old, old)) = history.iter().rev().find(|(k, _)| *k + CHECK_EVERY <= alpha.len()) {
+                let _ = k_old;
+                let min_still = !watch_min || (ext.0 - old.0).abs() <= stall_tol;
+                if min_still && (ext.1 - old.1).abs() <= stall_tol {
+                    converged = true;
+                }
             }
+            history.push((alpha.len(), ext));
+        }
+        if invariant {
+            converged = true;
+        }
+        if converged {
+            break;
         }
         beta.push(b);
         beta_prev = b;
         std::mem::swap(&mut v_prev, &mut v);
         v.iter_mut().zip(&w).for_each(|(x, y)| *x = y / b);
     }
-    let (min, max) = *history.last().expect("at least one step");
+    let (_, (min, max)) = *history.last().expect("at least one step");
     Ok(LanczosExtremes { min, max, steps: alpha.len(), converged })
 }
 
@@ -721,6 +733,7 @@ fn s2_from_symbol(op: &dyn LinearOperator, symbol: &SymbolBounds, options: &Spec
         },
         options.max_iterations,
         0.01 * options.tol * upper,
+        false,
     )?;
     let ritz = gram.max.max(0.0);
     let margin = RITZ_ROUNDING_FACTOR * f64::EPSILON * (n as f64).sqrt() * ritz;
@@ -803,6 +816,7 @@ pub fn spectral_bounds_of(op: &dyn LinearOperator, g: &[f64], options: &Spectral
         },
         options.max_iterations,
         stall(radius_guess),
+        true,
     )?;
     let radius = sym.min.abs().max(sym.max.abs());
     let margin_sym = RITZ_ROUNDING_FACTOR * f64::EPSILON * (n as f64).sqrt() * radius;

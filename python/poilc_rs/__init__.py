@@ -10,5 +10,11 @@ from . import reference
 from ._core import __version__
 from .lifted import DENSE_MAX_DIM, LiftedOperator
 from .plant import StateSpace
+from .spectral import (Bracket, SpectralBounds, UncertaintyMeasure, perturb_plant, spectral_bounds,
+                       toeplitz_inertia, uncertainty_column, uncertainty_measure)
 
-__all__ = ["DENSE_MAX_DIM", "LiftedOperator", "StateSpace", "reference", "__version__"]
+__all__ = [
+    "DENSE_MAX_DIM", "LiftedOperator", "StateSpace", "reference", "__version__",
+    "Bracket", "SpectralBounds", "UncertaintyMeasure", "perturb_plant", "spectral_bounds",
+    "toeplitz_inertia", "uncertainty_column", "uncertainty_measure",
+]

@@ -15,6 +15,7 @@ use crate::error::Error;
 
 mod lifted;
 mod plant;
+mod spectral;
 
 /// Maps a core error to the Python exception the public API documents.
 pub(crate) fn to_py_err(error: Error) -> PyErr {
@@ -52,5 +53,6 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     plant::register(m)?;
     lifted::register(m)?;
+    spectral::register(m)?;
     Ok(())
 }

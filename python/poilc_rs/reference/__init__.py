@@ -7,5 +7,10 @@ compiled extension.
 
 from .lifted import LiftedOperator
 from .plant import StateSpace, expm, lower_toeplitz
+from .spectral import spectral_bounds, symbol_bounds, toeplitz_inertia
+from .uncertainty import perturb_plant, uncertainty_column, uncertainty_measure
 
-__all__ = ["LiftedOperator", "StateSpace", "expm", "lower_toeplitz"]
+__all__ = [
+    "LiftedOperator", "StateSpace", "expm", "lower_toeplitz",
+    "perturb_plant", "spectral_bounds", "symbol_bounds", "toeplitz_inertia", "uncertainty_column", "uncertainty_measure",
+]

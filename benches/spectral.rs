@@ -1,0 +1,43 @@
+//! Spectral bounds of the two HSSV models of shared/notes/supercavitating-model.md (ZOH at
+//! 1 ms) at N = 5000 and N = 10⁶, matrix-free. Run: `cargo bench --bench spectral`.
+
+use std::time::Instant;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use poilc_rs::spectral::{spectral_bounds, SpectralMethod, SpectralOptions};
+use poilc_rs::{LiftedOperator, StateSpace};
+
+/// The (α, q) model, input δ_c, output q; `paper_consistent` flips the α̇-row force signs.
+fn hssv(paper_consistent: bool) -> StateSpace {
+    let (rho, u, rn, cx0, sigma) = (998.2, 77.0, 0.0191, 0.82, 0.03);
+    let (m, iyy, l) = (22.0, 5.1847, 1.8);
+    let (xc, xf) = (17.0 / 28.0 * l, 11.0 / 28.0 * l);
+    let kc = 0.5 * rho * u * u * std::f64::consts::PI * rn * rn * cx0 * (1.0 + sigma);
+    let kf = 0.5 * kc;
+    let s = if paper_consistent { -1.0 } else { 1.0 };
+    let a = [-s * kf / (m * u), 1.0 - s * kf * xf / (m * u * u), -xf * kf / iyy, -xf * xf * kf / (iyy * u)];
+    let b = [-s * kc / (m * u), xc * kc / iyy];
+    StateSpace::from_continuous(&a, &b, &[0.0, 1.0], 0.0, 1e-3).unwrap()
+}
+
+fn bench(c: &mut Criterion) {
+    for (name, pc) in [("physical", false), ("paper-consistent", true)] {
+        let plant = hssv(pc);
+        for n in [5000usize, 1_000_000] {
+            let op = LiftedOperator::from_plant(&plant, n).unwrap();
+            let options = SpectralOptions { method: SpectralMethod::MatrixFree, ..Default::default() };
+            let t = Instant::now();
+            let r = spectral_bounds(&op, &options).unwrap();
+            eprintln!("{name} N={n}: {:.3} s, {r:?}", t.elapsed().as_secs_f64());
+            let mut group = c.benchmark_group(format!("spectral_bounds/{name}"));
+            if n > 10_000 {
+                group.sample_size(10);
+            }
+            group.bench_function(format!("N={n}"), |bch| bch.iter(|| spectral_bounds(&op, &options).unwrap()));
+            group.finish();
+        }
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,110 @@
+"""NumPy reference of :mod:`poilc_rs.spectral` (numpy.linalg only, dense, clear not fast).
+
+``spectral_bounds`` always computes densely (``eigvalsh`` of G + Gᵀ, ``svd`` of G); the
+symbol bounds and the Levinson–Durbin inertia count are transcribed plainly so that the Rust
+versions can be checked piece by piece.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Tuple
+
+import numpy as np
+
+from .._spectral_types import Bracket, SpectralBounds, check_method, check_tol
+from .._validation import FloatArray, as_real, as_vector
+from .lifted import LiftedOperator
+
+DEFAULT_TOL = 1e-10
+
+
+def _markov(G: Any) -> FloatArray:
+    if isinstance(G, LiftedOperator):
+        return np.asarray(G.markov_parameters, dtype=float)
+    if hasattr(G, "markov_parameters") and not callable(G.markov_parameters):
+        return as_vector(G.markov_parameters, "G")
+    return as_vector(G, "G")
+
+
+def symmetric_part_column(g: FloatArray) -> FloatArray:
+    """First column of G + Gᵀ: 2g_l, g_(l+1), …"""
+    t = np.array(g, dtype=float)
+    t[0] *= 2.0
+    return t
+
+
+def spectral_bounds(G: Any, method: str = "auto", tol: float = DEFAULT_TOL, **_ignored: Any) -> SpectralBounds:
+    """Dense twin of :func:`poilc_rs.spectral_bounds`: brackets of zero width."""
+    check_method(method)
+    check_tol(tol)
+    g = _markov(G)
+    if not np.any(g != 0.0):
+        raise ValueError("G: is the zero operator: S² = λ(G + Gᵀ) = 0, so F_j of eq. 28 would be 0")
+    n = g.shape[0]
+    Gm = np.zeros((n, n))
+    for i in range(n):
+        Gm[i, : i + 1] = g[i::-1]
+    eig = np.linalg.eigvalsh(Gm + Gm.T)
+    smax = np.linalg.svd(Gm, compute_uv=False)[0]
+    lmin, lmax = float(eig[0]), float(eig[-1])
+    if lmin > 0:
+        definiteness = "positive"
+    elif lmax < 0:
+        definiteness = "negative"
+    else:
+        definiteness = "indefinite" if lmin < 0 < lmax else "undetermined"
+    return SpectralBounds(
+        s2=Bracket(float(smax**2), float(smax**2), float(smax**2)),
+        lambda_max=Bracket(lmax, lmax, lmax),
+        lambda_min=Bracket(lmin, lmin, lmin),
+        definiteness=definiteness,
+        method="dense",
+        operator_applications=0,
+        inertia_counts=0,
+        negative_eigenvalues=int(np.sum(eig < 0)),
+    )
+
+
+def symbol_bounds(g: Any, grid: int) -> Tuple[float, float, float]:
+    """(lower bound of min 2 Re ĝ, upper bound of max 2 Re ĝ, upper bound of max |ĝ|) for
+    ĝ(ω) = Σ g_k e^{−ikω}, sampled at ω_j = 2πj/grid and widened between grid points by the
+    smaller of the first- and second-order derivative allowances (see the Rust docs)."""
+    g = as_vector(g, "g")
+    k = np.arange(g.shape[0], dtype=float)
+    w = 2 * np.pi * np.arange(grid // 2 + 1) / grid
+    # Plain evaluation in blocks (no FFT, to be independent of the Rust route).
+    samples = np.empty(w.shape[0], dtype=complex)
+    for start in range(0, w.shape[0], 256):
+        ws = w[start : start + 256]
+        samples[start : start + 256] = np.exp(-1j * np.outer(ws, k)) @ g
+    h = 2 * np.pi / grid
+    d1 = float(np.sum(k * np.abs(g)))
+    d2 = float(np.sum(k**2 * np.abs(g)))
+    s0 = float(np.sum(np.abs(g)))
+    rounding = 8 * np.finfo(float).eps * (np.log2(grid) + 1) * s0
+    slack_real = min(d1 * h, d2 * h * h / 4) + 2 * rounding
+    slack_abs = min(d1 * h / 2, np.sqrt(2) * d2 * h * h / 8) + rounding
+    f = 2 * samples.real
+    return float(f.min() - slack_real), float(f.max() + slack_real), float(np.abs(samples).max() + slack_abs)
+
+
+def toeplitz_inertia(t: Any, sigma: float) -> Tuple[int, float]:
+    """Number of eigenvalues below ``sigma`` of the symmetric Toeplitz matrix with first column
+    ``t``, by the Levinson–Durbin recursion: the prediction errors E_k are the LDLᵀ pivots of
+    T − σI, so (Sylvester) the number of negative E_k is the number of eigenvalues below σ.
+    Plain transcription, no near-zero-pivot handling (returns the shift unchanged)."""
+    t = as_vector(t, "t")
+    sigma = as_real(sigma, "sigma")
+    n = t.shape[0]
+    e = t[0] - sigma
+    a = np.zeros(0)
+    negative = int(e < 0)
+    for k in range(n - 1):
+        kappa = -(t[k + 1] + a @ t[k:0:-1]) / e
+        a = np.concatenate([a + kappa * a[::-1], [kappa]])
+        e = e * (1 - kappa) * (1 + kappa)
+        negative += int(e < 0)
+    return negative, float(sigma)
+
+
+__all__ = ["spectral_bounds", "symbol_bounds", "symmetric_part_column", "toeplitz_inertia"]

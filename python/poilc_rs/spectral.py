@@ -1,0 +1,207 @@
+"""Spectral bounds of the lifted plant (S² of eq. 28, λ_min/λ_max of G + Gᵀ and the
+sign-definiteness after eq. 25) and the uncertainty measure of eqs. 53–55 with the eq. 65
+perturbation, backed by the Rust core.
+
+Matrix-free method: Lanczos over the O(N) operator gives the estimates (Ritz values are inner
+bounds); the outer side comes from the Toeplitz symbol ĝ(ω) = Σ g_k e^{−ikω} (min/max of
+2 Re ĝ bracket the eigenvalues of G + Gᵀ, max |ĝ| bounds σ_max(G); made rigorous between FFT
+grid points by a derivative bound) and, for N ≤ ``inertia_max_dim``, from the exact inertia of
+the symmetric Toeplitz G + Gᵀ − σI by the Levinson–Durbin recursion (O(N²) time, O(N)
+memory), which certifies definiteness and brackets λ_min, λ_max to ``tol``. S² is bracketed
+by Lanczos (below) and the symbol (above) only. Dense method: faer eigenvalues/singular
+values, N ≤ ``DENSE_MAX_DIM``. ``method="auto"``: dense for N ≤ ``AUTO_DENSE_MAX_DIM`` (256),
+matrix-free beyond.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Optional, Tuple
+
+import numpy as np
+
+from . import _core
+from ._spectral_types import (
+    Bracket,
+    SpectralBounds,
+    UncertaintyMeasure,
+    check_domain,
+    check_method,
+    check_tol,
+    scaled_matrices,
+)
+from ._system import check_count
+from ._validation import FloatArray, as_count, as_real, as_vector
+from .lifted import LiftedOperator
+from .plant import StateSpace, as_state_space
+
+AUTO_DENSE_MAX_DIM: int = _core.AUTO_DENSE_MAX_DIM
+DEFAULT_INERTIA_MAX_DIM: int = _core.DEFAULT_INERTIA_MAX_DIM
+DEFAULT_MAX_ITERATIONS: int = _core.DEFAULT_MAX_ITERATIONS
+DEFAULT_TOL: float = _core.DEFAULT_SPECTRAL_TOL
+
+
+def _as_operator(G: Any) -> LiftedOperator:
+    if isinstance(G, LiftedOperator):
+        return G
+    if isinstance(G, np.ndarray) or isinstance(G, (list, tuple)):
+        return LiftedOperator.from_markov(as_vector(G, "G"), method="fft")
+    raise TypeError(
+        f"G: expected a poilc_rs.LiftedOperator or the Markov parameters g_l … g_(l+N−1), "
+        f"got {type(G).__name__}"
+    )
+
+
+def _bracket(t: Tuple[float, float, float]) -> Bracket:
+    return Bracket(float(t[0]), float(t[1]), float(t[2]))
+
+
+def spectral_bounds(
+    G: Any,
+    method: str = "auto",
+    tol: float = DEFAULT_TOL,
+    *,
+    max_iterations: int = DEFAULT_MAX_ITERATIONS,
+    inertia_max_dim: int = DEFAULT_INERTIA_MAX_DIM,
+    symbol_grid: Optional[int] = None,
+) -> SpectralBounds:
+    """S² = λ_max(GᵀG) (eq. 28) and λ_max, λ_min of G + Gᵀ, each with a bracket, and the
+    sign-definiteness of G + Gᵀ (eq. 25).
+
+    ``G``: a :class:`LiftedOperator` (or its first column, used with the FFT form).
+    ``method``: "auto", "dense" or "matrix-free". ``tol``: relative width of the brackets
+    certified by inertia counts (relative to max(|value|, 1e-6 ρ), ρ the spectral radius of
+    G + Gᵀ); it also sets Lanczos' stagnation test. ``max_iterations``: Lanczos steps per run.
+    ``inertia_max_dim``: largest N for the O(N²) Levinson counts. ``symbol_grid``: FFT grid of
+    the symbol (even, ≥ N); default chosen from the decay of g.
+
+    Raises ``ValueError`` for an empty, non-finite or zero operator (F_j of eq. 28 would be 0),
+    ``MemoryError`` for a dense request beyond ``DENSE_MAX_DIM``.
+    """
+    op = _as_operator(G)
+    method = check_method(method)
+    tol = check_tol(tol)
+    max_iterations = as_count(max_iterations, "max_iterations")
+    inertia_max_dim = as_count(inertia_max_dim, "inertia_max_dim")
+    if symbol_grid is not None:
+        symbol_grid = as_count(symbol_grid, "symbol_grid")
+    r = _core.spectral_bounds(op._core, method, tol, max_iterations, inertia_max_dim, symbol_grid)
+    return SpectralBounds(
+        s2=_bracket(r[0]),
+        lambda_max=_bracket(r[1]),
+        lambda_min=_bracket(r[2]),
+        definiteness=str(r[3]),
+        method=str(r[4]),
+        operator_applications=int(r[5]),
+        inertia_counts=int(r[6]),
+        negative_eigenvalues=None if r[7] is None else int(r[7]),
+        zero_shift=float(r[8]),
+    )
+
+
+def toeplitz_inertia(t: Any, sigma: float) -> Tuple[int, float]:
+    """(number of eigenvalues below the shift, the shift used) of the symmetric Toeplitz
+    matrix with first column ``t`` (for G + Gᵀ: 2g_l, g_(l+1), …), by the Levinson–Durbin
+    recursion and Sylvester's law of inertia. The shift is ``sigma``, or ``sigma`` nudged down
+    by about 1e−13 ‖T‖ after a near-zero pivot."""
+    negative, shift = _core.toeplitz_inertia(as_vector(t, "t"), as_real(sigma, "sigma"))
+    return int(negative), float(shift)
+
+
+def perturb_plant(
+    plant: Any,
+    delta_a: float,
+    delta_b: float,
+    delta_c: float,
+    *,
+    domain: str,
+    dt: Optional[float] = None,
+) -> StateSpace:
+    """The plant of eq. 49 with the perturbation of eq. 65: ΔA = δ_a A, ΔB = δ_b B,
+    ΔC = δ_c C (D is not perturbed). The δ's are signed: the paper bounds only |δ| ≤ δ̄.
+
+    ``domain="discrete"``: ``plant`` is the discrete model; its matrices are scaled.
+    ``domain="continuous"``: ``plant`` holds the *continuous-time* matrices (a StateSpace built
+    from them, a scipy/python-control continuous system, or anything with A, B, C, D); they are
+    scaled, then discretised by zero-order hold at ``dt`` (required). The paper does not say
+    which it meant.
+    """
+    domain = check_domain(domain)
+    da, db, dc = (as_real(v, name) for v, name in ((delta_a, "delta_a"), (delta_b, "delta_b"), (delta_c, "delta_c")))
+    if domain == "continuous":
+        if dt is None:
+            raise TypeError("dt: domain='continuous' needs the sampling time dt")
+        A, B, C, D, dt_checked = StateSpace._continuous_arguments(plant.A, plant.B, plant.C, plant.D, dt)
+        A2, B2, C2 = scaled_matrices(A, B, C, da, db, dc)
+        return StateSpace.from_continuous(A2, B2, C2, D, dt=dt_checked)
+    if dt is not None:
+        raise TypeError("dt: only for domain='continuous' (a discrete plant keeps its own dt)")
+    plant = as_state_space(plant)
+    A2, B2, C2 = scaled_matrices(plant.A, plant.B, plant.C, da, db, dc)
+    return StateSpace(A2, B2, C2, plant.D, dt=plant.dt)
+
+
+def uncertainty_column(nominal: Any, perturbed: Any, n: int) -> FloatArray:
+    """First column p of P = ΔG G⁻¹ (eqs. 53–54) over ``n`` samples: p = G⁻¹ (g′ − g) by the
+    inverse recursion of the nominal plant, O(N n²). ``ValueError`` when the relative degrees
+    differ; ``FloatingPointError`` when G⁻¹ (unstable for a non-minimum-phase plant) overflows."""
+    nominal = as_state_space(nominal, "nominal")
+    perturbed = as_state_space(perturbed, "perturbed")
+    return _core.uncertainty_column_from_plants(nominal._core, perturbed._core, check_count(n))
+
+
+def uncertainty_column_from_markov(g: Any, g_perturbed: Any) -> FloatArray:
+    """p = G⁻¹ (g′ − g) from the two first columns by forward substitution, O(N²).
+    ``ValueError`` when g_l = 0 (G singular)."""
+    return _core.uncertainty_column_from_markov(as_vector(g, "g"), as_vector(g_perturbed, "g_perturbed"))
+
+
+def uncertainty_measure(
+    nominal: Any,
+    perturbed: Any,
+    n: int,
+    method: str = "auto",
+    tol: float = DEFAULT_TOL,
+    *,
+    max_iterations: int = DEFAULT_MAX_ITERATIONS,
+    symbol_grid: Optional[int] = None,
+) -> UncertaintyMeasure:
+    """μ = ‖P‖² of eq. 55 for P = ΔG G⁻¹ between two plants over ``n`` samples (see
+    :func:`uncertainty_column`); matrix-free by Lanczos on PᵀP with P applied by FFT (bracket:
+    Ritz value below, symbol above) or dense."""
+    p = uncertainty_column(nominal, perturbed, n)
+    return uncertainty_measure_of_column(p, method, tol, max_iterations=max_iterations, symbol_grid=symbol_grid)
+
+
+def uncertainty_measure_of_column(
+    p: Any,
+    method: str = "auto",
+    tol: float = DEFAULT_TOL,
+    *,
+    max_iterations: int = DEFAULT_MAX_ITERATIONS,
+    symbol_grid: Optional[int] = None,
+) -> UncertaintyMeasure:
+    """μ = ‖P‖² for the lower-triangular Toeplitz P with first column ``p``."""
+    p = as_vector(p, "p")
+    method = check_method(method)
+    tol = check_tol(tol)
+    max_iterations = as_count(max_iterations, "max_iterations")
+    if symbol_grid is not None:
+        symbol_grid = as_count(symbol_grid, "symbol_grid")
+    mu, applications = _core.uncertainty_measure(p, method, tol, max_iterations, symbol_grid)
+    used = "dense" if method == "dense" or (method == "auto" and p.shape[0] <= AUTO_DENSE_MAX_DIM) else "matrix-free"
+    return UncertaintyMeasure(mu=_bracket(mu), p=p, method=used, operator_applications=int(applications))
+
+
+__all__ = [
+    "AUTO_DENSE_MAX_DIM",
+    "Bracket",
+    "SpectralBounds",
+    "UncertaintyMeasure",
+    "perturb_plant",
+    "spectral_bounds",
+    "toeplitz_inertia",
+    "uncertainty_column",
+    "uncertainty_column_from_markov",
+    "uncertainty_measure",
+    "uncertainty_measure_of_column",
+]
