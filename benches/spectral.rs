@@ -29,10 +29,11 @@ fn bench(c: &mut Criterion) {
             let t = Instant::now();
             let r = spectral_bounds(&op, &options).unwrap();
             eprintln!("{name} N={n}: {:.3} s, {r:?}", t.elapsed().as_secs_f64());
-            let mut group = c.benchmark_group(format!("spectral_bounds/{name}"));
             if n > 10_000 {
-                group.sample_size(10);
+                continue; // one timed run above: a criterion series would take minutes
             }
+            let mut group = c.benchmark_group(format!("spectral_bounds/{name}"));
+            group.sample_size(10);
             group.bench_function(format!("N={n}"), |bch| bch.iter(|| spectral_bounds(&op, &options).unwrap()));
             group.finish();
         }

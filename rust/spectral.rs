@@ -487,6 +487,12 @@ pub struct LanczosExtremes {
     pub converged: bool,
 }
 
+/// Lanczos on GᵀG runs at least min(2N + 10, S2_MIN_STEPS) steps before its stagnation test
+/// may stop it: S² has no inertia certificate, and a near-degenerate top pair of singular values
+/// (gap ~1e−6 relative) lets the Ritz value settle on the second one for a while. With 2N + 10
+/// plain Lanczos steps every eigenvalue is found in practice; beyond N = 595 this is a heuristic.
+pub const S2_MIN_STEPS: usize = 1200;
+
 /// Lanczos recomputes its extreme Ritz values every this many steps (the stagnation test
 /// compares values this many steps apart).
 pub const CHECK_EVERY: usize = 10;
@@ -551,15 +557,16 @@ fn tridiagonal_extremes(alpha: &[f64], beta: &[f64]) -> (f64, f64) {
 
 /// Extreme Ritz values of the symmetric operator `apply` (dimension n) by the Lanczos
 /// three-term recurrence, keeping no basis (O(N) memory; the lost orthogonality only creates
-/// copies of converged Ritz values, the extremes stay valid). Stops when both extreme Ritz values
-/// moved by less than `stall_tol` over the last 10 steps, on an invariant subspace, or after
-/// `max_steps`.
+/// copies of converged Ritz values, the extremes stay valid). Stops when the watched extreme
+/// Ritz values (the max, and the min if `watch_min`) have an extrapolated remaining change below
+/// `stall_tol`, on an invariant subspace, or after `max_steps`.
 pub fn lanczos_extremes(
     n: usize,
     apply: &mut dyn FnMut(&[f64], &mut [f64]),
     max_steps: usize,
     stall_tol: f64,
     watch_min: bool,
+    min_steps: usize,
 ) -> Result<LanczosExtremes> {
     let mut v = start_vector(n);
     let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -593,10 +600,25 @@ pub fn lanczos_extremes(
         // The tridiagonal extremes (O(k) Sturm bisection each) every CHECK_EVERY steps.
         if alpha.len() % CHECK_EVERY == 0 || invariant || last || alpha.len() < CHECK_EVERY {
             let ext = tridiagonal_extremes(&alpha, &beta);
-            if let Some(&(k_old, old)) = history.iter().rev().find(|(k, _)| *k + CHECK_EVERY <= alpha.len()) {
-                let _ = k_old;
-                let min_still = !watch_min || (ext.0 - old.0).abs() <= stall_tol;
-                if min_still && (ext.1 - old.1).abs() <= stall_tol {
+            // Stagnation with geometric extrapolation: d₁, d₂ the moves over the two previous
+            // windows of CHECK_EVERY steps; the remaining error is estimated as d₂ ρ/(1 − ρ),
+            // ρ = d₂/d₁, and must be below `stall_tol` (no estimate while the moves grow).
+            let k = alpha.len();
+            let at = |back: usize| history.iter().rev().find(|(j, _)| *j + back <= k).map(|&(_, e)| e);
+            if let (Some(o1), Some(o2)) = (at(CHECK_EVERY), at(2 * CHECK_EVERY)) {
+                let settled = |now: f64, a: f64, b: f64| {
+                    let (d2, d1) = ((now - a).abs(), (a - b).abs());
+                    if d2 == 0.0 {
+                        return true;
+                    }
+                    if d2 >= d1 {
+                        return false;
+                    }
+                    let rho = d2 / d1;
+                    d2 * rho / (1.0 - rho) <= stall_tol
+                };
+                let min_ok = !watch_min || settled(ext.0, o1.0, o2.0);
+                if min_ok && settled(ext.1, o1.1, o2.1) && k >= min_steps {
                     converged = true;
                 }
             }
@@ -734,6 +756,7 @@ fn s2_from_symbol(op: &dyn LinearOperator, symbol: &SymbolBounds, options: &Spec
         options.max_iterations,
         0.01 * options.tol * upper,
         false,
+        (2 * n + 10).min(S2_MIN_STEPS),
     )?;
     let ritz = gram.max.max(0.0);
     let margin = RITZ_ROUNDING_FACTOR * f64::EPSILON * (n as f64).sqrt() * ritz;
@@ -817,6 +840,7 @@ pub fn spectral_bounds_of(op: &dyn LinearOperator, g: &[f64], options: &Spectral
         options.max_iterations,
         stall(radius_guess),
         true,
+        0,
     )?;
     let radius = sym.min.abs().max(sym.max.abs());
     let margin_sym = RITZ_ROUNDING_FACTOR * f64::EPSILON * (n as f64).sqrt() * radius;

@@ -35,7 +35,7 @@ def uncertainty_column(nominal: Any, perturbed: Any, n: int) -> FloatArray:
     """p = first column of P = ΔG G⁻¹ (eqs. 53–54), by a dense triangular solve."""
     n = check_count(n)
     nominal, perturbed = _plant(nominal), _plant(perturbed)
-    if nominal.relative_degree() != perturbed.relative_degree():
+    if nominal.relative_degree != perturbed.relative_degree:
         raise ValueError("perturbed: has a different relative degree than the nominal plant")
     g = nominal.markov_parameters(n)
     gp = perturbed.markov_parameters(n)
