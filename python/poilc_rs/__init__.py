@@ -12,9 +12,10 @@ from .lifted import DENSE_MAX_DIM, LiftedOperator
 from .plant import StateSpace
 from .spectral import (Bracket, SpectralBounds, UncertaintyMeasure, perturb_plant, spectral_bounds,
                        toeplitz_inertia, uncertainty_column, uncertainty_measure)
+from . import hssv  # noqa: E402  (the section-5 vehicle model; needs StateSpace)
 
 __all__ = [
-    "DENSE_MAX_DIM", "LiftedOperator", "StateSpace", "reference", "__version__",
+    "DENSE_MAX_DIM", "LiftedOperator", "StateSpace", "hssv", "reference", "__version__",
     "Bracket", "SpectralBounds", "UncertaintyMeasure", "perturb_plant", "spectral_bounds",
     "toeplitz_inertia", "uncertainty_column", "uncertainty_measure",
 ]

@@ -14,6 +14,7 @@ use pyo3::prelude::*;
 use crate::error::Error;
 
 mod lifted;
+mod norm_optimal;
 mod plant;
 mod spectral;
 
@@ -54,5 +55,6 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     plant::register(m)?;
     lifted::register(m)?;
     spectral::register(m)?;
+    norm_optimal::register(m)?;
     Ok(())
 }

@@ -6,11 +6,12 @@ compiled extension.
 """
 
 from .lifted import LiftedOperator
+from .norm_optimal import norm_optimal_update
 from .plant import StateSpace, expm, lower_toeplitz
 from .spectral import spectral_bounds, symbol_bounds, toeplitz_inertia
 from .uncertainty import perturb_plant, uncertainty_column, uncertainty_measure
 
 __all__ = [
-    "LiftedOperator", "StateSpace", "expm", "lower_toeplitz",
+    "LiftedOperator", "StateSpace", "expm", "lower_toeplitz", "norm_optimal_update",
     "perturb_plant", "spectral_bounds", "symbol_bounds", "toeplitz_inertia", "uncertainty_column", "uncertainty_measure",
 ]
