@@ -14,6 +14,8 @@ pub mod error;
 pub mod lifted;
 pub mod norm_optimal;
 pub mod plant;
+pub mod spectral;
+pub mod uncertainty;
 
 #[cfg(feature = "python")]
 mod python;

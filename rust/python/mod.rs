@@ -16,6 +16,7 @@ use crate::error::Error;
 mod lifted;
 mod norm_optimal;
 mod plant;
+mod spectral;
 
 /// Maps a core error to the Python exception the public API documents.
 pub(crate) fn to_py_err(error: Error) -> PyErr {
@@ -53,6 +54,7 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     plant::register(m)?;
     lifted::register(m)?;
+    spectral::register(m)?;
     norm_optimal::register(m)?;
     Ok(())
 }
