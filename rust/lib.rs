@@ -19,3 +19,6 @@ mod python;
 pub use error::{Error, Result};
 pub use lifted::{LiftedOperator, LinearOperator, Method};
 pub use plant::StateSpace;
+pub mod laws;
+pub mod noise;
+pub mod trials;

@@ -1,0 +1,486 @@
+//! The learning laws: how the next lifted input U_{j+1} is made from U_j and the measured error
+//! E_j = r − Y_j (eqs. 8–10, 19–23, 26–30, 48 of the paper, plus the gradient, norm-optimal and
+//! fixed-gain baselines). Each law is a variant of [`LawKind`]; [`LawRunner`] holds the one piece
+//! of state a law carries between trials (F_j of the adaptive law) and its scratch buffers, so a
+//! step allocates nothing.
+//!
+//! # The adaptive law (eqs. 26–30) as printed, and what it implies
+//!
+//! After trial j, with F_j known:
+//!
+//! ```text
+//! Φ_j = ‖E_j‖² F_j                                  (eq. 30)
+//! Ψ_j = ‖E_j‖² S²  ("norm", eq. 30)  or  E_jᵀGᵀG E_j  ("model", eq. 48)
+//! β_{j+1} = −Φ_j / (2 (w + Ψ_j))                    (eq. 29)   ← uses F_j
+//! ρ²_{j+1} = 1 + S² β²_{j+1} + F_j β_{j+1}          (eq. 27)   ← uses F_j
+//! J_{j+1} = ρ²_{j+1} ‖E_j‖² + w β²_{j+1}            (eq. 26, evaluated at β_{j+1})
+//! F_{j+1} = sign(−Φ_j) λ_max{−(G+Gᵀ) sign(−Φ_j)}     (eq. 28)
+//! U_{j+1} = U_j + β_{j+1} E_j                       (eq. 8)
+//! ```
+//!
+//! F_0 is not given by the paper: it is the argument [`InitialF`] (default −λ_max(G+Gᵀ), so that
+//! β_1 > 0 like Owens–Feng's β when E_0ᵀ G E_0 > 0). The sign in eq. 28 is [`FSign`]
+//! (default [`FSign::Printed`], sign(−Φ_j); [`FSign::Flipped`] uses sign(+Φ_j)).
+//!
+//! **Which F makes eq. 35 a valid bound.** With λ_max ≥ λ_min the extreme eigenvalues of G + Gᵀ,
+//! Weyl's inequality gives
+//! λ_max(I + β²GᵀG − β(G+Gᵀ)) ≤ 1 + β² S² + λ_max(−β(G+Gᵀ)), and
+//! λ_max(−β(G+Gᵀ)) = β·(−λ_min) for β > 0 and β·(−λ_max) for β < 0. So the ρ² of eq. 27 bounds
+//! ‖I − βG‖² for β > 0 iff (in the Weyl sense) F ≥ −λ_min, and for β < 0 iff F ≤ −λ_max.
+//!
+//! **What eq. 28 gives.** With s = sign(−Φ_j): s = +1 gives F_{j+1} = −λ_min, s = −1 gives
+//! F_{j+1} = −λ_max. Because β_{j+1} = −‖E_j‖² F_j / (2(w+Ψ_j)), sign(β_{j+1}) = sign(−F_j) = s:
+//! eq. 28 picks the F that would have been right for β_{j+1}, but it is used one trial later, in
+//! β_{j+2} and ρ_{j+2}.
+//!
+//! * G + Gᵀ > 0: F_1 = −λ_min < 0, every β > 0 and F = −λ_min from j = 1 on: the bound is valid
+//!   from trial 1 (trial 0 uses F_0).
+//! * G + Gᵀ < 0: F_1 = −λ_max > 0, every β < 0, valid from trial 1.
+//! * G + Gᵀ indefinite (λ_min < 0 < λ_max): F = −λ_min > 0 forces β < 0, whose valid F is
+//!   −λ_max < 0, which forces β > 0: with the printed sign F alternates between −λ_min and −λ_max
+//!   and β alternates in sign, and every ρ² is computed with the F of the *other* sign — the bound
+//!   is not guaranteed in any trial. With the flipped sign F stays at −λ_max (β > 0) or at
+//!   −λ_min (β < 0), again the invalid one. No sign-consistent choice exists: the valid F for a
+//!   gain of one sign always makes eq. 29 choose the other sign. (Indeed for indefinite G + Gᵀ,
+//!   ‖I − βG‖ ≥ 1 for every β, while eqs. 27 + 29 always give ρ² < 1.)
+//!
+//! The law is implemented as printed; the trial loop's certificate reports per trial whether the
+//! Lemma (eq. 31) and Theorem 1 (eq. 37) held.
+
+use crate::error::{ensure_finite, Error, Result};
+use crate::lifted::{LiftedOperator, LinearOperator};
+use crate::plant::dot;
+
+/// The plant constants a law may need: S² = λ_max(GᵀG) and the extreme eigenvalues of G + Gᵀ.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantConstants {
+    /// S² = λ_max(GᵀG) (eq. 28).
+    pub s2: f64,
+    /// λ_max(G + Gᵀ).
+    pub lambda_max: f64,
+    /// λ_min(G + Gᵀ).
+    pub lambda_min: f64,
+}
+
+impl PlantConstants {
+    /// Checks: all finite, S² > 0, λ_min ≤ λ_max.
+    pub fn new(s2: f64, lambda_max: f64, lambda_min: f64) -> Result<Self> {
+        ensure_finite("bounds", &[s2, lambda_max, lambda_min])?;
+        if s2 <= 0.0 {
+            return Err(Error::argument("bounds", format!("S² = λ_max(GᵀG) must be > 0, got {s2}")));
+        }
+        if lambda_min > lambda_max {
+            return Err(Error::argument(
+                "bounds",
+                format!("λ_min(G+Gᵀ) = {lambda_min} exceeds λ_max(G+Gᵀ) = {lambda_max}"),
+            ));
+        }
+        Ok(PlantConstants { s2, lambda_max, lambda_min })
+    }
+}
+
+/// Eq. 28 for a given sign s = ±1: s · λ_max{−(G+Gᵀ) s}, i.e. −λ_min for s = +1 and −λ_max for
+/// s = −1. The one place eq. 28 is evaluated.
+fn eq28(lambda_max: f64, lambda_min: f64, s: f64) -> f64 {
+    if s > 0.0 {
+        -lambda_min // +1 · λ_max(−(G+Gᵀ)) = −λ_min(G+Gᵀ)
+    } else {
+        -lambda_max // −1 · λ_max(+(G+Gᵀ))
+    }
+}
+
+/// F_{j+1} of eq. 28 from Φ_j: sign(−Φ_j) λ_max{−(G+Gᵀ) sign(−Φ_j)}. Errors when Φ_j = 0 (sign
+/// undefined) or when the result is 0 (the paper's F_j ≠ 0 condition).
+pub fn adaptive_f(lambda_max: f64, lambda_min: f64, phi: f64) -> Result<f64> {
+    ensure_finite("bounds", &[lambda_max, lambda_min])?;
+    ensure_finite("phi", &[phi])?;
+    if lambda_min > lambda_max {
+        return Err(Error::argument("bounds", "λ_min(G+Gᵀ) exceeds λ_max(G+Gᵀ)"));
+    }
+    if phi == 0.0 {
+        return Err(Error::argument("phi", "Φ_j = 0: sign(−Φ_j) in eq. 28 is undefined"));
+    }
+    let f = eq28(lambda_max, lambda_min, -phi.signum());
+    if f == 0.0 {
+        return Err(Error::Numerical(format!(
+            "eq. 28 gives F = 0 (λ_{} (G+Gᵀ) = 0): the paper's condition F_j ≠ 0 fails",
+            if phi < 0.0 { "min" } else { "max" }
+        )));
+    }
+    Ok(f)
+}
+
+/// Ψ_j of the adaptive law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Psi {
+    /// Ψ_j = ‖E_j‖² S² (eq. 30).
+    Norm,
+    /// Ψ_j = E_jᵀ GᵀG E_j (eq. 48; one product G E_j per trial).
+    Model,
+}
+
+/// F_0 of the adaptive law (left open by the paper).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum InitialF {
+    /// F_0 = −λ_max(G+Gᵀ) (the default).
+    MinusLambdaMax,
+    /// F_0 = −λ_min(G+Gᵀ).
+    MinusLambdaMin,
+    /// A given non-zero value.
+    Value(f64),
+}
+
+/// The sign used in eq. 28.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FSign {
+    /// sign(−Φ_j), as printed (default).
+    Printed,
+    /// sign(+Φ_j).
+    Flipped,
+}
+
+/// The learning laws.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LawKind {
+    /// Arimoto P-type: U_{j+1} = U_j + γ E_j with a fixed gain γ.
+    PType { gain: f64 },
+    /// Owens–Feng POILC: U_{j+1} = U_j + β_{j+1} E_j (eq. 8), β of eq. 23 minimising eq. 10.
+    OwensFeng { w: f64 },
+    /// The paper's adaptive-weight POILC, eqs. 26–30 (and 48); see the module documentation.
+    Adaptive { w: f64, psi: Psi, f0: InitialF, f_sign: FSign, constants: PlantConstants },
+    /// Gradient POILC: U_{j+1} = U_j + β Gᵀ E_j, β = ‖GᵀE‖² / (w + ‖GGᵀE‖²) minimising
+    /// ‖E_{j+1}‖² + w β² (monotone for any nonsingular G).
+    Gradient { w: f64 },
+    /// Norm-optimal ILC: ((w + q) I + GᵀG) U_{j+1} = (w I + GᵀG) U_j + Gᵀ E_j, q = input_weight.
+    NormOptimal { w: f64, input_weight: f64 },
+}
+
+/// A law with an optional input box |u(t)| ≤ u_max applied by projection after each update.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Law {
+    pub kind: LawKind,
+    pub input_limit: Option<f64>,
+}
+
+fn check_weight(name: &str, w: f64) -> Result<()> {
+    if !(w.is_finite() && w >= 0.0) {
+        return Err(Error::argument(name, format!("must be finite and ≥ 0, got {w}")));
+    }
+    Ok(())
+}
+
+impl Law {
+    /// Validates the parameters.
+    pub fn new(kind: LawKind, input_limit: Option<f64>) -> Result<Self> {
+        match &kind {
+            LawKind::PType { gain } => ensure_finite("gain", &[*gain])?,
+            LawKind::OwensFeng { w } | LawKind::Gradient { w } => check_weight("w", *w)?,
+            LawKind::Adaptive { w, f0, constants, .. } => {
+                check_weight("w", *w)?;
+                PlantConstants::new(constants.s2, constants.lambda_max, constants.lambda_min)?;
+                if let InitialF::Value(f) = f0 {
+                    if !f.is_finite() || *f == 0.0 {
+                        return Err(Error::argument(
+                            "f0",
+                            format!("must be finite and non-zero (F_j ≠ 0), got {f}"),
+                        ));
+                    }
+                }
+            }
+            LawKind::NormOptimal { w, input_weight } => {
+                check_weight("w", *w)?;
+                check_weight("input_weight", *input_weight)?;
+            }
+        }
+        if let Some(m) = input_limit {
+            if !(m.is_finite() && m > 0.0) {
+                return Err(Error::argument("u_max", format!("must be finite and > 0, got {m}")));
+            }
+        }
+        Ok(Law { kind, input_limit })
+    }
+
+    /// The weight w of the cost J (eq. 10 / 26), when the law has one.
+    pub fn cost_weight(&self) -> Option<f64> {
+        match self.kind {
+            LawKind::OwensFeng { w } | LawKind::Gradient { w } | LawKind::Adaptive { w, .. } => Some(w),
+            _ => None,
+        }
+    }
+
+    /// True for the laws whose cost is eq. 10, ‖E_{j+1}‖² + w β², known only after the next trial.
+    pub fn cost_after_next_trial(&self) -> bool {
+        matches!(self.kind, LawKind::OwensFeng { .. } | LawKind::Gradient { .. })
+    }
+
+    /// True when the law defines ρ_{j+1} (and so the Lemma of eq. 31 can be checked).
+    pub fn has_rho(&self) -> bool {
+        matches!(self.kind, LawKind::Adaptive { .. })
+    }
+
+    /// True when the law defines β.
+    pub fn has_beta(&self) -> bool {
+        !matches!(self.kind, LawKind::NormOptimal { .. })
+    }
+}
+
+/// What one update computed; `None` where the law does not define the quantity.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepRecord {
+    /// β_{j+1} (the fixed gain for P-type).
+    pub beta: Option<f64>,
+    /// ρ²_{j+1} of eq. 27.
+    pub rho_squared: Option<f64>,
+    /// J of eq. 26 at β_{j+1} (adaptive law only; the eq. 10 cost is completed by the loop).
+    pub cost: Option<f64>,
+    /// F_j (the F entering β_{j+1} and ρ_{j+1}).
+    pub f: Option<f64>,
+    /// Ψ_j.
+    pub psi: Option<f64>,
+    /// Φ_j.
+    pub phi: Option<f64>,
+}
+
+/// The outcome of asking a law for the next input.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Step {
+    /// The next input was written.
+    Updated(StepRecord),
+    /// The adaptive law's F_j is 0 (the paper's F_j ≠ 0 condition fails); nothing was written.
+    FZero,
+}
+
+/// A law with its state (F_j) and scratch buffers for a fixed N.
+pub struct LawRunner {
+    law: Law,
+    dim: usize,
+    scratch: Vec<f64>,
+    scratch2: Vec<f64>,
+    /// F_j for the coming update (adaptive law).
+    f_current: f64,
+    // NOILC: plugged in once rust/norm_optimal.rs is on main (see `LawRunner::new`).
+}
+
+impl LawRunner {
+    /// Prepares `law` for an operator of dimension N = `model.dim()`.
+    pub fn new(law: &Law, model: &LiftedOperator) -> Result<Self> {
+        let dim = model.dim();
+        let f_current = match &law.kind {
+            LawKind::Adaptive { f0, constants, .. } => match f0 {
+                InitialF::MinusLambdaMax => -constants.lambda_max,
+                InitialF::MinusLambdaMin => -constants.lambda_min,
+                InitialF::Value(f) => *f,
+            },
+            _ => 0.0,
+        };
+        let needs_scratch = !matches!(law.kind, LawKind::PType { .. });
+        let needs_two = matches!(law.kind, LawKind::Gradient { .. });
+        if let LawKind::NormOptimal { .. } = law.kind {
+            // ---- NOILC PLUG-IN POINT -------------------------------------------------------
+            // Build `crate::norm_optimal::NormOptimalUpdate::new(model.realization()?, dim, w,
+            // input_weight)` here once rust/norm_optimal.rs is merged from main.
+            return Err(Error::argument(
+                "law",
+                "NormOptimalILC is not available in this build yet (rust/norm_optimal.rs not merged)",
+            ));
+        }
+        Ok(LawRunner {
+            law: law.clone(),
+            dim,
+            scratch: if needs_scratch { vec![0.0; dim] } else { Vec::new() },
+            scratch2: if needs_two { vec![0.0; dim] } else { Vec::new() },
+            f_current,
+        })
+    }
+
+    /// The law.
+    pub fn law(&self) -> &Law {
+        &self.law
+    }
+
+    /// F_j for the coming update (adaptive law; 0 otherwise).
+    pub fn f_current(&self) -> f64 {
+        self.f_current
+    }
+
+    /// Restores F_j (saved learner state).
+    pub fn set_f_current(&mut self, f: f64) {
+        self.f_current = f;
+    }
+
+    /// Writes U_{j+1} into `u_next` from U_j = `u` and E_j = `e` (with ‖E_j‖² = `e_norm2`),
+    /// using the model G. Slices have length N; `u` and `u_next` must not alias.
+    pub fn step(
+        &mut self,
+        model: &LiftedOperator,
+        u: &[f64],
+        e: &[f64],
+        e_norm2: f64,
+        u_next: &mut [f64],
+    ) -> Step {
+        debug_assert_eq!(u.len(), self.dim);
+        let record = match self.law.kind {
+            LawKind::PType { gain } => {
+                axpy_into(u, gain, e, u_next);
+                StepRecord { beta: Some(gain), ..Default::default() }
+            }
+            LawKind::OwensFeng { w } => {
+                let ge = &mut self.scratch;
+                model.apply(e, ge);
+                let beta = owens_feng_beta(w, dot(e, ge), dot(ge, ge));
+                axpy_into(u, beta, e, u_next);
+                StepRecord { beta: Some(beta), ..Default::default() }
+            }
+            LawKind::Gradient { w } => {
+                let gte = &mut self.scratch;
+                model.apply_transpose(e, gte);
+                let ggte = &mut self.scratch2;
+                model.apply(gte, ggte);
+                let beta = gradient_beta(w, dot(gte, gte), dot(ggte, ggte));
+                axpy_into(u, beta, gte, u_next);
+                StepRecord { beta: Some(beta), ..Default::default() }
+            }
+            LawKind::Adaptive { w, psi, f_sign, constants, .. } => {
+                let f = self.f_current;
+                if f == 0.0 {
+                    return Step::FZero;
+                }
+                let phi = e_norm2 * f; // eq. 30
+                let psi_value = match psi {
+                    Psi::Norm => e_norm2 * constants.s2, // eq. 30
+                    Psi::Model => {
+                        let ge = &mut self.scratch;
+                        model.apply(e, ge);
+                        dot(ge, ge) // eq. 48
+                    }
+                };
+                let beta = -phi / (2.0 * (w + psi_value)); // eq. 29
+                let rho_squared = 1.0 + constants.s2 * beta * beta + f * beta; // eq. 27
+                let cost = rho_squared * e_norm2 + w * beta * beta; // eq. 26
+                let s = match f_sign {
+                    FSign::Printed => -phi.signum(),
+                    FSign::Flipped => phi.signum(),
+                };
+                self.f_current = eq28(constants.lambda_max, constants.lambda_min, s); // eq. 28
+                axpy_into(u, beta, e, u_next); // eq. 8
+                StepRecord {
+                    beta: Some(beta),
+                    rho_squared: Some(rho_squared),
+                    cost: Some(cost),
+                    f: Some(f),
+                    psi: Some(psi_value),
+                    phi: Some(phi),
+                }
+            }
+            LawKind::NormOptimal { .. } => {
+                // ---- NOILC PLUG-IN POINT: u_next.copy_from_slice(u); noilc.update(u_next, e) ----
+                unreachable!("LawRunner::new refuses NormOptimal until norm_optimal.rs is merged")
+            }
+        };
+        if let Some(m) = self.law.input_limit {
+            u_next.iter_mut().for_each(|v| *v = v.clamp(-m, m));
+        }
+        Step::Updated(record)
+    }
+}
+
+/// β_{j+1} of eq. 23: E_jᵀ G E_j / (w + E_jᵀ GᵀG E_j); 0 when the denominator is 0.
+pub fn owens_feng_beta(w: f64, e_g_e: f64, ge_norm2: f64) -> f64 {
+    let denominator = w + ge_norm2;
+    if denominator > 0.0 {
+        e_g_e / denominator
+    } else {
+        0.0
+    }
+}
+
+/// The optimal gradient step: minimises ‖E − β G GᵀE‖² + w β², β = ‖GᵀE‖² / (w + ‖GGᵀE‖²).
+pub fn gradient_beta(w: f64, gte_norm2: f64, ggte_norm2: f64) -> f64 {
+    let denominator = w + ggte_norm2;
+    if denominator > 0.0 {
+        gte_norm2 / denominator
+    } else {
+        0.0
+    }
+}
+
+/// `out = u + a x`.
+fn axpy_into(u: &[f64], a: f64, x: &[f64], out: &mut [f64]) {
+    for ((o, ui), xi) in out.iter_mut().zip(u).zip(x) {
+        *o = ui + a * xi;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lifted::Method;
+
+    #[test]
+    fn eq28_picks_the_extreme_by_sign() {
+        // sign(−Φ) = +1 → −λ_min; sign(−Φ) = −1 → −λ_max.
+        assert_eq!(adaptive_f(3.0, -2.0, -1.0).unwrap(), 2.0);
+        assert_eq!(adaptive_f(3.0, -2.0, 1.0).unwrap(), -3.0);
+        assert!(adaptive_f(3.0, -2.0, 0.0).is_err());
+        assert!(adaptive_f(3.0, 0.0, -1.0).is_err()); // F = −λ_min = 0
+        assert!(adaptive_f(0.0, -1.0, 1.0).is_err()); // F = −λ_max = 0
+        assert!(adaptive_f(-1.0, 1.0, 1.0).is_err()); // λ_min > λ_max
+    }
+
+    #[test]
+    fn scalar_plant_gains_are_closed_form() {
+        // G = g I: E_jᵀ G E_j = g‖E‖², ‖GE‖² = g²‖E‖².
+        let g = 0.5;
+        let n = 4;
+        let mut markov = vec![0.0; n];
+        markov[0] = g;
+        let model = LiftedOperator::from_markov(&markov, Method::Dense).unwrap();
+        let e = [1.0, -2.0, 0.5, 3.0];
+        let e2: f64 = e.iter().map(|v| v * v).sum();
+        let u = [0.0; 4];
+        let mut next = [0.0; 4];
+        let w = 0.7;
+        let law = Law::new(LawKind::OwensFeng { w }, None).unwrap();
+        let mut r = LawRunner::new(&law, &model).unwrap();
+        let Step::Updated(rec) = r.step(&model, &u, &e, e2, &mut next) else { panic!() };
+        let beta = g * e2 / (w + g * g * e2);
+        assert!((rec.beta.unwrap() - beta).abs() < 1e-15);
+        for i in 0..n {
+            assert!((next[i] - beta * e[i]).abs() < 1e-15);
+        }
+        // Adaptive, default F_0 = −λ_max = −2g, S² = g².
+        let constants = PlantConstants::new(g * g, 2.0 * g, 2.0 * g).unwrap();
+        let law = Law::new(
+            LawKind::Adaptive { w, psi: Psi::Norm, f0: InitialF::MinusLambdaMax, f_sign: FSign::Printed, constants },
+            Some(0.1),
+        )
+        .unwrap();
+        let mut r = LawRunner::new(&law, &model).unwrap();
+        let Step::Updated(rec) = r.step(&model, &u, &e, e2, &mut next) else { panic!() };
+        let f0 = -2.0 * g;
+        let beta = -(e2 * f0) / (2.0 * (w + e2 * g * g));
+        assert!((rec.beta.unwrap() - beta).abs() < 1e-15);
+        let rho2 = 1.0 + g * g * beta * beta + f0 * beta;
+        assert!((rec.rho_squared.unwrap() - rho2).abs() < 1e-15);
+        // For G = gI the bound of eq. 35 is exact: ρ² = (1 − βg)².
+        assert!((rho2 - (1.0 - beta * g).powi(2)).abs() < 1e-15);
+        // eq. 43 equals eq. 26 at the optimum for Ψ = ‖E‖²S².
+        let j43 = e2 - f0 * f0 * e2 * e2 / (4.0 * (w + e2 * g * g));
+        assert!((rec.cost.unwrap() - j43).abs() < 1e-12);
+        assert_eq!(r.f_current(), -2.0 * g); // eq. 28 with sign(−Φ) = +1 → −λ_min
+        assert!(next.iter().all(|v| v.abs() <= 0.1)); // projection
+    }
+
+    #[test]
+    fn bad_laws_are_refused() {
+        assert!(Law::new(LawKind::OwensFeng { w: -1.0 }, None).is_err());
+        assert!(Law::new(LawKind::Gradient { w: f64::NAN }, None).is_err());
+        assert!(Law::new(LawKind::PType { gain: 1.0 }, Some(0.0)).is_err());
+        let constants = PlantConstants { s2: 1.0, lambda_max: 1.0, lambda_min: 0.5 };
+        let adaptive = |f0| LawKind::Adaptive { w: 1.0, psi: Psi::Norm, f0, f_sign: FSign::Printed, constants };
+        assert!(Law::new(adaptive(InitialF::Value(0.0)), None).is_err());
+        assert!(Law::new(adaptive(InitialF::Value(2.0)), None).is_ok());
+        assert!(PlantConstants::new(0.0, 1.0, 0.0).is_err());
+        assert!(PlantConstants::new(1.0, 0.0, 1.0).is_err());
+    }
+}

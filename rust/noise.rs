@@ -1,0 +1,150 @@
+//! Measurement noise Q_j added to the output of trial j (eq. 61, §4.2), in the three situations
+//! of the paper:
+//!
+//! 1. the same Q in every trial: [`MeasurementNoise::Fixed`], or
+//!    [`MeasurementNoise::Gaussian`] with `same_every_trial` (one draw, trial index 0);
+//! 2. a deterministic signal that differs between trials: [`MeasurementNoise::PerTrial`] (a
+//!    given (trials+1)×N array) or [`MeasurementNoise::Sinusoid`],
+//!    `Q_j(i) = a sin(2π f i + φ₀ + j Δφ)` with f in cycles per sample;
+//! 3. seeded Gaussian noise [`MeasurementNoise::Gaussian`], drawn by a counter-based generator so
+//!    that the NumPy reference can reproduce it without storing trials×N numbers:
+//!
+//! ```text
+//! h(x)   = SplitMix64 output for state x:  z = x + 0x9E3779B97F4A7C15;
+//!          z = (z ^ z>>30) · 0xBF58476D1CE4E5B9;  z = (z ^ z>>27) · 0x94D049BB133111EB;  z ^ z>>31
+//!          (all arithmetic wrapping mod 2⁶⁴)
+//! k_j    = h(h(seed) ^ j)                       (j the trial index; 0 when same_every_trial)
+//! a, b   = h(k_j ^ 2i), h(k_j ^ (2i+1))         (i the sample index)
+//! u₁     = ((a >> 11) + 1) · 2⁻⁵³ ∈ (0, 1],   u₂ = (b >> 11) · 2⁻⁵³ ∈ [0, 1)
+//! Q_j(i) = σ √(−2 ln u₁) cos(2π u₂)             (Box–Muller, σ² the variance)
+//! ```
+
+use crate::error::{ensure_finite, Error, Result};
+
+/// SplitMix64 output for state `x` (see the module documentation).
+#[inline]
+pub fn splitmix64(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The standard normal sample (seed, trial, sample) of the module documentation.
+#[inline]
+fn gaussian(key: u64, sample: u64) -> f64 {
+    const SCALE: f64 = 1.0 / (1u64 << 53) as f64;
+    let a = splitmix64(key ^ sample.wrapping_mul(2));
+    let b = splitmix64(key ^ sample.wrapping_mul(2).wrapping_add(1));
+    let u1 = ((a >> 11) + 1) as f64 * SCALE;
+    let u2 = (b >> 11) as f64 * SCALE;
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// Measurement noise of §4.2.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MeasurementNoise {
+    /// No noise.
+    None,
+    /// Situation 1: the same vector Q (length N) every trial.
+    Fixed(Vec<f64>),
+    /// Situation 2: row j (length N) of a row-major `rows`×N array is Q_j; needs rows ≥ trials+1.
+    PerTrial { values: Vec<f64>, rows: usize },
+    /// Situation 2: Q_j(i) = amplitude · sin(2π frequency i + phase + j phase_step).
+    Sinusoid { amplitude: f64, frequency: f64, phase: f64, phase_step: f64 },
+    /// Situation 3 (or 1 with `same_every_trial`): Gaussian of the given variance, seeded.
+    Gaussian { variance: f64, seed: u64, same_every_trial: bool },
+}
+
+impl MeasurementNoise {
+    /// Checks the noise against N samples and `trials` updates (trials + 1 measured trials).
+    pub fn validate(&self, dim: usize, trials: usize) -> Result<()> {
+        match self {
+            MeasurementNoise::None => Ok(()),
+            MeasurementNoise::Fixed(q) => {
+                if q.len() != dim {
+                    return Err(Error::argument("noise", format!("has length {}, expected N = {dim}", q.len())));
+                }
+                ensure_finite("noise", q)
+            }
+            MeasurementNoise::PerTrial { values, rows } => {
+                if values.len() != rows * dim {
+                    return Err(Error::argument("noise", format!("has {} entries, expected {rows}×{dim}", values.len())));
+                }
+                if *rows < trials + 1 {
+                    return Err(Error::argument(
+                        "noise",
+                        format!("has {rows} rows, need trials + 1 = {} (one per measured trial)", trials + 1),
+                    ));
+                }
+                ensure_finite("noise", values)
+            }
+            MeasurementNoise::Sinusoid { amplitude, frequency, phase, phase_step } => {
+                ensure_finite("noise", &[*amplitude, *frequency, *phase, *phase_step])
+            }
+            MeasurementNoise::Gaussian { variance, .. } => {
+                if !(variance.is_finite() && *variance >= 0.0) {
+                    return Err(Error::argument("noise", format!("variance must be finite and ≥ 0, got {variance}")));
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// `y += Q_trial`.
+    pub fn add_to(&self, trial: usize, y: &mut [f64]) {
+        match self {
+            MeasurementNoise::None => {}
+            MeasurementNoise::Fixed(q) => y.iter_mut().zip(q).for_each(|(v, q)| *v += q),
+            MeasurementNoise::PerTrial { values, .. } => {
+                let n = y.len();
+                let row = &values[trial * n..(trial + 1) * n];
+                y.iter_mut().zip(row).for_each(|(v, q)| *v += q);
+            }
+            MeasurementNoise::Sinusoid { amplitude, frequency, phase, phase_step } => {
+                let offset = phase + trial as f64 * phase_step;
+                let omega = std::f64::consts::TAU * frequency;
+                for (i, v) in y.iter_mut().enumerate() {
+                    *v += amplitude * (omega * i as f64 + offset).sin();
+                }
+            }
+            MeasurementNoise::Gaussian { variance, seed, same_every_trial } => {
+                let sigma = variance.sqrt();
+                let j = if *same_every_trial { 0 } else { trial as u64 };
+                let key = splitmix64(splitmix64(*seed) ^ j);
+                for (i, v) in y.iter_mut().enumerate() {
+                    *v += sigma * gaussian(key, i as u64);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn splitmix64_matches_the_published_sequence() {
+        // Reference values of SplitMix64 seeded with 0 (state advances by the golden gamma).
+        assert_eq!(splitmix64(0), 0xE220_A839_7B1D_CDAF);
+        assert_eq!(splitmix64(0x9E37_79B9_7F4A_7C15), 0x6E78_9E6A_A1B9_65F4);
+    }
+
+    #[test]
+    fn gaussian_noise_has_its_variance_and_is_reproducible() {
+        let noise = MeasurementNoise::Gaussian { variance: 0.005, seed: 7, same_every_trial: false };
+        let mut a = vec![0.0; 200_000];
+        noise.add_to(3, &mut a);
+        let mean = a.iter().sum::<f64>() / a.len() as f64;
+        let var = a.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / a.len() as f64;
+        assert!(mean.abs() < 5.0 * (0.005f64 / 2e5).sqrt(), "{mean}");
+        assert!((var / 0.005 - 1.0).abs() < 0.02, "{var}");
+        let mut b = vec![0.0; 10];
+        noise.add_to(3, &mut b);
+        assert_eq!(&a[..10], &b[..]);
+        let mut c = vec![0.0; 10];
+        noise.add_to(4, &mut c);
+        assert_ne!(b, c);
+    }
+}

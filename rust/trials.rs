@@ -1,0 +1,520 @@
+//! The trial loop (eqs. 12, 19, 21, 31, 37, 61): trial j applies U_j to the plant,
+//! measures Y_j = G_plant U_j + d + Q_j, forms E_j = r − Y_j, and the law (which knows only the
+//! model G) makes U_{j+1}. The plant and the model differ in the uncertainty cases (eqs. 49–52).
+//!
+//! Indexing: `trials` is the number of updates; E_0 … E_K are measured (K ≤ trials). The
+//! per-update arrays have one entry per transition E_j → E_{j+1}, j = 0 … K−1: β_{j+1},
+//! ρ²_{j+1}, F_j, Ψ_j, Φ_j, J, ‖E_{j+1}‖/‖E_j‖ and the certificate.
+//!
+//! Certificate per transition: the Lemma (eq. 31) held iff ‖E_{j+1}‖² ≤ ρ²_{j+1}‖E_j‖² (1 +
+//! [`CERTIFICATE_RTOL`]) (only for laws that define ρ); Theorem 1 (eq. 37) held iff
+//! ‖E_{j+1}‖ < ‖E_j‖.
+//!
+//! J: for the adaptive law eq. 26 at β_{j+1} (computed at the update; equals eq. 43 when
+//! Ψ = ‖E‖²S²); for Owens–Feng and gradient POILC eq. 10, ‖E_{j+1}‖² + w β²_{j+1}, from the
+//! *measured* next error (so it includes plant mismatch and noise).
+//!
+//! Stopping ([`StopReason`]): after `trials` updates; when ‖E_j‖ ≤ tol; when ‖E_j‖ = 0; when the
+//! adaptive law's F_j = 0; or when ‖E_j‖ > [`DIVERGENCE_FACTOR`]·‖E_0‖ or a measured output is
+//! not finite ("diverged"; a non-finite trial is not recorded, and the final signals are those of
+//! the last finite trial). Buffers are allocated once; a trial does one plant product, the law's
+//! model products and a few O(N) passes, with no copies (inputs, outputs and errors are
+//! double-buffered and swapped).
+
+use crate::error::{ensure_finite, ensure_len, Error, Result};
+use crate::laws::{Law, LawRunner, Step};
+use crate::lifted::{LiftedOperator, LinearOperator};
+use crate::noise::MeasurementNoise;
+use crate::plant::dot;
+
+/// The run stops as "diverged" when ‖E_j‖ exceeds this factor times ‖E_0‖.
+pub const DIVERGENCE_FACTOR: f64 = 1e6;
+
+/// Relative slack of the Lemma check, for rounding when the bound is tight.
+pub const CERTIFICATE_RTOL: f64 = 1e-12;
+
+/// Why the loop stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StopReason {
+    Trials,
+    Tolerance,
+    ZeroError,
+    FZero,
+    Diverged,
+}
+
+impl StopReason {
+    /// The name used by the Python API.
+    pub fn name(self) -> &'static str {
+        match self {
+            StopReason::Trials => "trials",
+            StopReason::Tolerance => "tol",
+            StopReason::ZeroError => "zero_error",
+            StopReason::FZero => "f_zero",
+            StopReason::Diverged => "diverged",
+        }
+    }
+}
+
+/// Options of [`run_trials`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialOptions {
+    /// Number of updates (trials + 1 measured trials at most).
+    pub trials: usize,
+    /// Stop when ‖E_j‖ ≤ tol.
+    pub tol: Option<f64>,
+    /// Keep every trial's output Y_j.
+    pub record_outputs: bool,
+}
+
+/// The history of a run; per-update vectors are `None` where the law does not define them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialHistory {
+    /// ‖E_j‖, j = 0 … K.
+    pub error_norm: Vec<f64>,
+    pub beta: Option<Vec<f64>>,
+    pub rho_squared: Option<Vec<f64>>,
+    pub cost: Option<Vec<f64>>,
+    pub f: Option<Vec<f64>>,
+    pub psi: Option<Vec<f64>>,
+    pub phi: Option<Vec<f64>>,
+    /// ‖E_{j+1}‖ / ‖E_j‖.
+    pub ratio: Vec<f64>,
+    pub lemma_held: Option<Vec<bool>>,
+    pub theorem_held: Vec<bool>,
+    pub stop: StopReason,
+    pub final_input: Vec<f64>,
+    pub final_output: Vec<f64>,
+    pub final_error: Vec<f64>,
+    /// Row-major (K+1)×N outputs when asked.
+    pub outputs: Option<Vec<f64>>,
+}
+
+/// The plant that produces the output: Y = G_plant U + d (+ noise).
+pub struct Plant<'a> {
+    pub operator: &'a dyn LinearOperator,
+    /// d of eq. 12 (the free response from x0).
+    pub free_response: &'a [f64],
+}
+
+struct Recorder {
+    error_norm: Vec<f64>,
+    beta: Vec<f64>,
+    rho_squared: Vec<f64>,
+    cost: Vec<f64>,
+    f: Vec<f64>,
+    psi: Vec<f64>,
+    phi: Vec<f64>,
+    ratio: Vec<f64>,
+    lemma: Vec<bool>,
+    theorem: Vec<bool>,
+}
+
+/// Runs the trial loop. `u0` is U_0 (zeros when `None`).
+pub fn run_trials(
+    model: &LiftedOperator,
+    plant: &Plant<'_>,
+    reference: &[f64],
+    law: &Law,
+    u0: Option<&[f64]>,
+    noise: &MeasurementNoise,
+    options: &TrialOptions,
+) -> Result<TrialHistory> {
+    let n = model.dim();
+    ensure_len("reference", reference, n)?;
+    ensure_finite("reference", reference)?;
+    if plant.operator.dim() != n {
+        return Err(Error::argument(
+            "plant",
+            format!("has dimension {}, but the model has N = {n}", plant.operator.dim()),
+        ));
+    }
+    ensure_len("x0", plant.free_response, n)?; // d is computed from x0
+    ensure_finite("x0", plant.free_response)?;
+    if let Some(u0) = u0 {
+        ensure_len("u0", u0, n)?;
+        ensure_finite("u0", u0)?;
+    }
+    if let Some(tol) = options.tol {
+        if !(tol.is_finite() && tol >= 0.0) {
+            return Err(Error::argument("tol", format!("must be finite and ≥ 0, got {tol}")));
+        }
+    }
+    noise.validate(n, options.trials)?;
+    let mut runner = LawRunner::new(law, model)?;
+    let record_outputs = options.record_outputs;
+    if record_outputs {
+        let total = (options.trials + 1).checked_mul(n);
+        if total.is_none_or(|t| t > 1usize << 31) {
+            return Err(Error::TooLarge(format!(
+                "recording every output needs (trials + 1)·N = {}·{n} values; ask for fewer",
+                options.trials + 1
+            )));
+        }
+    }
+
+    let mut u = [u0.map_or_else(|| vec![0.0; n], <[f64]>::to_vec), vec![0.0; n]];
+    let mut y = [vec![0.0; n], vec![0.0; n]];
+    let mut e = [vec![0.0; n], vec![0.0; n]];
+    let mut outputs = record_outputs.then(|| Vec::with_capacity((options.trials + 1) * n));
+    let k = options.trials;
+    let mut rec = Recorder {
+        error_norm: Vec::with_capacity(k + 1),
+        beta: Vec::with_capacity(k),
+        rho_squared: Vec::with_capacity(k),
+        cost: Vec::with_capacity(k),
+        f: Vec::with_capacity(k),
+        psi: Vec::with_capacity(k),
+        phi: Vec::with_capacity(k),
+        ratio: Vec::with_capacity(k),
+        lemma: Vec::with_capacity(k),
+        theorem: Vec::with_capacity(k),
+    };
+    let w = law.cost_weight().unwrap_or(0.0);
+    let cost_after = law.cost_after_next_trial();
+    let has_rho = law.has_rho();
+
+    // Measures trial j with input u[c] into y[c], e[c]; returns ‖E_j‖² (non-finite on overflow).
+    let measure = |j: usize, u: &[f64], y: &mut [f64], e: &mut [f64]| -> f64 {
+        plant.operator.apply(u, y);
+        y.iter_mut().zip(plant.free_response).for_each(|(v, d)| *v += d);
+        noise.add_to(j, y);
+        let mut s = 0.0;
+        for ((ei, ri), yi) in e.iter_mut().zip(reference).zip(y.iter()) {
+            *ei = ri - yi;
+            s += *ei * *ei;
+        }
+        s
+    };
+
+    let mut cur = 0usize;
+    let mut e2 = measure(0, &u[0], &mut y[0], &mut e[0]);
+    if !e2.is_finite() {
+        return Err(Error::Numerical(
+            "the first trial's output is not finite: the plant overflows over this horizon".into(),
+        ));
+    }
+    rec.error_norm.push(e2.sqrt());
+    if let Some(o) = outputs.as_mut() {
+        o.extend_from_slice(&y[0]);
+    }
+    let limit = DIVERGENCE_FACTOR * e2.sqrt();
+    let mut stop = StopReason::Trials;
+    let mut j = 0usize;
+    loop {
+        let norm = e2.sqrt();
+        if norm == 0.0 {
+            stop = StopReason::ZeroError;
+            break;
+        }
+        if options.tol.is_some_and(|tol| norm <= tol) {
+            stop = StopReason::Tolerance;
+            break;
+        }
+        if j > 0 && norm > limit {
+            stop = StopReason::Diverged;
+            break;
+        }
+        if j == options.trials {
+            stop = StopReason::Trials;
+            break;
+        }
+        let nxt = 1 - cur;
+        let (u_cur, u_next) = split_pair(&mut u, cur);
+        let record = match runner.step(model, u_cur, &e[cur], e2, u_next) {
+            Step::FZero => {
+                stop = StopReason::FZero;
+                break;
+            }
+            Step::Updated(r) => r,
+        };
+        let (y_n, e_n) = (&mut y[nxt], &mut e[nxt]);
+        let e2_next = measure(j + 1, &u[nxt], y_n, e_n);
+        if !e2_next.is_finite() {
+            stop = StopReason::Diverged;
+            break;
+        }
+        let next_norm = e2_next.sqrt();
+        rec.error_norm.push(next_norm);
+        if let Some(o) = outputs.as_mut() {
+            o.extend_from_slice(&y[nxt]);
+        }
+        if let Some(b) = record.beta {
+            rec.beta.push(b);
+        }
+        if let Some(r2) = record.rho_squared {
+            rec.rho_squared.push(r2);
+            rec.lemma.push(e2_next <= r2 * e2 * (1.0 + CERTIFICATE_RTOL)); // eq. 31
+        }
+        if let Some(c) = record.cost {
+            rec.cost.push(c);
+        } else if cost_after {
+            rec.cost.push(e2_next + w * record.beta.unwrap_or(0.0).powi(2)); // eq. 10
+        }
+        if let Some(f) = record.f {
+            rec.f.push(f);
+        }
+        if let Some(p) = record.psi {
+            rec.psi.push(p);
+        }
+        if let Some(p) = record.phi {
+            rec.phi.push(p);
+        }
+        rec.ratio.push(next_norm / norm);
+        rec.theorem.push(next_norm < norm); // eq. 37
+        e2 = e2_next;
+        cur = nxt;
+        j += 1;
+    }
+
+    let some = |v: Vec<f64>, defined: bool| defined.then_some(v);
+    let has_beta = law.has_beta();
+    let is_adaptive = has_rho;
+    let [u_a, u_b] = u;
+    let [y_a, y_b] = y;
+    let [e_a, e_b] = e;
+    let (final_input, final_output, final_error) =
+        if cur == 0 { (u_a, y_a, e_a) } else { (u_b, y_b, e_b) };
+    Ok(TrialHistory {
+        error_norm: rec.error_norm,
+        beta: some(rec.beta, has_beta),
+        rho_squared: some(rec.rho_squared, has_rho),
+        cost: some(rec.cost, is_adaptive || cost_after),
+        f: some(rec.f, is_adaptive),
+        psi: some(rec.psi, is_adaptive),
+        phi: some(rec.phi, is_adaptive),
+        ratio: rec.ratio,
+        lemma_held: has_rho.then_some(rec.lemma),
+        theorem_held: rec.theorem,
+        stop,
+        final_input,
+        final_output,
+        final_error,
+        outputs,
+    })
+}
+
+fn split_pair(pair: &mut [Vec<f64>; 2], cur: usize) -> (&[f64], &mut [f64]) {
+    let (a, b) = pair.split_at_mut(1);
+    if cur == 0 {
+        (&a[0], &mut b[0])
+    } else {
+        (&b[0], &mut a[0])
+    }
+}
+
+/// Trial-by-trial learning for hardware: the caller runs U_j on the real system and hands back
+/// the measured Y_j.
+pub struct Learner {
+    model: LiftedOperator,
+    reference: Vec<f64>,
+    runner: LawRunner,
+    input: Vec<f64>,
+    next: Vec<f64>,
+    error: Vec<f64>,
+    trial: usize,
+}
+
+impl Learner {
+    /// Starts at trial 0 with U_0 = `u0` (zeros when `None`).
+    pub fn new(model: LiftedOperator, reference: &[f64], law: &Law, u0: Option<&[f64]>) -> Result<Self> {
+        let n = model.dim();
+        ensure_len("reference", reference, n)?;
+        ensure_finite("reference", reference)?;
+        let input = match u0 {
+            Some(u0) => {
+                ensure_len("u0", u0, n)?;
+                ensure_finite("u0", u0)?;
+                u0.to_vec()
+            }
+            None => vec![0.0; n],
+        };
+        let runner = LawRunner::new(law, &model)?;
+        Ok(Learner { model, reference: reference.to_vec(), runner, input, next: vec![0.0; n], error: vec![0.0; n], trial: 0 })
+    }
+
+    /// U_j, the input to apply in the coming trial.
+    pub fn next_input(&self) -> &[f64] {
+        &self.input
+    }
+
+    /// The trial index j of the coming trial.
+    pub fn trial(&self) -> usize {
+        self.trial
+    }
+
+    /// The law.
+    pub fn law(&self) -> &Law {
+        self.runner.law()
+    }
+
+    /// The model.
+    pub fn model(&self) -> &LiftedOperator {
+        &self.model
+    }
+
+    /// The reference r.
+    pub fn reference(&self) -> &[f64] {
+        &self.reference
+    }
+
+    /// F_j for the coming update (adaptive law).
+    pub fn f_current(&self) -> f64 {
+        self.runner.f_current()
+    }
+
+    /// Restores a saved state (trial index, U_j, F_j).
+    pub fn restore(&mut self, trial: usize, input: &[f64], f_current: f64) -> Result<()> {
+        ensure_len("input", input, self.input.len())?;
+        ensure_finite("input", input)?;
+        ensure_finite("f", &[f_current])?;
+        self.input.copy_from_slice(input);
+        self.trial = trial;
+        self.runner.set_f_current(f_current);
+        Ok(())
+    }
+
+    /// Takes the measured Y_j of the input from [`Learner::next_input`], forms E_j and moves to
+    /// U_{j+1}. Returns ‖E_j‖ and what the law computed; on F_j = 0 or E_j = 0 the input stays.
+    pub fn update(&mut self, measured_output: &[f64]) -> Result<(f64, Step)> {
+        ensure_len("measured_output", measured_output, self.input.len())?;
+        ensure_finite("measured_output", measured_output)?;
+        let mut e2 = 0.0;
+        for ((ei, ri), yi) in self.error.iter_mut().zip(&self.reference).zip(measured_output) {
+            *ei = ri - yi;
+            e2 += *ei * *ei;
+        }
+        if e2 == 0.0 {
+            return Ok((0.0, Step::Updated(Default::default())));
+        }
+        let step = self.runner.step(&self.model, &self.input, &self.error, e2, &mut self.next);
+        if let Step::Updated(_) = step {
+            std::mem::swap(&mut self.input, &mut self.next);
+            self.trial += 1;
+        }
+        Ok((e2.sqrt(), step))
+    }
+}
+
+/// ‖x‖².
+pub fn norm2(x: &[f64]) -> f64 {
+    dot(x, x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::laws::{FSign, InitialF, LawKind, PlantConstants, Psi};
+    use crate::lifted::Method;
+
+    fn dense(g: &[f64]) -> LiftedOperator {
+        LiftedOperator::from_markov(g, Method::Dense).unwrap()
+    }
+
+    fn run(model: &LiftedOperator, plant: &LiftedOperator, r: &[f64], law: &Law, trials: usize) -> TrialHistory {
+        let d = vec![0.0; r.len()];
+        let p = Plant { operator: plant, free_response: &d };
+        let opts = TrialOptions { trials, tol: None, record_outputs: false };
+        run_trials(model, &p, r, law, None, &MeasurementNoise::None, &opts).unwrap()
+    }
+
+    #[test]
+    fn scalar_plant_owens_feng_errors_are_closed_form() {
+        // G = g I: E_{j+1} = (1 − β g) E_j with β = g‖E‖² / (w + g²‖E‖²).
+        let (g, w) = (0.8, 0.3);
+        let mut markov = vec![0.0; 5];
+        markov[0] = g;
+        let model = dense(&markov);
+        let r = [1.0, 2.0, -1.0, 0.5, 0.0];
+        let law = Law::new(LawKind::OwensFeng { w }, None).unwrap();
+        let h = run(&model, &model, &r, &law, 6);
+        let mut e2 = norm2(&r);
+        for j in 0..6 {
+            assert!((h.error_norm[j] - e2.sqrt()).abs() < 1e-13, "{j}");
+            let beta = g * e2 / (w + g * g * e2);
+            assert!((h.beta.as_ref().unwrap()[j] - beta).abs() < 1e-13);
+            e2 *= (1.0 - beta * g).powi(2);
+        }
+        assert!(h.theorem_held.iter().all(|&t| t));
+        assert_eq!(h.stop, StopReason::Trials);
+    }
+
+    #[test]
+    fn lemma_violation_is_flagged_on_an_indefinite_plant() {
+        // G = [[1, 0], [-3, 1]]: G + Gᵀ = [[2, -3], [-3, 2]], eigenvalues −1 and 5 (indefinite).
+        // S² = λ_max(GᵀG) = (11 + √117)/2. E_0 = (1, 1) gives E_0ᵀ G E_0 = −1 < 0.
+        // Default F_0 = −λ_max = −5 → β_1 > 0, but a valid bound for β > 0 needs F ≥ −λ_min = 1.
+        let model = dense(&[1.0, -3.0]);
+        let s2 = (11.0 + 117f64.sqrt()) / 2.0;
+        let constants = PlantConstants::new(s2, 5.0, -1.0).unwrap();
+        let law = Law::new(
+            LawKind::Adaptive { w: 1.0, psi: Psi::Norm, f0: InitialF::MinusLambdaMax, f_sign: FSign::Printed, constants },
+            None,
+        )
+        .unwrap();
+        let h = run(&model, &model, &[1.0, 1.0], &law, 1);
+        let beta = h.beta.as_ref().unwrap()[0];
+        // β = −‖E‖²F/(2(w + ‖E‖²S²)) = 10/(2(1 + 2 S²))
+        assert!((beta - 10.0 / (2.0 * (1.0 + 2.0 * s2))).abs() < 1e-14);
+        // E_1 = (I − βG) E_0 = (1 − β, 1 + 2β).
+        let e1 = ((1.0 - beta).powi(2) + (1.0 + 2.0 * beta).powi(2)).sqrt();
+        assert!((h.error_norm[1] - e1).abs() < 1e-14);
+        let rho2 = h.rho_squared.as_ref().unwrap()[0];
+        assert!(rho2 < 1.0);
+        assert!(e1 > 2f64.sqrt()); // the error grew …
+        assert_eq!(h.lemma_held.as_ref().unwrap(), &vec![false]); // … beyond ρ‖E_0‖
+        assert_eq!(h.theorem_held, vec![false]);
+        assert_eq!(h.f.as_ref().unwrap()[0], -5.0);
+    }
+
+    #[test]
+    fn owens_feng_reaches_zero_on_a_positive_plant_and_gradient_is_monotone_on_an_indefinite_one() {
+        let n = 40;
+        let plant = crate::plant::StateSpace::new(&[0.5], &[1.0], &[1.0], 1.0, None).unwrap();
+        let model = LiftedOperator::from_plant(&plant, n).unwrap(); // g = 1, 0.5, 0.25, …: G+Gᵀ > 0
+        let r: Vec<f64> = (0..n).map(|i| (i as f64 * 0.3).sin()).collect();
+        let d = vec![0.0; n];
+        let p = Plant { operator: &model, free_response: &d };
+        let tol = 1e-10 * norm2(&r).sqrt();
+        let opts = TrialOptions { trials: 400, tol: Some(tol), record_outputs: false };
+        let law = Law::new(LawKind::OwensFeng { w: 0.0 }, None).unwrap();
+        let h = run_trials(&model, &p, &r, &law, None, &MeasurementNoise::None, &opts).unwrap();
+        assert_eq!(h.stop, StopReason::Tolerance);
+        assert!(h.theorem_held.iter().all(|&t| t));
+        // with w > 0 still monotone (β → 0 as ‖E‖ → 0 slows it down)
+        let h = run(&model, &model, &r, &Law::new(LawKind::OwensFeng { w: 0.1 }, None).unwrap(), 400);
+        assert!(h.theorem_held.iter().all(|&t| t));
+
+        let indefinite = dense(&[0.2, 1.0, 0.5, -0.3, 0.1]);
+        let r = [1.0, -1.0, 0.5, 2.0, -0.2];
+        let h = run(&indefinite, &indefinite, &r, &Law::new(LawKind::Gradient { w: 0.5 }, None).unwrap(), 200);
+        assert!(h.theorem_held.iter().all(|&t| t));
+    }
+
+    #[test]
+    fn divergence_ends_with_its_reason() {
+        let model = dense(&[1.0, 0.5]);
+        let law = Law::new(LawKind::PType { gain: 5.0 }, None).unwrap(); // |1 − 5| > 1
+        let h = run(&model, &model, &[1.0, 1.0], &law, 100_000);
+        assert_eq!(h.stop, StopReason::Diverged);
+        assert!(h.error_norm.iter().all(|v| v.is_finite()));
+        assert!(*h.error_norm.last().unwrap() > DIVERGENCE_FACTOR * h.error_norm[0]);
+        assert_eq!(h.ratio.len(), h.error_norm.len() - 1);
+    }
+
+    #[test]
+    fn learner_matches_the_loop() {
+        let model = dense(&[1.0, 0.4, 0.1]);
+        let r = [0.3, -0.2, 1.0];
+        let law = Law::new(LawKind::OwensFeng { w: 0.2 }, None).unwrap();
+        let h = run(&model, &model, &r, &law, 5);
+        let mut learner = Learner::new(dense(&[1.0, 0.4, 0.1]), &r, &law, None).unwrap();
+        for j in 0..5 {
+            let mut y = vec![0.0; 3];
+            model.apply(learner.next_input(), &mut y);
+            let (norm, _) = learner.update(&y).unwrap();
+            assert!((norm - h.error_norm[j]).abs() < 1e-15);
+        }
+        assert_eq!(learner.next_input(), &h.final_input[..]);
+    }
+}
