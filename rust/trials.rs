@@ -145,7 +145,7 @@ pub fn run_trials(
     let record_outputs = options.record_outputs;
     if record_outputs {
         let total = (options.trials + 1).checked_mul(n);
-        if total.is_none_or(|t| t > 1usize << 31) {
+        if total.map_or(true, |t| t > 1usize << 31) {
             return Err(Error::TooLarge(format!(
                 "recording every output needs (trials + 1)·N = {}·{n} values; ask for fewer",
                 options.trials + 1
@@ -199,7 +199,7 @@ pub fn run_trials(
         o.extend_from_slice(&y[0]);
     }
     let limit = DIVERGENCE_FACTOR * e2.sqrt();
-    let mut stop = StopReason::Trials;
+    let stop;
     let mut j = 0usize;
     loop {
         let norm = e2.sqrt();
@@ -306,7 +306,6 @@ fn split_pair(pair: &mut [Vec<f64>; 2], cur: usize) -> (&[f64], &mut [f64]) {
 /// Trial-by-trial learning for hardware: the caller runs U_j on the real system and hands back
 /// the measured Y_j.
 pub struct Learner {
-    model: LiftedOperator,
     reference: Vec<f64>,
     runner: LawRunner,
     input: Vec<f64>,
@@ -317,7 +316,8 @@ pub struct Learner {
 
 impl Learner {
     /// Starts at trial 0 with U_0 = `u0` (zeros when `None`).
-    pub fn new(model: LiftedOperator, reference: &[f64], law: &Law, u0: Option<&[f64]>) -> Result<Self> {
+    /// The model is not owned: pass the same one to [`Learner::update`].
+    pub fn new(model: &LiftedOperator, reference: &[f64], law: &Law, u0: Option<&[f64]>) -> Result<Self> {
         let n = model.dim();
         ensure_len("reference", reference, n)?;
         ensure_finite("reference", reference)?;
@@ -329,8 +329,8 @@ impl Learner {
             }
             None => vec![0.0; n],
         };
-        let runner = LawRunner::new(law, &model)?;
-        Ok(Learner { model, reference: reference.to_vec(), runner, input, next: vec![0.0; n], error: vec![0.0; n], trial: 0 })
+        let runner = LawRunner::new(law, model)?;
+        Ok(Learner { reference: reference.to_vec(), runner, input, next: vec![0.0; n], error: vec![0.0; n], trial: 0 })
     }
 
     /// U_j, the input to apply in the coming trial.
@@ -346,11 +346,6 @@ impl Learner {
     /// The law.
     pub fn law(&self) -> &Law {
         self.runner.law()
-    }
-
-    /// The model.
-    pub fn model(&self) -> &LiftedOperator {
-        &self.model
     }
 
     /// The reference r.
@@ -376,7 +371,10 @@ impl Learner {
 
     /// Takes the measured Y_j of the input from [`Learner::next_input`], forms E_j and moves to
     /// U_{j+1}. Returns ‖E_j‖ and what the law computed; on F_j = 0 or E_j = 0 the input stays.
-    pub fn update(&mut self, measured_output: &[f64]) -> Result<(f64, Step)> {
+    pub fn update(&mut self, model: &LiftedOperator, measured_output: &[f64]) -> Result<(f64, Step)> {
+        if model.dim() != self.input.len() {
+            return Err(Error::argument("model", "has a different N from the learner's"));
+        }
         ensure_len("measured_output", measured_output, self.input.len())?;
         ensure_finite("measured_output", measured_output)?;
         let mut e2 = 0.0;
@@ -387,7 +385,7 @@ impl Learner {
         if e2 == 0.0 {
             return Ok((0.0, Step::Updated(Default::default())));
         }
-        let step = self.runner.step(&self.model, &self.input, &self.error, e2, &mut self.next);
+        let step = self.runner.step(model, &self.input, &self.error, e2, &mut self.next);
         if let Step::Updated(_) = step {
             std::mem::swap(&mut self.input, &mut self.next);
             self.trial += 1;
@@ -508,11 +506,11 @@ mod tests {
         let r = [0.3, -0.2, 1.0];
         let law = Law::new(LawKind::OwensFeng { w: 0.2 }, None).unwrap();
         let h = run(&model, &model, &r, &law, 5);
-        let mut learner = Learner::new(dense(&[1.0, 0.4, 0.1]), &r, &law, None).unwrap();
+        let mut learner = Learner::new(&model, &r, &law, None).unwrap();
         for j in 0..5 {
             let mut y = vec![0.0; 3];
             model.apply(learner.next_input(), &mut y);
-            let (norm, _) = learner.update(&y).unwrap();
+            let (norm, _) = learner.update(&model, &y).unwrap();
             assert!((norm - h.error_norm[j]).abs() < 1e-15);
         }
         assert_eq!(learner.next_input(), &h.final_input[..]);

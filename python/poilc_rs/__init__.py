@@ -10,5 +10,10 @@ from . import reference
 from ._core import __version__
 from .lifted import DENSE_MAX_DIM, LiftedOperator
 from .plant import StateSpace
+from .laws import AdaptiveWeightPOILC, GradientPOILC, NormOptimalILC, OwensFengPOILC, PTypeILC, adaptive_f
+from .noise import FixedNoise, GaussianNoise, SinusoidNoise, TrialNoise
+from .trials import Learner, TrialHistory, run_trials
 
 __all__ = ["DENSE_MAX_DIM", "LiftedOperator", "StateSpace", "reference", "__version__"]
+__all__ += ["AdaptiveWeightPOILC", "GradientPOILC", "NormOptimalILC", "OwensFengPOILC", "PTypeILC", "adaptive_f"]
+__all__ += ["FixedNoise", "GaussianNoise", "SinusoidNoise", "TrialNoise", "Learner", "TrialHistory", "run_trials"]

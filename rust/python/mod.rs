@@ -13,6 +13,7 @@ use pyo3::prelude::*;
 
 use crate::error::Error;
 
+mod laws;
 mod lifted;
 mod plant;
 
@@ -52,5 +53,6 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     plant::register(m)?;
     lifted::register(m)?;
+    laws::register(m)?;
     Ok(())
 }

@@ -8,4 +8,8 @@ compiled extension.
 from .lifted import LiftedOperator
 from .plant import StateSpace, expm, lower_toeplitz
 
+from .laws import AdaptiveWeightPOILC, GradientPOILC, NormOptimalILC, OwensFengPOILC, PTypeILC, adaptive_f
+from .trials import run_trials
+
 __all__ = ["LiftedOperator", "StateSpace", "expm", "lower_toeplitz"]
+__all__ += ["AdaptiveWeightPOILC", "GradientPOILC", "NormOptimalILC", "OwensFengPOILC", "PTypeILC", "adaptive_f", "run_trials"]

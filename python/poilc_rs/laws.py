@@ -1,0 +1,237 @@
+"""Learning laws: how U_{j+1} is made from U_j and E_j = r − Y_j (paper §2.3–3).
+
+Each law is a small frozen dataclass holding only its parameters; :func:`poilc_rs.run_trials`
+(Rust) and :func:`poilc_rs.reference.run_trials` (NumPy) run the same objects. Every law takes
+an optional input box ``u_max``: after each update ``u ← clip(u, −u_max, u_max)`` (projection).
+
+The adaptive law needs the plant constants S² = λ_max(GᵀG) and λ_max, λ_min of G + Gᵀ. They are
+passed to ``run_trials``/``Learner`` as ``bounds=`` — a tuple ``(s2, lambda_max, lambda_min)`` or an
+object with ``.s2``, ``.lambda_max``, ``.lambda_min`` (numbers or objects with ``.estimate``) — or
+computed from the model when omitted.
+
+Notes on the adaptive law as printed (eqs. 26–30, see also ``rust/laws.rs``). By Weyl's
+inequality ρ² of eq. 27 bounds ‖I − βG‖² (eq. 35) for β > 0 when F ≥ −λ_min(G+Gᵀ) and for β < 0
+when F ≤ −λ_max(G+Gᵀ). Eq. 28 gives F_{j+1} = −λ_min when Φ_j < 0 and −λ_max when Φ_j > 0, i.e.
+the F that suits the sign of β_{j+1} = −Φ_j/(2(w+Ψ_j)) — but it is used one trial later. For a
+sign-definite G + Gᵀ the sign of β never changes and the bound is valid from trial 1; for an
+indefinite one no sign-consistent F exists (the valid F for β > 0 is positive and makes eq. 29
+choose β < 0, and vice versa), and with the printed sign F and β alternate. The law is run as
+printed; the certificate of the trial loop says in which trials the Lemma held.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Dict, Optional, Tuple, Union
+
+import numpy as np
+
+from ._validation import as_choice, as_real
+
+PSI_CHOICES = ("norm", "model")
+F0_RULES = ("-lambda_max", "-lambda_min")
+F_SIGN_CHOICES = ("printed", "flipped")
+
+
+def _u_max(value: Any) -> Optional[float]:
+    return None if value is None else as_real(value, "u_max", 0.0, strict=True)
+
+
+def _set(obj: Any, name: str, value: Any) -> None:
+    object.__setattr__(obj, name, value)
+
+
+@dataclass(frozen=True)
+class PTypeILC:
+    """Arimoto P-type ILC: U_{j+1} = U_j + γ E_j with a fixed gain γ = ``gain`` (eq. 8 with a
+    constant β). Monotone in the 2-norm iff ‖I − γG‖ < 1."""
+
+    gain: float
+    u_max: Optional[float] = None
+
+    def __post_init__(self) -> None:
+        _set(self, "gain", as_real(self.gain, "gain"))
+        _set(self, "u_max", _u_max(self.u_max))
+
+    def _spec(self, constants: Optional[Tuple[float, float, float]]) -> Tuple[str, Dict[str, Any]]:
+        return "ptype", {"gain": self.gain}
+
+
+@dataclass(frozen=True)
+class OwensFengPOILC:
+    """Owens–Feng parameter-optimal ILC: U_{j+1} = U_j + β_{j+1} E_j (eq. 8) with
+
+    β_{j+1} = E_jᵀ G E_j / (w + E_jᵀ GᵀG E_j)  (eq. 23),
+
+    the minimiser of J = ‖E_{j+1}‖² + w β²_{j+1} (eq. 10). Monotone for any G; converges to zero
+    error when G + Gᵀ is sign-definite (eq. 25). The reported J is eq. 10 evaluated with the
+    *measured* next error."""
+
+    w: float = 1.0
+    u_max: Optional[float] = None
+
+    def __post_init__(self) -> None:
+        _set(self, "w", as_real(self.w, "w", 0.0))
+        _set(self, "u_max", _u_max(self.u_max))
+
+    def _spec(self, constants: Optional[Tuple[float, float, float]]) -> Tuple[str, Dict[str, Any]]:
+        return "owens_feng", {"w": self.w}
+
+
+@dataclass(frozen=True)
+class AdaptiveWeightPOILC:
+    """The paper's adaptive-weight POILC (eqs. 26–30, 48), as printed. After trial j:
+
+    * Φ_j = ‖E_j‖² F_j (eq. 30);
+    * Ψ_j = ‖E_j‖² S² for ``psi="norm"`` (eq. 30) or E_jᵀ GᵀG E_j for ``psi="model"`` (eq. 48);
+    * β_{j+1} = −Φ_j / (2 (w + Ψ_j)) (eq. 29) and ρ²_{j+1} = 1 + S² β²_{j+1} + F_j β_{j+1}
+      (eq. 27) — both use **F_j**;
+    * J = ρ²_{j+1} ‖E_j‖² + w β²_{j+1} (eq. 26 at β_{j+1}; equal to eq. 43 for ``psi="norm"``);
+    * F_{j+1} = s λ_max{−(G+Gᵀ) s}, s = sign(−Φ_j) for ``f_sign="printed"`` (eq. 28) or
+      sign(+Φ_j) for ``"flipped"``: −λ_min(G+Gᵀ) when s = +1, −λ_max(G+Gᵀ) when s = −1;
+    * U_{j+1} = U_j + β_{j+1} E_j (eq. 8).
+
+    ``f0`` is F_0, which the paper leaves open: ``"-lambda_max"`` (default; β_1 > 0 like
+    Owens–Feng's when E_0ᵀ G E_0 > 0), ``"-lambda_min"``, or a non-zero float. When F_j = 0 (the
+    paper's F_j ≠ 0 condition fails) the run stops with reason ``"f_zero"``.
+    """
+
+    w: float = 1.0
+    psi: str = "norm"
+    f0: Union[str, float] = "-lambda_max"
+    f_sign: str = "printed"
+    u_max: Optional[float] = None
+
+    def __post_init__(self) -> None:
+        _set(self, "w", as_real(self.w, "w", 0.0))
+        as_choice(self.psi, "psi", PSI_CHOICES)
+        as_choice(self.f_sign, "f_sign", F_SIGN_CHOICES)
+        if isinstance(self.f0, str):
+            as_choice(self.f0, "f0", F0_RULES)
+        else:
+            f0 = as_real(self.f0, "f0")
+            if f0 == 0.0:
+                raise ValueError("f0: must be non-zero (the paper's condition F_j ≠ 0)")
+            _set(self, "f0", f0)
+        _set(self, "u_max", _u_max(self.u_max))
+
+    def initial_f(self, constants: Tuple[float, float, float]) -> float:
+        """F_0 for the given (S², λ_max, λ_min)."""
+        if self.f0 == "-lambda_max":
+            return -constants[1]
+        if self.f0 == "-lambda_min":
+            return -constants[2]
+        return float(self.f0)
+
+    def _spec(self, constants: Optional[Tuple[float, float, float]]) -> Tuple[str, Dict[str, Any]]:
+        assert constants is not None
+        rule = self.f0 if isinstance(self.f0, str) else "value"
+        params: Dict[str, Any] = {
+            "w": self.w, "psi": self.psi, "f0_rule": rule, "f_sign": self.f_sign,
+            "s2": constants[0], "lambda_max": constants[1], "lambda_min": constants[2],
+        }
+        if rule == "value":
+            params["f0"] = float(self.f0)
+        return "adaptive", params
+
+
+@dataclass(frozen=True)
+class GradientPOILC:
+    """Gradient parameter-optimal ILC: U_{j+1} = U_j + β Gᵀ E_j with
+
+    β = ‖GᵀE_j‖² / (w + ‖G GᵀE_j‖²),
+
+    the minimiser of ‖E_{j+1}‖² + w β² (reported as J, from the measured next error). Monotone
+    for any nonsingular G (GᵀE_j ≠ 0 whenever E_j ≠ 0)."""
+
+    w: float = 1.0
+    u_max: Optional[float] = None
+
+    def __post_init__(self) -> None:
+        _set(self, "w", as_real(self.w, "w", 0.0))
+        _set(self, "u_max", _u_max(self.u_max))
+
+    def _spec(self, constants: Optional[Tuple[float, float, float]]) -> Tuple[str, Dict[str, Any]]:
+        return "gradient", {"w": self.w}
+
+
+@dataclass(frozen=True)
+class NormOptimalILC:
+    """Norm-optimal ILC: ((w + q) I + GᵀG) U_{j+1} = (w I + GᵀG) U_j + Gᵀ E_j with q =
+    ``input_weight``, the minimiser of ‖E_{j+1}‖² + w ‖U_{j+1} − U_j‖² + q ‖U_{j+1}‖² (solved
+    matrix-free in O(N) by the Rust core). Monotone for q = 0."""
+
+    w: float = 1.0
+    input_weight: float = 0.0
+    u_max: Optional[float] = None
+
+    def __post_init__(self) -> None:
+        _set(self, "w", as_real(self.w, "w", 0.0))
+        _set(self, "input_weight", as_real(self.input_weight, "input_weight", 0.0))
+        _set(self, "u_max", _u_max(self.u_max))
+
+    def _spec(self, constants: Optional[Tuple[float, float, float]]) -> Tuple[str, Dict[str, Any]]:
+        return "norm_optimal", {"w": self.w, "input_weight": self.input_weight}
+
+
+Law = Union[PTypeILC, OwensFengPOILC, AdaptiveWeightPOILC, GradientPOILC, NormOptimalILC]
+LAW_TYPES = (PTypeILC, OwensFengPOILC, AdaptiveWeightPOILC, GradientPOILC, NormOptimalILC)
+
+
+def check_law(law: Any) -> Law:
+    """``law`` if it is one of the law classes, else ``TypeError``."""
+    if not isinstance(law, LAW_TYPES):
+        names = ", ".join(t.__name__ for t in LAW_TYPES)
+        raise TypeError(f"law: expected one of {names}, got {type(law).__name__}")
+    return law
+
+
+def _number(value: Any, name: str) -> float:
+    value = getattr(value, "estimate", value)
+    return as_real(value, name)
+
+
+def as_constants(bounds: Any) -> Tuple[float, float, float]:
+    """(S², λ_max(G+Gᵀ), λ_min(G+Gᵀ)) from a tuple or an object with ``.s2``, ``.lambda_max``,
+    ``.lambda_min`` (each a number or an object with ``.estimate``)."""
+    if isinstance(bounds, (tuple, list)):
+        if len(bounds) != 3:
+            raise ValueError(f"bounds: expected (s2, lambda_max, lambda_min), got {len(bounds)} values")
+        s2, lmax, lmin = (_number(v, "bounds") for v in bounds)
+    elif all(hasattr(bounds, k) for k in ("s2", "lambda_max", "lambda_min")):
+        s2 = _number(bounds.s2, "bounds.s2")
+        lmax = _number(bounds.lambda_max, "bounds.lambda_max")
+        lmin = _number(bounds.lambda_min, "bounds.lambda_min")
+    else:
+        raise TypeError(
+            f"bounds: expected (s2, lambda_max, lambda_min) or an object with s2, lambda_max, "
+            f"lambda_min, got {type(bounds).__name__}"
+        )
+    if s2 <= 0:
+        raise ValueError(f"bounds: S² = λ_max(GᵀG) must be > 0, got {s2}")
+    if lmin > lmax:
+        raise ValueError(f"bounds: λ_min = {lmin} exceeds λ_max = {lmax}")
+    return s2, lmax, lmin
+
+
+def dense_constants(G: np.ndarray) -> Tuple[float, float, float]:
+    """(S², λ_max, λ_min) of a dense G by ``numpy.linalg`` (small N only)."""
+    s2 = float(np.linalg.svd(G, compute_uv=False)[0] ** 2)
+    eig = np.linalg.eigvalsh(G + G.T)
+    return s2, float(eig[-1]), float(eig[0])
+
+
+def adaptive_f(bounds: Any, phi_sign: Any) -> float:
+    """F_{j+1} of eq. 28: sign(−Φ_j) λ_max{−(G+Gᵀ) sign(−Φ_j)}, i.e. −λ_min(G+Gᵀ) for Φ_j < 0
+    and −λ_max(G+Gᵀ) for Φ_j > 0. ``phi_sign`` is Φ_j (or just its sign). Raises ``ValueError``
+    for Φ_j = 0 and ``FloatingPointError`` when the result is 0 (the paper's F_j ≠ 0)."""
+    from . import _core
+
+    _, lmax, lmin = as_constants(bounds)
+    return float(_core.adaptive_f_core(lmax, lmin, as_real(phi_sign, "phi_sign")))
+
+
+__all__ = [
+    "AdaptiveWeightPOILC", "GradientPOILC", "NormOptimalILC", "OwensFengPOILC", "PTypeILC",
+    "adaptive_f", "as_constants", "check_law", "dense_constants",
+]

@@ -1,0 +1,105 @@
+"""NumPy reference of the learning laws (eqs. 8, 10, 23, 26–30, 48 and the baselines), dense.
+
+The law classes are the public ones (pure parameter objects, shared); this module holds the
+dense update each law makes and the reference :func:`adaptive_f` (eq. 28).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Dict, Optional, Tuple
+
+import numpy as np
+
+from .._validation import FloatArray, as_real
+from ..laws import (
+    AdaptiveWeightPOILC,
+    GradientPOILC,
+    NormOptimalILC,
+    OwensFengPOILC,
+    PTypeILC,
+    as_constants,
+    dense_constants,
+)
+
+
+def adaptive_f(bounds: Any, phi_sign: Any) -> float:
+    """Eq. 28: F_{j+1} = sign(−Φ_j) λ_max{−(G+Gᵀ) sign(−Φ_j)} (−λ_min for Φ_j < 0, −λ_max for
+    Φ_j > 0); ``ValueError`` for Φ_j = 0, ``FloatingPointError`` for a zero result."""
+    _, lmax, lmin = as_constants(bounds)
+    phi = as_real(phi_sign, "phi_sign")
+    if phi == 0.0:
+        raise ValueError("phi: Φ_j = 0: sign(−Φ_j) in eq. 28 is undefined")
+    f = _eq28(lmax, lmin, -np.sign(phi))
+    if f == 0.0:
+        raise FloatingPointError("eq. 28 gives F = 0: the paper's condition F_j ≠ 0 fails")
+    return f
+
+
+def _eq28(lmax: float, lmin: float, s: float) -> float:
+    return -lmin if s > 0 else -lmax
+
+
+class LawState:
+    """A law with its state (F_j of the adaptive law) over a dense model matrix G."""
+
+    def __init__(self, law: Any, G: FloatArray, constants: Optional[Tuple[float, float, float]]):
+        self.law = law
+        self.G = G
+        self.constants = constants
+        self.f = law.initial_f(constants) if isinstance(law, AdaptiveWeightPOILC) else 0.0
+
+    def step(self, u: FloatArray, e: FloatArray) -> Optional[Tuple[FloatArray, Dict[str, float]]]:
+        """(U_{j+1}, record) or None when the adaptive law's F_j = 0."""
+        law, G = self.law, self.G
+        rec: Dict[str, float] = {}
+        if isinstance(law, PTypeILC):
+            u_next = u + law.gain * e
+            rec["beta"] = law.gain
+        elif isinstance(law, OwensFengPOILC):
+            Ge = G @ e
+            den = law.w + Ge @ Ge
+            beta = (e @ Ge) / den if den > 0 else 0.0  # eq. 23
+            u_next = u + beta * e  # eq. 8
+            rec["beta"] = beta
+        elif isinstance(law, GradientPOILC):
+            d = G.T @ e
+            GGd = G @ d
+            den = law.w + GGd @ GGd
+            beta = (d @ d) / den if den > 0 else 0.0
+            u_next = u + beta * d
+            rec["beta"] = beta
+        elif isinstance(law, NormOptimalILC):
+            N = G.shape[0]
+            GtG = G.T @ G
+            lhs = (law.w + law.input_weight) * np.eye(N) + GtG
+            u_next = np.linalg.solve(lhs, law.w * u + GtG @ u + G.T @ e)
+        elif isinstance(law, AdaptiveWeightPOILC):
+            s2, lmax, lmin = self.constants  # type: ignore[misc]
+            f = self.f
+            if f == 0.0:
+                return None
+            e2 = e @ e
+            phi = e2 * f  # eq. 30
+            if law.psi == "norm":
+                psi = e2 * s2  # eq. 30
+            else:
+                Ge = G @ e
+                psi = Ge @ Ge  # eq. 48
+            beta = -phi / (2.0 * (law.w + psi))  # eq. 29
+            rho2 = 1.0 + s2 * beta * beta + f * beta  # eq. 27
+            cost = rho2 * e2 + law.w * beta * beta  # eq. 26
+            s = -np.sign(phi) if law.f_sign == "printed" else np.sign(phi)
+            self.f = _eq28(lmax, lmin, s)  # eq. 28
+            u_next = u + beta * e  # eq. 8
+            rec.update(beta=beta, rho_squared=rho2, cost=cost, f=f, psi=psi, phi=phi)
+        else:  # pragma: no cover
+            raise TypeError(f"law: unknown {type(law).__name__}")
+        if law.u_max is not None:
+            u_next = np.clip(u_next, -law.u_max, law.u_max)
+        return u_next, rec
+
+
+__all__ = [
+    "AdaptiveWeightPOILC", "GradientPOILC", "LawState", "NormOptimalILC", "OwensFengPOILC",
+    "PTypeILC", "adaptive_f", "dense_constants",
+]

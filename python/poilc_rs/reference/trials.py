@@ -1,0 +1,189 @@
+"""NumPy reference of the trial loop (eqs. 12, 19, 21, 31, 37, 61) — dense and plain.
+
+Same signature and semantics as :func:`poilc_rs.run_trials`; see there and
+:class:`poilc_rs.TrialHistory`.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Optional
+
+import numpy as np
+
+from .._history import CERTIFICATE_RTOL, DIVERGENCE_FACTOR, TrialHistory, check_tol, check_trials
+from .._validation import FloatArray, as_vector
+from ..laws import AdaptiveWeightPOILC, GradientPOILC, OwensFengPOILC, as_constants, check_law, dense_constants
+from ..noise import FixedNoise, GaussianNoise, SinusoidNoise, TrialNoise, as_noise, as_seed, check_noise
+from .laws import LawState
+from .plant import StateSpace, lower_toeplitz
+
+_M64 = np.uint64(0xFFFFFFFFFFFFFFFF)
+
+
+def splitmix64(x: np.ndarray) -> np.ndarray:
+    """SplitMix64 output for state(s) ``x`` (uint64, wrapping)."""
+    x = np.asarray(x, dtype=np.uint64)
+    with np.errstate(over="ignore"):
+        z = x + np.uint64(0x9E3779B97F4A7C15)
+        z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+        z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+def gaussian_noise(variance: float, seed: int, trial: int, n: int) -> FloatArray:
+    """The counter-based Gaussian draw of :mod:`poilc_rs.noise`, vectorised."""
+    key = splitmix64(splitmix64(np.uint64(seed)) ^ np.uint64(trial))
+    i = np.arange(n, dtype=np.uint64)
+    with np.errstate(over="ignore"):
+        a = splitmix64(key ^ (i * np.uint64(2)))
+        b = splitmix64(key ^ (i * np.uint64(2) + np.uint64(1)))
+    scale = 1.0 / float(1 << 53)
+    u1 = ((a >> np.uint64(11)) + np.uint64(1)).astype(np.float64) * scale
+    u2 = (b >> np.uint64(11)).astype(np.float64) * scale
+    return np.sqrt(variance) * (np.sqrt(-2.0 * np.log(u1)) * np.cos(2.0 * np.pi * u2))
+
+
+def noise_values(noise: Any, trial: int, n: int, seed: int) -> FloatArray:
+    """Q_trial (zeros without noise)."""
+    if noise is None:
+        return np.zeros(n)
+    if isinstance(noise, FixedNoise):
+        return noise.values
+    if isinstance(noise, TrialNoise):
+        return noise.values[trial]
+    if isinstance(noise, SinusoidNoise):
+        i = np.arange(n, dtype=np.float64)
+        return noise.amplitude * np.sin(2.0 * np.pi * noise.frequency * i + (noise.phase + trial * noise.phase_step))
+    assert isinstance(noise, GaussianNoise)
+    return gaussian_noise(noise.variance, seed, 0 if noise.same_every_trial else trial, n)
+
+
+def _dense(system: Any, n: int, name: str) -> FloatArray:
+    if hasattr(system, "markov_parameters") and hasattr(system, "dim") and not callable(system.markov_parameters):
+        if system.dim != n:
+            raise ValueError(f"reference: has length {n}, but the {name} has N = {system.dim}")
+        return lower_toeplitz(np.asarray(system.markov_parameters, dtype=np.float64))
+    if all(hasattr(system, k) for k in "ABCD"):
+        ss = system if isinstance(system, StateSpace) else StateSpace(system)
+        return lower_toeplitz(ss.markov_parameters(n))
+    raise TypeError(f"{name}: expected a StateSpace or a LiftedOperator, got {type(system).__name__}")
+
+
+def _free_response(plant: Any, x0: Any, n: int) -> FloatArray:
+    if all(hasattr(plant, k) for k in "ABCD"):
+        ss = plant if isinstance(plant, StateSpace) else StateSpace(plant)
+        return ss.free_response(x0, n)
+    if x0 is not None:
+        raise ValueError("x0: needs a state-space plant (a LiftedOperator has no initial state)")
+    return np.zeros(n)
+
+
+def run_trials(
+    model: Any,
+    reference: Any,
+    law: Any,
+    trials: int,
+    x0: Any = None,
+    plant: Any = None,
+    noise: Any = None,
+    tol: Optional[float] = None,
+    seed: int = 0,
+    bounds: Any = None,
+    u0: Any = None,
+    record_outputs: bool = False,
+) -> TrialHistory:
+    """Reference twin of :func:`poilc_rs.run_trials`."""
+    law = check_law(law)
+    trials = check_trials(trials)
+    tol = check_tol(tol)
+    seed = as_seed(seed)
+    r = as_vector(reference, "reference")
+    n = r.shape[0]
+    G = _dense(model, n, "model")
+    plant = model if plant is None else plant
+    Gp = _dense(plant, n, "plant")
+    d = _free_response(plant, x0, n)
+    noise = as_noise(noise)
+    check_noise(noise, n, trials)
+    u = np.zeros(n) if u0 is None else as_vector(u0, "u0", n)
+    constants = None
+    if isinstance(law, AdaptiveWeightPOILC):
+        constants = dense_constants(G) if bounds is None else as_constants(bounds)
+    state = LawState(law, G, constants)
+
+    def measure(j: int, u: FloatArray):
+        with np.errstate(over="ignore", invalid="ignore"):
+            y = Gp @ u + d + noise_values(noise, j, n, seed)
+            e = r - y
+            return y, e, float(e @ e)
+
+    y, e, e2 = measure(0, u)
+    if not np.isfinite(e2):
+        raise FloatingPointError("the first trial's output is not finite")
+    norms = [np.sqrt(e2)]
+    outputs = [y] if record_outputs else None
+    limit = DIVERGENCE_FACTOR * np.sqrt(e2)
+    recs: dict = {k: [] for k in ("beta", "rho_squared", "cost", "f", "psi", "phi")}
+    ratio, lemma, theorem = [], [], []
+    cost_after = isinstance(law, (OwensFengPOILC, GradientPOILC))
+    j = 0
+    while True:
+        norm = np.sqrt(e2)
+        if norm == 0.0:
+            stop = "zero_error"
+            break
+        if tol is not None and norm <= tol:
+            stop = "tol"
+            break
+        if j > 0 and norm > limit:
+            stop = "diverged"
+            break
+        if j == trials:
+            stop = "trials"
+            break
+        out = state.step(u, e)
+        if out is None:
+            stop = "f_zero"
+            break
+        u_next, rec = out
+        y_n, e_n, e2_n = measure(j + 1, u_next)
+        if not np.isfinite(e2_n):
+            stop = "diverged"
+            break
+        norms.append(np.sqrt(e2_n))
+        if outputs is not None:
+            outputs.append(y_n)
+        for k, v in rec.items():
+            recs[k].append(v)
+        if "rho_squared" in rec:
+            lemma.append(e2_n <= rec["rho_squared"] * e2 * (1.0 + CERTIFICATE_RTOL))  # eq. 31
+        if cost_after:
+            recs["cost"].append(e2_n + law.w * rec["beta"] ** 2)  # eq. 10
+        ratio.append(np.sqrt(e2_n) / norm)
+        theorem.append(np.sqrt(e2_n) < norm)  # eq. 37
+        u, y, e, e2 = u_next, y_n, e_n, e2_n
+        j += 1
+
+    adaptive = isinstance(law, AdaptiveWeightPOILC)
+    has_beta = not type(law).__name__ == "NormOptimalILC"
+
+    def arr(key: str, defined: bool):
+        return np.asarray(recs[key], dtype=np.float64) if defined else None
+
+    return TrialHistory(
+        error_norm=np.asarray(norms),
+        beta=arr("beta", has_beta),
+        rho_squared=arr("rho_squared", adaptive),
+        cost=arr("cost", adaptive or cost_after),
+        f=arr("f", adaptive),
+        psi=arr("psi", adaptive),
+        phi=arr("phi", adaptive),
+        ratio=np.asarray(ratio, dtype=np.float64),
+        lemma_held=np.asarray(lemma, dtype=bool) if adaptive else None,
+        theorem_held=np.asarray(theorem, dtype=bool),
+        stop_reason=stop,
+        final_input=u,
+        final_output=y,
+        final_error=e,
+        outputs=np.vstack(outputs) if outputs is not None else None,
+    )
