@@ -60,7 +60,7 @@ fn trials(c: &mut Criterion) {
         ("adaptive_norm", LawKind::Adaptive { w: 1.0, psi: Psi::Norm, f0: InitialF::MinusLambdaMax, f_sign: FSign::Printed, constants }),
         ("adaptive_model", LawKind::Adaptive { w: 1.0, psi: Psi::Model, f0: InitialF::MinusLambdaMax, f_sign: FSign::Printed, constants }),
         ("gradient", LawKind::Gradient { w: 1.0 }),
-        // NormOptimal: added once rust/norm_optimal.rs is merged.
+        ("norm_optimal", LawKind::NormOptimal { w: 1.0, input_weight: 0.0 }),
     ];
     let p = Plant { operator: &model, free_response: &d };
     let options = TrialOptions { trials: 300, tol: None, record_outputs: false };

@@ -49,6 +49,7 @@
 
 use crate::error::{ensure_finite, Error, Result};
 use crate::lifted::{LiftedOperator, LinearOperator};
+use crate::norm_optimal::NormOptimalUpdate;
 use crate::plant::dot;
 
 /// The plant constants a law may need: S² = λ_max(GᵀG) and the extreme eigenvalues of G + Gᵀ.
@@ -258,7 +259,8 @@ pub struct LawRunner {
     scratch2: Vec<f64>,
     /// F_j for the coming update (adaptive law).
     f_current: f64,
-    // NOILC: plugged in once rust/norm_optimal.rs is on main (see `LawRunner::new`).
+    /// The precomputed norm-optimal solver (NormOptimal only).
+    noilc: Option<NormOptimalUpdate>,
 }
 
 impl LawRunner {
@@ -275,21 +277,26 @@ impl LawRunner {
         };
         let needs_scratch = !matches!(law.kind, LawKind::PType { .. });
         let needs_two = matches!(law.kind, LawKind::Gradient { .. });
-        if let LawKind::NormOptimal { .. } = law.kind {
-            // ---- NOILC PLUG-IN POINT -------------------------------------------------------
-            // Build `crate::norm_optimal::NormOptimalUpdate::new(model.realization()?, dim, w,
-            // input_weight)` here once rust/norm_optimal.rs is merged from main.
-            return Err(Error::argument(
-                "law",
-                "NormOptimalILC is not available in this build yet (rust/norm_optimal.rs not merged)",
-            ));
-        }
+        let noilc = match law.kind {
+            LawKind::NormOptimal { w, input_weight } => {
+                let realization = model.realization().ok_or_else(|| {
+                    Error::argument(
+                        "model",
+                        "NormOptimalILC needs a state-space model (LiftedOperator.from_plant or a \
+                         StateSpace); this one was built from Markov parameters",
+                    )
+                })?;
+                Some(NormOptimalUpdate::new(realization, dim, w, input_weight)?)
+            }
+            _ => None,
+        };
         Ok(LawRunner {
             law: law.clone(),
             dim,
             scratch: if needs_scratch { vec![0.0; dim] } else { Vec::new() },
             scratch2: if needs_two { vec![0.0; dim] } else { Vec::new() },
             f_current,
+            noilc,
         })
     }
 
@@ -373,8 +380,10 @@ impl LawRunner {
                 }
             }
             LawKind::NormOptimal { .. } => {
-                // ---- NOILC PLUG-IN POINT: u_next.copy_from_slice(u); noilc.update(u_next, e) ----
-                unreachable!("LawRunner::new refuses NormOptimal until norm_optimal.rs is merged")
+                u_next.copy_from_slice(u);
+                let noilc = self.noilc.as_ref().expect("LawRunner::new builds the solver");
+                noilc.update_with_scratch(u_next, e, &mut self.scratch);
+                StepRecord::default()
             }
         };
         if let Some(m) = self.law.input_limit {

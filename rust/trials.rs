@@ -487,6 +487,22 @@ mod tests {
         let r = [1.0, -1.0, 0.5, 2.0, -0.2];
         let h = run(&indefinite, &indefinite, &r, &Law::new(LawKind::Gradient { w: 0.5 }, None).unwrap(), 200);
         assert!(h.theorem_held.iter().all(|&t| t));
+
+        // norm-optimal on an indefinite state-space model: monotone above the rounding floor
+        let hssv = crate::plant::StateSpace::from_continuous(
+            &[0.84546, 1.00776, -195.340, -1.79393], &[1.69092, 603.777], &[0.0, 1.0], 0.0, 1e-3,
+        )
+        .unwrap();
+        let model = LiftedOperator::from_plant(&hssv, 400).unwrap();
+        let r: Vec<f64> = (0..400).map(|i| (i as f64 * 0.01).sin()).collect();
+        let d = vec![0.0; 400];
+        let p = Plant { operator: &model, free_response: &d };
+        let tol = 1e-9 * norm2(&r).sqrt();
+        let opts = TrialOptions { trials: 300, tol: Some(tol), record_outputs: false };
+        let law = Law::new(LawKind::NormOptimal { w: 1.0, input_weight: 0.0 }, None).unwrap();
+        let h = run_trials(&model, &p, &r, &law, None, &MeasurementNoise::None, &opts).unwrap();
+        assert!(h.theorem_held.iter().all(|&t| t));
+        assert!(h.beta.is_none() && h.cost.is_none());
     }
 
     #[test]

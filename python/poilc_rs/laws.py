@@ -159,7 +159,9 @@ class GradientPOILC:
 class NormOptimalILC:
     """Norm-optimal ILC: ((w + q) I + GᵀG) U_{j+1} = (w I + GᵀG) U_j + Gᵀ E_j with q =
     ``input_weight``, the minimiser of ‖E_{j+1}‖² + w ‖U_{j+1} − U_j‖² + q ‖U_{j+1}‖² (solved
-    matrix-free in O(N) by the Rust core). Monotone for q = 0."""
+    matrix-free in O(N n²) by the Rust core's Riccati sweeps, ``rust/norm_optimal.rs``; the model
+    must be a StateSpace or ``LiftedOperator.from_plant``). Monotone for q = 0. w = q = 0 is
+    refused."""
 
     w: float = 1.0
     input_weight: float = 0.0
@@ -168,6 +170,11 @@ class NormOptimalILC:
     def __post_init__(self) -> None:
         _set(self, "w", as_real(self.w, "w", 0.0))
         _set(self, "input_weight", as_real(self.input_weight, "input_weight", 0.0))
+        if self.w + self.input_weight == 0.0:
+            raise ValueError(
+                "w: w = input_weight = 0 is the inverse-model update (refused: it squares the "
+                "condition number of G); use w > 0"
+            )
         _set(self, "u_max", _u_max(self.u_max))
 
     def _spec(self, constants: Optional[Tuple[float, float, float]]) -> Tuple[str, Dict[str, Any]]:

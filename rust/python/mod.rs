@@ -15,6 +15,7 @@ use crate::error::Error;
 
 mod laws;
 mod lifted;
+mod norm_optimal;
 mod plant;
 
 /// Maps a core error to the Python exception the public API documents.
@@ -53,6 +54,7 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     plant::register(m)?;
     lifted::register(m)?;
+    norm_optimal::register(m)?;
     laws::register(m)?;
     Ok(())
 }

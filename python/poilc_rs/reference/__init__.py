@@ -6,10 +6,11 @@ compiled extension.
 """
 
 from .lifted import LiftedOperator
+from .norm_optimal import norm_optimal_update
 from .plant import StateSpace, expm, lower_toeplitz
 
+__all__ = ["LiftedOperator", "StateSpace", "expm", "lower_toeplitz", "norm_optimal_update"]
 from .laws import AdaptiveWeightPOILC, GradientPOILC, NormOptimalILC, OwensFengPOILC, PTypeILC, adaptive_f
 from .trials import run_trials
 
-__all__ = ["LiftedOperator", "StateSpace", "expm", "lower_toeplitz"]
 __all__ += ["AdaptiveWeightPOILC", "GradientPOILC", "NormOptimalILC", "OwensFengPOILC", "PTypeILC", "adaptive_f", "run_trials"]
