@@ -64,3 +64,15 @@ def test_bounds_objects_are_read():
         as_constants((1.0, -1.0, 2.0))  # λ_min > λ_max
     with pytest.raises(TypeError):
         as_constants("bounds")
+
+
+def test_reference_noilc_step_solves_the_normal_equation():
+    from poilc_rs.reference.laws import LawState
+
+    rng = np.random.default_rng(5)
+    G = reference.lower_toeplitz(rng.standard_normal(30))
+    u, e = rng.standard_normal(30), rng.standard_normal(30)
+    law = poilc_rs.NormOptimalILC(w=0.3, input_weight=0.1)
+    u_next, _ = LawState(law, G, None).step(u, e)
+    expected = reference.norm_optimal_update(G, u, e, 0.3, 0.1)
+    assert np.linalg.norm(u_next - expected) <= 1e-11 * np.linalg.norm(expected)

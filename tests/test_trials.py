@@ -15,18 +15,7 @@ from poilc_rs.laws import dense_constants
 RTOL = 1e-9
 
 
-def _noilc_available() -> bool:
-    G = poilc_rs.LiftedOperator.from_markov(np.array([1.0, 0.5]), method="dense")
-    try:
-        poilc_rs.run_trials(G, np.ones(2), poilc_rs.NormOptimalILC(w=1.0), 1)
-    except ValueError as exc:
-        if "not available" in str(exc):
-            return False
-        raise
-    return True
-
-
-NOILC = _noilc_available()
+NOILC = True  # the norm-optimal solver (rust/norm_optimal.rs) is in the core
 
 
 @st.composite
@@ -63,32 +52,51 @@ def _noise(kind: str, n: int, trials: int, rng):
     return poilc_rs.GaussianNoise(0.005, same_every_trial=(kind == "gaussian_fixed"))
 
 
+FLOOR = 1e-5
+"""Error norms below FLOOR·‖E_0‖ are compared absolutely (to RTOL·FLOOR·‖E_0‖ = 1e−14 ‖E_0‖):
+a run that converges reaches the rounding floor (‖E_j‖ ≈ 1e−15 ‖E_0‖), where two correct
+implementations differ by 100 % relative."""
+
+
 def assert_histories_agree(a, b, rtol=RTOL):
+    """Rust history ``a`` against reference ``b``. Elementwise relative for ‖E_j‖ (above the
+    floor), ρ², F, Ψ, Φ and the ratio (where both norms are above the floor); relative to the
+    largest value of the run for β and J: Owens–Feng's β = E_jᵀGE_j/(…) → 0 on the limit set
+    E_jᵀGE_j = 0 of eq. 25, where it is pure cancellation."""
     assert a.stop_reason == b.stop_reason
     assert a.error_norm.shape == b.error_norm.shape
     scale0 = b.error_norm[0]
-    for name in ("error_norm", "beta", "rho_squared", "cost", "f", "psi", "phi", "ratio"):
+    floor = FLOOR * scale0
+    err = np.abs(a.error_norm - b.error_norm) / np.maximum(b.error_norm, floor)
+    assert np.max(err) <= rtol, ("error_norm", np.max(err))
+    above = (b.error_norm[:-1] > floor) & (b.error_norm[1:] > floor)
+    for name in ("beta", "rho_squared", "cost", "f", "psi", "phi", "ratio"):
         x, y = getattr(a, name), getattr(b, name)
         assert (x is None) == (y is None), name
         if x is None:
             continue
         assert x.shape == y.shape, name
-        if x.size:
-            err = np.max(np.abs(x - y) / np.maximum(np.abs(y), 1e-300))
-            assert err <= rtol, (name, err)
+        if not x.size:
+            continue
+        if name in ("beta", "cost"):
+            err = np.max(np.abs(x - y)) / max(np.max(np.abs(y)), 1e-300)
+        else:
+            keep = above if name == "ratio" else slice(None)
+            err = np.max(np.abs(x - y)[keep] / np.maximum(np.abs(y[keep]), 1e-300), initial=0.0)
+        assert err <= rtol, (name, err)
     for name in ("final_input", "final_output", "final_error"):
         x, y = getattr(a, name), getattr(b, name)
         assert np.linalg.norm(x - y) <= rtol * max(np.linalg.norm(y), scale0), name
     # the flags agree wherever the compared quantities are not tied to rounding
-    margin = np.abs(b.ratio - 1.0) > 1e-9
+    margin = (np.abs(b.ratio - 1.0) > 1e-9) & above
     assert np.array_equal(a.theorem_held[margin], b.theorem_held[margin])
     if b.lemma_held is not None:
         e2 = b.error_norm[:-1] ** 2
-        gap = np.abs(b.error_norm[1:] ** 2 - b.rho_squared * e2) > 1e-9 * e2
+        gap = (np.abs(b.error_norm[1:] ** 2 - b.rho_squared * e2) > 1e-9 * e2) & above
         assert np.array_equal(a.lemma_held[gap], b.lemma_held[gap])
 
 
-@settings(max_examples=40)
+@settings(max_examples=60)
 @given(
     seed=st.integers(0, 2**32 - 1),
     order=st.integers(1, 4),
@@ -282,6 +290,10 @@ def test_bad_input_gives_clear_errors(tmp_path):
         poilc_rs.OwensFengPOILC(w=-0.5)
     with pytest.raises(ValueError, match="reference"):
         poilc_rs.run_trials(plant, np.array([1.0, np.nan]), law, 5)
+    with pytest.raises(ValueError, match="state-space"):
+        poilc_rs.run_trials(poilc_rs.LiftedOperator.from_markov(np.ones(3)), np.ones(3), poilc_rs.NormOptimalILC(), 2)
+    with pytest.raises(ValueError, match="w"):
+        poilc_rs.NormOptimalILC(w=0.0, input_weight=0.0)
     # a corrupt saved learner state
     bad = tmp_path / "bad.npz"
     bad.write_bytes(b"not a zip file")

@@ -47,6 +47,7 @@ class LawState:
         self.G = G
         self.constants = constants
         self.f = law.initial_f(constants) if isinstance(law, AdaptiveWeightPOILC) else 0.0
+        self._noilc: Optional[Tuple[FloatArray, FloatArray]] = None
 
     def step(self, u: FloatArray, e: FloatArray) -> Optional[Tuple[FloatArray, Dict[str, float]]]:
         """(U_{j+1}, record) or None when the adaptive law's F_j = 0."""
@@ -69,10 +70,14 @@ class LawState:
             u_next = u + beta * d
             rec["beta"] = beta
         elif isinstance(law, NormOptimalILC):
-            N = G.shape[0]
-            GtG = G.T @ G
-            lhs = (law.w + law.input_weight) * np.eye(N) + GtG
-            u_next = np.linalg.solve(lhs, law.w * u + GtG @ u + G.T @ e)
+            # ((w + q) I + GᵀG) u_{j+1} = (w I + GᵀG) u_j + Gᵀ e_j — the equation of
+            # reference.norm_optimal_update, solved with GᵀG = V Λ Vᵀ factored once per run.
+            if self._noilc is None:
+                lam, V = np.linalg.eigh(G.T @ G)
+                self._noilc = (lam, V)
+            lam, V = self._noilc
+            rhs = law.w * u + G.T @ (G @ u) + G.T @ e
+            u_next = V @ ((V.T @ rhs) / (law.w + law.input_weight + lam))
         elif isinstance(law, AdaptiveWeightPOILC):
             s2, lmax, lmin = self.constants  # type: ignore[misc]
             f = self.f
