@@ -8,14 +8,50 @@ parameters using novel parameter-optimal iterative learning control", Robotica (
 
 from . import reference
 from ._core import __version__
+from .laws import AdaptiveWeightPOILC, GradientPOILC, NormOptimalILC, OwensFengPOILC, PTypeILC, adaptive_f
 from .lifted import DENSE_MAX_DIM, LiftedOperator
+from .noise import FixedNoise, GaussianNoise, SinusoidNoise, TrialNoise
 from .plant import StateSpace
-from .spectral import (Bracket, SpectralBounds, UncertaintyMeasure, perturb_plant, spectral_bounds,
-                       toeplitz_inertia, uncertainty_column, uncertainty_measure)
+from .spectral import (
+    Bracket,
+    SpectralBounds,
+    UncertaintyMeasure,
+    perturb_plant,
+    spectral_bounds,
+    toeplitz_inertia,
+    uncertainty_column,
+    uncertainty_measure,
+)
+from .trials import Learner, TrialHistory, run_trials
+
 from . import hssv  # noqa: E402  (the section-5 vehicle model; needs StateSpace)
 
 __all__ = [
-    "DENSE_MAX_DIM", "LiftedOperator", "StateSpace", "hssv", "reference", "__version__",
-    "Bracket", "SpectralBounds", "UncertaintyMeasure", "perturb_plant", "spectral_bounds",
-    "toeplitz_inertia", "uncertainty_column", "uncertainty_measure",
+    "DENSE_MAX_DIM",
+    "AdaptiveWeightPOILC",
+    "Bracket",
+    "FixedNoise",
+    "GaussianNoise",
+    "GradientPOILC",
+    "Learner",
+    "LiftedOperator",
+    "NormOptimalILC",
+    "OwensFengPOILC",
+    "PTypeILC",
+    "SinusoidNoise",
+    "SpectralBounds",
+    "StateSpace",
+    "TrialHistory",
+    "TrialNoise",
+    "UncertaintyMeasure",
+    "__version__",
+    "adaptive_f",
+    "hssv",
+    "perturb_plant",
+    "reference",
+    "run_trials",
+    "spectral_bounds",
+    "toeplitz_inertia",
+    "uncertainty_column",
+    "uncertainty_measure",
 ]

@@ -13,6 +13,7 @@ use pyo3::prelude::*;
 
 use crate::error::Error;
 
+mod laws;
 mod lifted;
 mod norm_optimal;
 mod plant;
@@ -56,5 +57,6 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     lifted::register(m)?;
     spectral::register(m)?;
     norm_optimal::register(m)?;
+    laws::register(m)?;
     Ok(())
 }

@@ -5,13 +5,31 @@ API. It is the oracle the tests compare the Rust core against, and it needs noth
 compiled extension.
 """
 
+from .laws import AdaptiveWeightPOILC, GradientPOILC, NormOptimalILC, OwensFengPOILC, PTypeILC, adaptive_f
 from .lifted import LiftedOperator
 from .norm_optimal import norm_optimal_update
 from .plant import StateSpace, expm, lower_toeplitz
 from .spectral import spectral_bounds, symbol_bounds, toeplitz_inertia
+from .trials import run_trials
 from .uncertainty import perturb_plant, uncertainty_column, uncertainty_measure
 
 __all__ = [
-    "LiftedOperator", "StateSpace", "expm", "lower_toeplitz", "norm_optimal_update",
-    "perturb_plant", "spectral_bounds", "symbol_bounds", "toeplitz_inertia", "uncertainty_column", "uncertainty_measure",
+    "AdaptiveWeightPOILC",
+    "GradientPOILC",
+    "LiftedOperator",
+    "NormOptimalILC",
+    "OwensFengPOILC",
+    "PTypeILC",
+    "StateSpace",
+    "adaptive_f",
+    "expm",
+    "lower_toeplitz",
+    "norm_optimal_update",
+    "perturb_plant",
+    "run_trials",
+    "spectral_bounds",
+    "symbol_bounds",
+    "toeplitz_inertia",
+    "uncertainty_column",
+    "uncertainty_measure",
 ]
