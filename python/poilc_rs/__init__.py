@@ -8,8 +8,32 @@ parameters using novel parameter-optimal iterative learning control", Robotica (
 
 from . import reference
 from ._core import __version__
+from .laws import AdaptiveWeightPOILC, GradientPOILC, NormOptimalILC, OwensFengPOILC, PTypeILC, adaptive_f
 from .lifted import DENSE_MAX_DIM, LiftedOperator
+from .noise import FixedNoise, GaussianNoise, SinusoidNoise, TrialNoise
 from .plant import StateSpace
+from .trials import Learner, TrialHistory, run_trials
+
 from . import hssv  # noqa: E402  (the section-5 vehicle model; needs StateSpace)
 
-__all__ = ["DENSE_MAX_DIM", "LiftedOperator", "StateSpace", "hssv", "reference", "__version__"]
+__all__ = [
+    "DENSE_MAX_DIM",
+    "AdaptiveWeightPOILC",
+    "FixedNoise",
+    "GaussianNoise",
+    "GradientPOILC",
+    "Learner",
+    "LiftedOperator",
+    "NormOptimalILC",
+    "OwensFengPOILC",
+    "PTypeILC",
+    "SinusoidNoise",
+    "StateSpace",
+    "TrialHistory",
+    "TrialNoise",
+    "__version__",
+    "adaptive_f",
+    "hssv",
+    "reference",
+    "run_trials",
+]
