@@ -258,7 +258,8 @@ pub struct LawRunner {
     scratch2: Vec<f64>,
     /// F_j for the coming update (adaptive law).
     f_current: f64,
-    // NOILC: plugged in once rust/norm_optimal.rs is on main (see `LawRunner::new`).
+    /// The exact O(N n²) norm-optimal update (NormOptimal only).
+    noilc: Option<crate::norm_optimal::NormOptimalUpdate>,
 }
 
 impl LawRunner {
@@ -275,21 +276,25 @@ impl LawRunner {
         };
         let needs_scratch = !matches!(law.kind, LawKind::PType { .. });
         let needs_two = matches!(law.kind, LawKind::Gradient { .. });
-        if let LawKind::NormOptimal { .. } = law.kind {
-            // ---- NOILC PLUG-IN POINT -------------------------------------------------------
-            // Build `crate::norm_optimal::NormOptimalUpdate::new(model.realization()?, dim, w,
-            // input_weight)` here once rust/norm_optimal.rs is merged from main.
-            return Err(Error::argument(
-                "law",
-                "NormOptimalILC is not available in this build yet (rust/norm_optimal.rs not merged)",
-            ));
-        }
+        let noilc = match law.kind {
+            LawKind::NormOptimal { w, input_weight } => {
+                let realization = model.realization().ok_or_else(|| {
+                    Error::argument(
+                        "law",
+                        "NormOptimalILC needs a state-space model (the Riccati sweep runs on its realisation)",
+                    )
+                })?;
+                Some(crate::norm_optimal::NormOptimalUpdate::new(realization, dim, w, input_weight)?)
+            }
+            _ => None,
+        };
         Ok(LawRunner {
             law: law.clone(),
             dim,
             scratch: if needs_scratch { vec![0.0; dim] } else { Vec::new() },
             scratch2: if needs_two { vec![0.0; dim] } else { Vec::new() },
             f_current,
+            noilc,
         })
     }
 
@@ -373,8 +378,10 @@ impl LawRunner {
                 }
             }
             LawKind::NormOptimal { .. } => {
-                // ---- NOILC PLUG-IN POINT: u_next.copy_from_slice(u); noilc.update(u_next, e) ----
-                unreachable!("LawRunner::new refuses NormOptimal until norm_optimal.rs is merged")
+                u_next.copy_from_slice(u);
+                let noilc = self.noilc.as_ref().expect("LawRunner::new builds the NOILC update");
+                noilc.update_with_scratch(u_next, e, &mut self.scratch);
+                StepRecord::default()
             }
         };
         if let Some(m) = self.law.input_limit {
