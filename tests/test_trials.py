@@ -16,9 +16,9 @@ RTOL = 1e-9
 
 
 def _noilc_available() -> bool:
-    G = poilc_rs.LiftedOperator.from_markov(np.array([1.0, 0.5]), method="dense")
+    plant = poilc_rs.StateSpace([[0.5]], [[1.0]], [[1.0]], [[0.0]])
     try:
-        poilc_rs.run_trials(G, np.ones(2), poilc_rs.NormOptimalILC(w=1.0), 1)
+        poilc_rs.run_trials(plant, np.ones(2), poilc_rs.NormOptimalILC(w=1.0), 1)
     except ValueError as exc:
         if "not available" in str(exc):
             return False
