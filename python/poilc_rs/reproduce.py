@@ -10,9 +10,11 @@ choice that decided it) and optionally a matplotlib figure. The runner writes
   experiment in the form *claim | measured | held? | open choice that decided it*);
 * ``figures/*.png``: one figure per experiment and preset (needs ``poilc_rs[plot]``).
 
-Experiments needing the learning laws (Fig. 3–10 and the extensions) are stubs for now: each
-raises :class:`NotImplementedError` and is reported as *not implemented*, with the docstring
-saying exactly what it will run and measure. No number is ever filled in by hand.
+Every law experiment runs the library's laws exactly as implemented, with their documented
+defaults; the open choices of the paper are listed in :data:`OPEN_CHOICES` and in REPORT.md. An
+experiment that cannot run (e.g. spectral bounds at large N before ``poilc_rs.spectral_bounds``
+is available) raises :class:`NotImplementedError` and is reported as *not run*, with the
+reason. No number is ever filled in by hand or fitted to the paper's.
 """
 
 from __future__ import annotations
@@ -24,18 +26,26 @@ import platform
 import sys
 import tempfile
 from dataclasses import asdict, dataclass
+from functools import lru_cache
 from pathlib import Path
 from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 
+import poilc_rs
 from poilc_rs import hssv
+from poilc_rs.laws import AdaptiveWeightPOILC, GradientPOILC, NormOptimalILC, OwensFengPOILC, dense_constants
+from poilc_rs.lifted import LiftedOperator
+from poilc_rs.noise import GaussianNoise
+from poilc_rs.plant import StateSpace
+from poilc_rs.trials import run_trials
 
 __all__ = [
     "ReproduceConfig",
     "Experiment",
     "EXPERIMENTS",
-    "DENSE_EIGEN_MAX_HORIZON",
+    "DENSE_FALLBACK_MAX_HORIZON",
+    "OPEN_CHOICES",
     "PLOT_EXTRA_HINT",
     "claim",
     "format_value",
@@ -44,10 +54,6 @@ __all__ = [
     "add_arguments",
     "command",
 ]
-
-#: The dense eigen-decomposition of G + Gᵀ is only done up to this N (it allocates N² floats;
-#: 5000 takes about 20 s and 200 MB). Beyond it the model facts leave λ(G + Gᵀ) out.
-DENSE_EIGEN_MAX_HORIZON: int = 10_000
 
 #: The error text when matplotlib is missing.
 PLOT_EXTRA_HINT: str = (
@@ -70,6 +76,7 @@ class ReproduceConfig:
         dt: sampling time, s (the paper's 0.001).
         seed: seed of the measurement-noise generator (Case 3).
         figures: whether to draw PNG figures.
+        store_outputs: save every trial's output of Case 1 to ``outputs/case1-<preset>.npz``.
     """
 
     out: Path
@@ -79,6 +86,7 @@ class ReproduceConfig:
     dt: float = hssv.SAMPLING_TIME
     seed: int = 0
     figures: bool = True
+    store_outputs: bool = False
 
     def to_json(self) -> dict[str, Any]:
         data = asdict(self)
@@ -208,18 +216,256 @@ def command_figure(preset: Optional[str], config: ReproduceConfig) -> dict:
     return {"numbers": numbers, "claims": claims, "figure": figure}
 
 
+# --- shared machinery: spectra, μ, cached runs ------------------------------------------------
+
+#: TEMPORARY (TODO(spectral)): until ``poilc_rs.spectral_bounds`` / ``uncertainty_measure`` (branch
+#: ``spectral``) are merged, S², λ(G + Gᵀ) and μ are computed densely with ``numpy.linalg`` up to
+#: this N only; beyond it the experiments that need them are reported as not run.
+DENSE_FALLBACK_MAX_HORIZON: int = 1500
+
+#: ‖E_J‖/‖E_0‖ at or below this counts as "converged to zero" / "perfect tracking" within the
+#: run (the paper gives no number; a named criterion of this reproduction).
+CONVERGED_RATIO: float = 1e-2
+
+#: β_j → 0 (Result 1, eq. 46) counts as held when |β_J| ≤ this times max_j |β_j|.
+BETA_VANISHED_RATIO: float = 1e-2
+
+#: "Kept bounded" (Case 3) counts as held when no run diverged and max_j ‖E_j‖ ≤ this · ‖E_0‖.
+BOUNDED_FACTOR: float = 10.0
+
+#: "reaches the desired output at t = 5" (Fig. 7 / 9) when |e_j(t = 5 s)| ≤ this · peak |q_com|.
+END_POINT_TOLERANCE: float = 1e-2
+
+#: Printed precision test for μ (eqs. 66, 67): |μ − printed| ≤ half a unit of the last digit.
+PAPER_MU_EQ66: tuple[float, float] = (0.2397, 0.5e-4)
+PAPER_MU_EQ67: tuple[float, float] = (1.0274, 0.5e-4)
+
+#: Theorem 2's bound on μ (eq. 56).
+THEOREM2_MU_BOUND: float = 0.25
+
+#: The default choice for Case 2 (the paper states neither): δ = +bounds, continuous matrices.
+CASE2_DEFAULT_SIGNS: tuple[float, float, float] = (1.0, 1.0, 1.0)
+CASE2_DEFAULT_DOMAIN: str = "continuous"
+
+#: Fig. 10: the weights w swept.
+WEIGHT_SWEEP: tuple[float, ...] = (0.01, 0.1, 1.0, 10.0, 100.0)
+
+#: Extension: NOILC effort penalties q (input_weight) and input boxes (fractions of the peak
+#: |δ_c| of the unconstrained NOILC on the nominal plant) for the trade-off curve.
+INPUT_WEIGHT_SWEEP: tuple[float, ...] = (0.0, 1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0)
+INPUT_LIMIT_FRACTIONS: tuple[float, ...] = (1.0, 0.8, 0.6, 0.4, 0.2)
+#: The deflection limit of the limited runs, as a fraction of that peak; and the penalty used.
+DEFLECTION_LIMIT_FRACTION: float = 0.5
+EFFORT_PENALTY: float = 1e-2
+
+#: Trials thinned to for the 3-D view of Fig. 5.
+SURFACE_TRIALS: int = 31
+
+#: The open choices of the paper, as this reproduction makes them (printed in REPORT.md).
+ADAPTIVE_DEFAULTS = AdaptiveWeightPOILC()
+OPEN_CHOICES: list[str] = [
+    f"adaptive law F_0 (paper: unstated): f0 = {ADAPTIVE_DEFAULTS.f0!r} (library default)",
+    f"sign rule of eq. 28: f_sign = {ADAPTIVE_DEFAULTS.f_sign!r} (F_(j+1) = sign(-Phi_j) lambda_max(-(G+G^T) sign(-Phi_j)), as printed)",
+    f"Psi_j: psi = {ADAPTIVE_DEFAULTS.psi!r} (eq. 30, ||E_j||^2 S^2; eq. 48 is the alternative)",
+    "which F enters beta_(j+1) and rho_(j+1) (eqs. 27, 29): F_j, the one computed after trial j-1 (as printed)",
+    "S^2, lambda_max, lambda_min of G + G^T: of the nominal model over the whole horizon N",
+    "Case 2 perturbation: delta = +bounds (all positive), continuous A, B, C perturbed then ZOH; "
+    "the 8 sign vertices and the discrete domain are reported as ranges",
+    "Case 3: zero-mean Gaussian noise, variance 0.005, fresh every trial (situation 3) from the "
+    "counter-based generator seeded with --seed; situation 1 draws one realisation for all trials",
+    f"criteria: converged = ||E_J||/||E_0|| <= {CONVERGED_RATIO:g}; beta -> 0 = |beta_J| <= "
+    f"{BETA_VANISHED_RATIO:g} max|beta|; bounded = max ||E_j|| <= {BOUNDED_FACTOR:g} ||E_0||; "
+    f"end point reached = |e(5 s)| <= {END_POINT_TOLERANCE:g} peak|q_com|",
+    "u_0 = 0, x0 = [0, 0.1] every trial; the lifted output grid is t = dt ... N dt (l = 1)",
+]
+
+
+def _rounded(value: Optional[float]) -> str:
+    return format_value(value)
+
+
+def _dense_spectra(markov: np.ndarray) -> dict[str, Any]:
+    """TEMPORARY dense fallback (TODO(spectral)): numpy.linalg at small N only."""
+    from .reference.plant import lower_toeplitz
+
+    lifted = lower_toeplitz(markov)
+    s2, lmax, lmin = dense_constants(lifted)
+    return {"s2": s2, "s2_lower": s2, "s2_upper": s2, "lambda_max": lmax, "lambda_max_lower": lmax,
+            "lambda_max_upper": lmax, "lambda_min": lmin, "lambda_min_lower": lmin, "lambda_min_upper": lmin,
+            "definiteness": "positive" if lmin > 0 else "negative" if lmax < 0 else "indefinite",
+            "spectral_method": "dense numpy fallback (temporary)"}
+
+
+@lru_cache(maxsize=None)
+def _setup(preset: str, horizon: int, dt: float) -> dict[str, Any]:
+    """Nominal model, command, and (S², λ_max, λ_min) of G + Gᵀ for one preset (cached)."""
+    plant = hssv.model(preset, dt)
+    times = hssv.time_grid(horizon, dt, int(plant.relative_degree))
+    reference_signal = hssv.pitch_rate_command(times)
+    spectral = getattr(poilc_rs, "spectral_bounds", None)
+    operator = LiftedOperator.from_plant(plant, horizon)
+    if spectral is not None:
+        b = spectral(operator)
+        facts = {"s2": b.s2.estimate, "s2_lower": b.s2.lower, "s2_upper": b.s2.upper,
+                 "lambda_max": b.lambda_max.estimate, "lambda_max_lower": b.lambda_max.lower,
+                 "lambda_max_upper": b.lambda_max.upper, "lambda_min": b.lambda_min.estimate,
+                 "lambda_min_lower": b.lambda_min.lower, "lambda_min_upper": b.lambda_min.upper,
+                 "definiteness": str(b.definiteness), "spectral_method": f"poilc_rs.spectral_bounds ({b.method})"}
+    elif horizon <= DENSE_FALLBACK_MAX_HORIZON:
+        facts = _dense_spectra(np.asarray(operator.markov_parameters))
+    else:
+        facts = None
+    return {"plant": plant, "operator": operator, "times": times, "reference": reference_signal, "spectra": facts}
+
+
+def _spectra(preset: str, config: ReproduceConfig) -> dict[str, Any]:
+    facts = _setup(preset, config.horizon, config.dt)["spectra"]
+    if facts is None:
+        raise NotImplementedError(
+            f"needs poilc_rs.spectral_bounds (branch spectral, not merged yet) for N = {config.horizon} > "
+            f"{DENSE_FALLBACK_MAX_HORIZON}, the dense fallback's limit"
+        )
+    return facts
+
+
+def _bounds(preset: str, config: ReproduceConfig) -> tuple[float, float, float]:
+    facts = _spectra(preset, config)
+    return facts["s2"], facts["lambda_max"], facts["lambda_min"]
+
+
+def _perturbed_plant(preset: str, config: ReproduceConfig, deltas: Sequence[float], domain: str) -> StateSpace:
+    """Eq. 65 on the chosen matrices (see hssv.perturbed_matrices), as a discrete plant."""
+    a, b, c, d = hssv.perturbed_matrices(deltas, domain=domain, variant=preset, dt=config.dt)
+    if domain == "continuous":
+        return StateSpace.from_continuous(a, b, c, d, dt=config.dt)
+    return StateSpace(a, b, c, d, dt=config.dt)
+
+
+def _mu(nominal: StateSpace, perturbed: StateSpace, horizon: int) -> Optional[float]:
+    """μ = ‖P‖², P = ΔG G⁻¹ (eqs. 53–55), or None when it is not finite (G⁻¹ or ΔG overflow)."""
+    measure = getattr(poilc_rs, "uncertainty_measure", None)
+    try:
+        if measure is not None:
+            value = float(measure(nominal, perturbed, horizon).mu.estimate)
+        else:
+            # TEMPORARY dense fallback (TODO(spectral)): P by forward substitution, ‖P‖ by SVD.
+            if horizon > DENSE_FALLBACK_MAX_HORIZON:
+                raise NotImplementedError(
+                    f"needs poilc_rs.uncertainty_measure (branch spectral) for N = {horizon} > "
+                    f"{DENSE_FALLBACK_MAX_HORIZON}"
+                )
+            from scipy.linalg import solve_triangular
+
+            from .reference.plant import lower_toeplitz
+
+            with np.errstate(all="ignore"):
+                g = np.asarray(nominal.markov_parameters(horizon))
+                g_perturbed = np.asarray(perturbed.markov_parameters(horizon))
+                if not np.all(np.isfinite(g_perturbed)):
+                    return None
+                p = solve_triangular(lower_toeplitz(g), g_perturbed - g, lower=True)
+                if not np.all(np.isfinite(p)):
+                    return None
+                value = float(np.linalg.svd(lower_toeplitz(p), compute_uv=False)[0] ** 2)
+    except (ValueError, FloatingPointError, OverflowError):
+        return None
+    return value if math.isfinite(value) else None
+
+
+def _summary(history: Any) -> dict[str, Any]:
+    """The numbers every run reports."""
+    e = np.asarray(history.error_norm)
+    out = {
+        "initial_error_norm": float(e[0]),
+        "final_error_norm": float(e[-1]),
+        "final_ratio": float(e[-1] / e[0]) if e[0] > 0 else 0.0,
+        "monotone": bool(history.monotone),
+        "theorem_violations": int(np.count_nonzero(~np.asarray(history.theorem_held))),
+        "updates": int(history.updates),
+        "stop_reason": history.stop_reason,
+        "max_abs_input": float(np.max(np.abs(history.final_input))),
+    }
+    if history.lemma_held is not None:
+        out["lemma_violations"] = int(np.count_nonzero(~np.asarray(history.lemma_held)))
+    return out
+
+
+def _trials_to(history: Any, fraction: float) -> Optional[int]:
+    """First trial j with ‖E_j‖ ≤ fraction · ‖E_0‖, or None."""
+    e = np.asarray(history.error_norm)
+    hit = np.flatnonzero(e <= fraction * e[0])
+    return int(hit[0]) if hit.size else None
+
+
+@lru_cache(maxsize=None)
+def _run(preset: str, config: ReproduceConfig, law: Any, perturbation: Optional[tuple] = None,
+         noise: Any = None, record_outputs: bool = False, trials: Optional[int] = None) -> Any:
+    """One cached run of the trial loop on a preset: model = nominal; plant = nominal or the
+    eq. 65 perturbation ``(deltas, domain)``; x0 of Case 1; noise seeded with config.seed."""
+    setup = _setup(preset, config.horizon, config.dt)
+    bounds = _bounds(preset, config) if isinstance(law, AdaptiveWeightPOILC) else None
+    plant = None if perturbation is None else _perturbed_plant(preset, config, perturbation[0], perturbation[1])
+    return run_trials(setup["plant"], setup["reference"], law, config.trials if trials is None else trials,
+                      x0=hssv.INITIAL_STATE, plant=plant, noise=noise, seed=config.seed, bounds=bounds,
+                      record_outputs=record_outputs)
+
+
+def _true_error(preset: str, config: ReproduceConfig, u: np.ndarray, perturbation: Optional[tuple] = None) -> np.ndarray:
+    """r − (G_plant u + d): the noise-free error of the input u."""
+    setup = _setup(preset, config.horizon, config.dt)
+    plant = setup["plant"] if perturbation is None else _perturbed_plant(preset, config, *perturbation)
+    return setup["reference"] - plant.simulate(u, hssv.INITIAL_STATE)
+
+
+def _series(history: Any) -> list[float]:
+    return [float(v) for v in history.error_norm]
+
+
+def _error_axes(figure: Any, position: Any, curves: dict[str, Any], title: str) -> Any:
+    axes = figure.add_subplot(position)
+    for label, history in curves.items():
+        axes.semilogy(np.maximum(np.asarray(history.error_norm), 1e-300), label=label)
+    axes.set_xlabel("trial j")
+    axes.set_ylabel("||E_j||")
+    axes.set_title(title)
+    axes.grid(True, which="both", alpha=0.3)
+    axes.legend(fontsize=7)
+    return axes
+
+
+def _output_axes(figure: Any, position: Any, times: np.ndarray, reference_signal: np.ndarray,
+                 outputs: dict[str, np.ndarray], title: str) -> Any:
+    axes = figure.add_subplot(position)
+    axes.plot(times, reference_signal, "k--", label="q_com (eq. 63)")
+    for label, y in outputs.items():
+        axes.plot(times, y, label=label, lw=1)
+    axes.set_xlabel("t (s)")
+    axes.set_ylabel("pitch rate (rad/s)")
+    axes.set_title(title)
+    axes.grid(True, alpha=0.3)
+    axes.legend(fontsize=7)
+    return axes
+
+
+def _spectra_text(facts: dict[str, Any]) -> str:
+    return (f"S^2 = {_rounded(facts['s2'])}, lambda(G+G^T) in [{_rounded(facts['lambda_min'])}, "
+            f"{_rounded(facts['lambda_max'])}] ({facts['spectral_method']})")
+
+
 def model_facts(preset: Optional[str], config: ReproduceConfig) -> dict:
     """Model facts of section 5 for one preset: continuous poles and the zero of q/δ_c (minimum
     or non-minimum phase), stability, the relative degree l (eq. 6) and g_l after ZOH at dt,
-    and the extreme eigenvalues of G + Gᵀ at N = horizon (dense, eq. 13-14) with the resulting
-    definiteness."""
+    and S² = λ_max(GᵀG) and the extreme eigenvalues of G + Gᵀ at N = horizon (eqs. 13-14, 28)
+    with brackets and the resulting definiteness (matrix-free spectral_bounds; a dense
+    numpy fallback at small N until it is merged)."""
     assert preset is not None
     poles = hssv.poles(preset)
     zeros = hssv.pitch_rate_zeros(preset)
-    plant = hssv.model(preset, config.dt)
+    setup = _setup(preset, config.horizon, config.dt)
+    plant = setup["plant"]
     a_d = np.asarray(plant.A, dtype=float)
     relative_degree = int(plant.relative_degree)
-    markov = np.asarray(plant.markov_parameters(config.horizon), dtype=float)
+    markov = np.asarray(setup["operator"].markov_parameters, dtype=float)
     numbers: dict[str, Any] = {
         "pole_real": float(poles[-1].real),
         "pole_imag_abs": float(abs(poles[-1].imag)),
@@ -230,38 +476,36 @@ def model_facts(preset: Optional[str], config: ReproduceConfig) -> dict:
         "relative_degree": relative_degree,
         "leading_markov_parameter": float(markov[0]),
         "horizon": config.horizon,
-        "eig_sym_min": None,
-        "eig_sym_max": None,
-        "sign_definiteness": None,
     }
-    if config.horizon <= DENSE_EIGEN_MAX_HORIZON:
-        lifted = _lower_toeplitz(markov)
-        eigenvalues = np.linalg.eigvalsh(lifted + lifted.T)
-        del lifted
-        low, high = float(eigenvalues[0]), float(eigenvalues[-1])
-        numbers["eig_sym_min"], numbers["eig_sym_max"] = low, high
-        numbers["sign_definiteness"] = (
-            "positive definite" if low > 0 else "negative definite" if high < 0 else "indefinite"
-        )
+    facts = setup["spectra"]
+    definiteness = None
+    if facts is not None:
+        for key in ("s2", "s2_lower", "s2_upper", "lambda_max", "lambda_max_lower", "lambda_max_upper",
+                    "lambda_min", "lambda_min_lower", "lambda_min_upper"):
+            numbers[key] = float(facts[key])
+        definiteness = {"positive": "positive definite", "negative": "negative definite"}.get(
+            facts["definiteness"], facts["definiteness"])
+        numbers["spectral_method"] = facts["spectral_method"]
+    numbers["sign_definiteness"] = definiteness
     choice = _preset_choice(preset)
     sym_measured = (
-        f"lambda(G + G^T) in [{format_value(numbers['eig_sym_min'])}, {format_value(numbers['eig_sym_max'])}] "
-        f"at N = {config.horizon}: {numbers['sign_definiteness']}"
-        if numbers["eig_sym_min"] is not None
-        else f"not computed (N = {config.horizon} > {DENSE_EIGEN_MAX_HORIZON}, dense only)"
+        f"lambda(G + G^T) in [{_rounded(numbers['lambda_min'])}, {_rounded(numbers['lambda_max'])}] "
+        f"at N = {config.horizon}: {definiteness}"
+        if facts is not None
+        else f"not computed (N = {config.horizon}: needs spectral_bounds, dense fallback only to {DENSE_FALLBACK_MAX_HORIZON})"
     )
     claims = [
         claim(
             "The relative degree of the system is 1 (l = 1).",
             "Sec. 5, eq. 6",
-            f"l = {relative_degree}, g_l = {format_value(numbers['leading_markov_parameter'])}",
+            f"l = {relative_degree}, g_l = {_rounded(numbers['leading_markov_parameter'])}",
             relative_degree == 1,
             f"{choice}; ZOH at dt = {config.dt} s, D = 0",
         ),
         claim(
             "The pitch rate of a supercavitating vehicle has non-minimum phase behavior.",
             "Summary, Sec. 1",
-            f"zero of q/delta_c at s = {format_value(numbers['zero_q_over_delta_c'])}",
+            f"zero of q/delta_c at s = {_rounded(numbers['zero_q_over_delta_c'])}",
             not numbers["minimum_phase"],
             choice,
         ),
@@ -270,22 +514,21 @@ def model_facts(preset: Optional[str], config: ReproduceConfig) -> dict:
             "G + G^T is sign-indefinite",
             "Sec. 5, eq. 14",
             sym_measured,
-            None if numbers["sign_definiteness"] is None else numbers["sign_definiteness"] == "indefinite",
+            None if definiteness is None else definiteness == "indefinite",
             f"{choice}; N = {config.horizon}, dt = {config.dt} s",
         ),
         claim(
             "Term F_j != 0 denotes that the maximum Eigenvalue of G + G^T is nonzero.",
             "Sec. 5, Case 1",
-            f"max lambda(G + G^T) = {format_value(numbers['eig_sym_max'])}",
-            None if numbers["eig_sym_max"] is None else numbers["eig_sym_max"] != 0.0,
+            f"max lambda(G + G^T) = {_rounded(numbers.get('lambda_max'))}",
+            None if facts is None else numbers["lambda_max"] != 0.0,
             f"{choice}; N = {config.horizon}",
         ),
     ]
     figure = _new_figure(config, figsize=(6, 3.5))
     if figure is not None:
         axes = figure.add_subplot()
-        times = hssv.time_grid(config.horizon, config.dt, relative_degree)
-        axes.plot(times, markov)
+        axes.plot(setup["times"], markov)
         axes.set_xlabel("t (s)")
         axes.set_ylabel("Markov parameter g(t)")
         axes.set_title(f"Impulse response (first column of G), preset {preset}")
@@ -294,86 +537,497 @@ def model_facts(preset: Optional[str], config: ReproduceConfig) -> dict:
     return {"numbers": numbers, "claims": claims, "figure": figure}
 
 
-def _lower_toeplitz(first_column: np.ndarray) -> np.ndarray:
-    """Dense lower-triangular Toeplitz G of eq. 13 (N² floats; only for the dense model facts)."""
-    n = first_column.size
-    padded = np.concatenate([np.zeros(n - 1), first_column])
-    # Row i of G is g_i, g_(i-1), ..., g_0, 0, ..., 0: the window padded[i : i+n] reversed.
-    return np.lib.stride_tricks.sliding_window_view(padded, n)[:, ::-1].copy()
-
-
-# --- experiments that need the learning laws (stubs) -----------------------------------------
-
-
-def _not_implemented(function: Callable) -> None:
-    raise NotImplementedError(f"{function.__name__}: needs the learning laws (not yet wired)")
+# --- experiments with the learning laws ------------------------------------------------------
 
 
 def owens_feng_vs_adaptive_weight(preset: Optional[str], config: ReproduceConfig) -> dict:
-    """Fig. 3: run the conventional Owens-Feng POILC (J_old, ref. 13) and the adaptive-weight
-    POILC (index 26 with w = 1, eq. 64) on the nominal plant from x0 = [0, 0.1], u_0 = 0, for
-    config.trials trials at N = horizon. Measures ||e_j|| per trial for both laws, the final
-    ratios ||e_J||/||e_0||, whether Owens-Feng stalls (sign-indefinite G + G^T) while the adaptive
-    weight keeps decreasing, and plots y_J(t) of both against q_com."""
-    _not_implemented(owens_feng_vs_adaptive_weight)
-    return {}
+    """Fig. 3: the conventional Owens-Feng POILC (eq. 23, w = 1) against the adaptive-weight
+    POILC (eqs. 26-30, w = 1, library defaults) on the nominal plant from x0 = [0, 0.1],
+    u_0 = 0, for config.trials trials at N = horizon. Measures ||E_j|| per trial for both laws,
+    the final ratios ||E_J||/||E_0||, monotonicity, and plots y_J(t) of both against q_com."""
+    assert preset is not None
+    facts = _spectra(preset, config)
+    setup = _setup(preset, config.horizon, config.dt)
+    conventional = _run(preset, config, OwensFengPOILC(w=1.0))
+    adaptive = _run(preset, config, AdaptiveWeightPOILC(w=1.0))
+    c, a = _summary(conventional), _summary(adaptive)
+    numbers = {f"owens_feng_{k}": v for k, v in c.items()}
+    numbers.update({f"adaptive_{k}": v for k, v in a.items()})
+    numbers["definiteness"] = facts["definiteness"]
+    choice = f"{_preset_choice(preset)}; w = 1 for both; adaptive: f0, f_sign, psi at library defaults"
+    claims = [
+        claim(
+            "G + G^T is sign-indefinite ... Thus, the closed-loop error fails to converge as seen in Fig. 3 "
+            "if the conventional POILC is used.",
+            "Sec. 5, Fig. 3",
+            f"Owens-Feng ||E_J||/||E_0|| = {_rounded(c['final_ratio'])} after {c['updates']} trials "
+            f"(G + G^T {facts['definiteness']})",
+            c["final_ratio"] > CONVERGED_RATIO,
+            choice + f"; 'fails to converge' = ratio > {CONVERGED_RATIO:g}",
+        ),
+        claim(
+            "In contrast, the proposed ILC technique offers a perfect tracking.",
+            "Sec. 5, Fig. 3",
+            f"adaptive ||E_J||/||E_0|| = {_rounded(a['final_ratio'])}, monotone: {format_value(a['monotone'])}",
+            a["final_ratio"] <= CONVERGED_RATIO,
+            choice + f"; 'perfect tracking' = ratio <= {CONVERGED_RATIO:g}",
+        ),
+        claim(
+            "The adaptive-weight POILC tracks better than the conventional one (Fig. 3).",
+            "Sec. 5, Fig. 3",
+            f"final ||E_J||: adaptive {_rounded(a['final_error_norm'])} vs Owens-Feng {_rounded(c['final_error_norm'])}",
+            a["final_error_norm"] < c["final_error_norm"],
+            choice,
+        ),
+    ]
+    figure = _new_figure(config, figsize=(10, 4))
+    if figure is not None:
+        _error_axes(figure, 121, {"Owens-Feng (eq. 23)": conventional, "adaptive weight (eqs. 26-30)": adaptive},
+                    f"Fig. 3: error norm, preset {preset}")
+        _output_axes(figure, 122, setup["times"], setup["reference"],
+                     {"Owens-Feng y_J": conventional.final_output, "adaptive y_J": adaptive.final_output},
+                     f"Fig. 3: pitch rate after {c['updates']} trials")
+        figure.tight_layout()
+    series = {"owens_feng_error_norm": _series(conventional), "adaptive_error_norm": _series(adaptive)}
+    return {"numbers": numbers, "claims": claims, "figure": figure, "series": series}
+
+
+def _lemma_theorem_claims(s: dict[str, Any], history: Any, choice: str, where: str) -> list[dict]:
+    beta = np.abs(np.asarray(history.beta)) if history.beta is not None else np.array([0.0])
+    beta_final, beta_max = float(beta[-1]) if beta.size else 0.0, float(np.max(beta)) if beta.size else 0.0
+    f = np.asarray(history.f) if history.f is not None else np.array([])
+    f_nonzero = bool(np.all(f != 0.0)) and history.stop_reason != "f_zero"
+    return [
+        claim(
+            "the error norm converges monotonically to zero",
+            f"Theorem 1, eqs. 37-38 ({where})",
+            f"||E_J||/||E_0|| = {_rounded(s['final_ratio'])}; monotone: {format_value(s['monotone'])} "
+            f"({s['theorem_violations']} of {s['updates']} trials with ||E_(j+1)|| >= ||E_j||)",
+            bool(s["monotone"] and s["final_ratio"] <= CONVERGED_RATIO),
+            choice,
+        ),
+        claim(
+            "||E_(j+1)|| <= rho_(j+1) ||E_j|| (the Lemma)",
+            f"Lemma, eq. 31 ({where})",
+            f"{s.get('lemma_violations', 'n/a')} of {s['updates']} trials violate it",
+            None if "lemma_violations" not in s else s["lemma_violations"] == 0,
+            choice + "; rho of eq. 27 with F_j",
+        ),
+        claim(
+            "beta_j -> 0",
+            f"Result 1, eq. 46 ({where})",
+            f"|beta_J| = {_rounded(beta_final)}, max |beta_j| = {_rounded(beta_max)}",
+            bool(beta_final <= BETA_VANISHED_RATIO * beta_max),
+            choice + f"; '-> 0' = |beta_J| <= {BETA_VANISHED_RATIO:g} max|beta|",
+        ),
+        claim(
+            "F_j != 0",
+            f"Sec. 5, Case 1; condition of Theorem 1 ({where})",
+            f"F_j != 0 in all {f.size} updates: {format_value(f_nonzero)}; stop: {history.stop_reason}",
+            f_nonzero,
+            choice,
+        ),
+    ]
+
+
+def _adaptive_numbers(history: Any, prefix: str = "") -> dict[str, Any]:
+    s = _summary(history)
+    beta = np.asarray(history.beta) if history.beta is not None else np.array([])
+    f = np.asarray(history.f) if history.f is not None else np.array([])
+    s["beta_first"] = float(beta[0]) if beta.size else None
+    s["beta_final_abs"] = float(abs(beta[-1])) if beta.size else None
+    s["beta_max_abs"] = float(np.max(np.abs(beta))) if beta.size else None
+    s["beta_sign_changes"] = int(np.count_nonzero(np.diff(np.sign(beta)) != 0)) if beta.size > 1 else 0
+    s["f_nonzero_all"] = bool(np.all(f != 0.0)) and history.stop_reason != "f_zero"
+    s["trials_to_converged"] = _trials_to(history, CONVERGED_RATIO)
+    return {prefix + k: v for k, v in s.items()}
 
 
 def case1_perfect_model(preset: Optional[str], config: ReproduceConfig) -> dict:
-    """Fig. 4-5, Case 1: adaptive-weight POILC with w = 1 (eq. 64) on the perfect model,
-    x0 = [0, 0.1], config.trials trials. Measures ||e_j|| per trial, whether it is monotone
-    (Theorem of eq. 47), F_j != 0 at every trial, the final ||e_J||/||e_0||, and the initial-time
-    error C x0 that no input can remove (eq. 68); Fig. 4(a) error norm, 4(b) y_J vs q_com,
-    Fig. 5 the surface y_j(t) over trials."""
-    _not_implemented(case1_perfect_model)
-    return {}
+    """Fig. 4-5, Case 1: adaptive-weight POILC with w = 1 (index 26 / eq. 64) on the perfect
+    model, x0 = [0, 0.1], config.trials trials. Measures ||E_j|| per trial, the final ||E_J||,
+    whether ||E_j|| was monotone (Theorem 1), the Lemma-31 and Theorem-1 violations of the
+    trial loop's certificate, beta_j -> 0 (Result 1), F_j != 0, the error at the first sample
+    (eq. 68), and draws Fig. 4 (error norm, y_J vs q_com) and Fig. 5 (y_j(t) over a thinned set
+    of trials; every trial's output is saved only with --store-outputs)."""
+    assert preset is not None
+    facts = _spectra(preset, config)
+    setup = _setup(preset, config.horizon, config.dt)
+    want_outputs = config.figures or config.store_outputs
+    history = _run(preset, config, AdaptiveWeightPOILC(w=1.0), record_outputs=want_outputs)
+    numbers = _adaptive_numbers(history)
+    numbers["first_sample_error_final"] = float(history.final_error[0])
+    numbers["s2"], numbers["lambda_max"], numbers["lambda_min"] = facts["s2"], facts["lambda_max"], facts["lambda_min"]
+    choice = f"{_preset_choice(preset)}; w = 1; f0, f_sign, psi library defaults; {_spectra_text(facts)}"
+    claims = _lemma_theorem_claims(numbers, history, choice, "Case 1, Fig. 4")
+    claims.append(claim(
+        "It is seen that command tracking was satisfactory and a perfect tracking is achieved.",
+        "Sec. 5, Case 1, Fig. 4",
+        f"||E_J|| = {_rounded(numbers['final_error_norm'])} (||E_0|| = {_rounded(numbers['initial_error_norm'])})",
+        numbers["final_ratio"] <= CONVERGED_RATIO,
+        choice + f"; 'perfect' = ratio <= {CONVERGED_RATIO:g}",
+    ))
+    if config.store_outputs and history.outputs is not None:
+        (config.out / "outputs").mkdir(exist_ok=True)
+        np.savez_compressed(config.out / "outputs" / f"case1-{preset}.npz", outputs=history.outputs,
+                            times=setup["times"], reference=setup["reference"])
+        numbers["outputs_file"] = f"outputs/case1-{preset}.npz"
+    figure = _new_figure(config, figsize=(14, 4))
+    if figure is not None:
+        _error_axes(figure, 131, {"adaptive weight, w = 1": history}, f"Fig. 4(a): error norm, preset {preset}")
+        _output_axes(figure, 132, setup["times"], setup["reference"], {"y_J": history.final_output},
+                     f"Fig. 4(b): pitch rate after {history.updates} trials")
+        axes = figure.add_subplot(133, projection="3d")
+        outputs = history.outputs
+        rows = np.unique(np.linspace(0, outputs.shape[0] - 1, min(SURFACE_TRIALS, outputs.shape[0])).astype(int))
+        step = max(1, outputs.shape[1] // 250)
+        t = setup["times"][::step]
+        for j in rows:
+            axes.plot(t, np.full(t.shape, j), outputs[j, ::step], lw=0.7)
+        axes.set_xlabel("t (s)")
+        axes.set_ylabel("trial j")
+        axes.set_zlabel("q (rad/s)")
+        axes.set_title("Fig. 5: pitch rate over trials (thinned)")
+        figure.tight_layout()
+    return {"numbers": numbers, "claims": claims, "figure": figure, "series": {"error_norm": _series(history)}}
+
+
+def _case2(preset: str, config: ReproduceConfig, bounds: tuple[float, float, float], paper_mu: tuple[float, float],
+           eq: str, figure_name: str) -> dict:
+    facts = _spectra(preset, config)
+    setup = _setup(preset, config.horizon, config.dt)
+    nominal = setup["plant"]
+    law = AdaptiveWeightPOILC(w=1.0)
+    default_deltas = tuple(sign * b for sign, b in zip(CASE2_DEFAULT_SIGNS, bounds))
+    mu_by: dict[str, Optional[float]] = {}
+    for domain in ("continuous", "discrete"):
+        for deltas in hssv.sign_vertices(bounds):
+            with np.errstate(all="ignore"):
+                try:
+                    perturbed = _perturbed_plant(preset, config, deltas, domain)
+                except (ValueError, FloatingPointError):
+                    mu_by[f"{domain}{deltas}"] = None
+                    continue
+            mu_by[f"{domain}{deltas}"] = _mu(nominal, perturbed, config.horizon)
+    mu_default = mu_by[f"{CASE2_DEFAULT_DOMAIN}{default_deltas}"]
+    numbers: dict[str, Any] = {"mu_default": mu_default, "mu_paper": paper_mu[0]}
+    for domain in ("continuous", "discrete"):
+        values = [v for k, v in mu_by.items() if k.startswith(domain)]
+        finite = [v for v in values if v is not None]
+        numbers[f"mu_{domain}_min"] = min(finite) if finite else None
+        numbers[f"mu_{domain}_max"] = max(finite) if finite else None
+        numbers[f"mu_{domain}_not_finite"] = len(values) - len(finite)
+    matches = [k for k, v in mu_by.items() if v is not None and abs(v - paper_mu[0]) <= paper_mu[1]]
+    numbers["mu_choices_matching_paper"] = len(matches)
+    # The default run and the 8 sign vertices (continuous domain).
+    perturbation = (default_deltas, CASE2_DEFAULT_DOMAIN)
+    record = eq == "67"
+    trials = max(config.trials, 350) if (record and config.trials >= 300) else config.trials
+    history = _run(preset, config, law, perturbation=perturbation, record_outputs=record, trials=trials)
+    numbers.update(_adaptive_numbers(history))
+    nominal_history = _run(preset, config, law)
+    numbers["nominal_final_error_norm"] = float(nominal_history.error_norm[-1])
+    if history.updates >= config.trials:
+        numbers["final_error_norm_at_config_trials"] = float(history.error_norm[config.trials])
+    else:
+        numbers["final_error_norm_at_config_trials"] = float(history.error_norm[-1])
+    vertex_finals = []
+    vertex_monotone = 0
+    for deltas in hssv.sign_vertices(bounds):
+        h = _run(preset, config, law, perturbation=(deltas, CASE2_DEFAULT_DOMAIN))
+        vertex_finals.append(float(h.error_norm[-1]))
+        vertex_monotone += int(h.monotone)
+    numbers["vertices_final_error_min"] = min(vertex_finals)
+    numbers["vertices_final_error_max"] = max(vertex_finals)
+    numbers["vertices_monotone"] = vertex_monotone
+    choice = (f"{_preset_choice(preset)}; delta = {default_deltas} on the {CASE2_DEFAULT_DOMAIN} A, B, C; "
+              f"model = nominal, plant = perturbed; w = 1, law defaults")
+    mu_text = "not finite" if mu_default is None else _rounded(mu_default)
+    mu_range = (f"continuous vertices [{_rounded(numbers['mu_continuous_min'])}, {_rounded(numbers['mu_continuous_max'])}], "
+                f"discrete vertices [{_rounded(numbers['mu_discrete_min'])}, {_rounded(numbers['mu_discrete_max'])}] "
+                f"({numbers['mu_discrete_not_finite']} not finite); {len(matches)} of 16 choices match")
+    claims = [
+        claim(
+            f"mu = {paper_mu[0]}" + (" <= 0.25" if eq == "66" else ""),
+            f"eq. {eq}, eqs. 53-55",
+            f"mu = {mu_text} (default choice); {mu_range}",
+            None if mu_default is None else abs(mu_default - paper_mu[0]) <= paper_mu[1],
+            choice + "; mu = ||Delta G G^-1||^2 by its definition, never fitted",
+        ),
+        claim(
+            "System (50) is monotonically convergent to zero if mu <= 1/4",
+            "Theorem 2, eq. 56",
+            f"mu = {mu_text} {'<=' if mu_default is not None and mu_default <= THEOREM2_MU_BOUND else '>'} 1/4; "
+            f"run: monotone {format_value(numbers['monotone'])}, ||E_J||/||E_0|| = {_rounded(numbers['final_ratio'])}",
+            None if (mu_default is None or mu_default > THEOREM2_MU_BOUND)
+            else bool(numbers["monotone"] and numbers["final_ratio"] <= CONVERGED_RATIO),
+            choice + "; n/a when mu > 1/4 (the theorem then says nothing)",
+        ),
+        claim(
+            "the system converges more slowly in the presence of uncertainty",
+            f"Sec. 5, Figs. 6 and 7 (eq. {eq})",
+            f"||E_J||: perturbed {_rounded(numbers['final_error_norm_at_config_trials'])} vs perfect model "
+            f"{_rounded(numbers['nominal_final_error_norm'])} after {config.trials} trials; sign vertices "
+            f"[{_rounded(numbers['vertices_final_error_min'])}, {_rounded(numbers['vertices_final_error_max'])}]",
+            numbers["final_error_norm_at_config_trials"] > numbers["nominal_final_error_norm"],
+            choice,
+        ),
+    ]
+    if eq == "66":
+        claims.insert(2, claim(
+            "necessary condition to achieve monotonic convergence to a zero tracking error is met. "
+            "Relevant simulation result in Fig. 6 confirms the findings.",
+            "Sec. 5, Case 2, Fig. 6",
+            f"monotone {format_value(numbers['monotone'])} ({numbers['theorem_violations']} violations), "
+            f"||E_J||/||E_0|| = {_rounded(numbers['final_ratio'])}; {vertex_monotone} of 8 vertices monotone",
+            bool(numbers["monotone"] and numbers["final_ratio"] <= CONVERGED_RATIO),
+            choice,
+        ))
+    else:
+        e66 = _run(preset, config, law, perturbation=(tuple(s * b for s, b in zip(CASE2_DEFAULT_SIGNS, hssv.UNCERTAINTY_BOUNDS_EQ66)),
+                                                      CASE2_DEFAULT_DOMAIN))
+        numbers["eq66_final_error_norm"] = float(e66.error_norm[-1])
+        claims.append(claim(
+            "It is seen that convergence rate is yet lower than the previous case.",
+            "Sec. 5, Fig. 7 vs Fig. 6",
+            f"||E_J|| after {config.trials} trials: eq. 67 {_rounded(numbers['final_error_norm_at_config_trials'])} "
+            f"vs eq. 66 {_rounded(numbers['eq66_final_error_norm'])}",
+            numbers["final_error_norm_at_config_trials"] > numbers["eq66_final_error_norm"],
+            choice,
+        ))
+        end_errors = np.abs(np.asarray(setup["reference"])[-1] - history.outputs[:, -1])
+        tolerance = END_POINT_TOLERANCE * float(np.max(np.abs(setup["reference"])))
+        hit = np.flatnonzero(end_errors <= tolerance)
+        numbers["end_time_s"] = float(setup["times"][-1])
+        numbers["end_point_error_final"] = float(end_errors[-1])
+        numbers["end_point_first_trial_within_tolerance"] = int(hit[0]) if hit.size else None
+        numbers["end_point_trials_run"] = int(history.updates)
+        covers = setup["times"][-1] >= hssv.COMMAND_PERIOD - 0.5 * config.dt
+        claims.append(claim(
+            "in Fig. 7 for j = 350, the system reaches the desired output at t = 5.",
+            "Sec. 5, remark 2, Figs. 7 and 9",
+            f"|e_j(t = {_rounded(numbers['end_time_s'])} s)| <= {_rounded(tolerance)} first at j = "
+            f"{format_value(numbers['end_point_first_trial_within_tolerance'])} (of {history.updates} trials run); "
+            f"|e_J| there = {_rounded(numbers['end_point_error_final'])}",
+            None if not (covers and history.updates >= 350)
+            else bool(hit.size and hit[0] <= 350),
+            choice + f"; 'reaches' = |e| <= {END_POINT_TOLERANCE:g} peak|q_com|; held = reached by j = 350",
+        ))
+    figure = _new_figure(config, figsize=(10, 4))
+    if figure is not None:
+        _error_axes(figure, 121, {f"perturbed (eq. {eq}, default)": history, "perfect model": nominal_history},
+                    f"{figure_name}(a): error norm, preset {preset}")
+        _output_axes(figure, 122, setup["times"], setup["reference"], {f"y_J, J = {history.updates}": history.final_output},
+                     f"{figure_name}(b): pitch rate, mu = {mu_text}")
+        figure.tight_layout()
+    return {"numbers": numbers, "claims": claims, "figure": figure,
+            "series": {"error_norm": _series(history), "mu_by_choice": mu_by}}
 
 
 def case2_uncertainty_eq66(preset: Optional[str], config: ReproduceConfig) -> dict:
     """Fig. 6, Case 2: uncertainty bounds (0.21, 0.13, 0.11) of eqs. 65-66. Computes
-    mu = ||P||^2 with P = Delta G G^-1 (eqs. 51-55) by its definition for every sign vertex and
-    both perturbation domains (continuous / discrete matrices), compares with the paper's
-    mu = 0.2397 <= 0.25, then runs the adaptive-weight law designed on the nominal model on the
-    worst-vertex perturbed plant for config.trials trials. Measures mu per choice, monotonicity
-    and the final ||e_J||/||e_0||; Fig. 6(a) error norm, 6(b) y_J vs q_com."""
-    _not_implemented(case2_uncertainty_eq66)
-    return {}
+    mu = ||P||^2 with P = Delta G G^-1 (eqs. 53-55) by its definition for the default choice
+    (delta = +bounds, continuous matrices) and over the 8 sign vertices in both domains,
+    compares with the paper's 0.2397 and Theorem 2's 1/4, runs the adaptive-weight law (model =
+    nominal, plant = perturbed) and reports monotonicity, the certificate, the final error and
+    its range over the sign vertices; Fig. 6(a) error norm, 6(b) y_J vs q_com."""
+    assert preset is not None
+    return _case2(preset, config, hssv.UNCERTAINTY_BOUNDS_EQ66, PAPER_MU_EQ66, "66", "Fig. 6")
 
 
 def case2_uncertainty_eq67(preset: Optional[str], config: ReproduceConfig) -> dict:
-    """Fig. 7 and Fig. 9, Case 2: as case2_uncertainty_eq66 with the bounds (0.21, 0.23, 0.2) of
-    eq. 67 and the paper's mu = 1.0274. Measures mu per sign vertex and domain, whether the error
-    norm still decreases, the trial at which y reaches y_d at t = 5 s (the paper: j = 350), and
-    plots Fig. 7(a) error norm, 7(b) and Fig. 9 y_J vs q_com."""
-    _not_implemented(case2_uncertainty_eq67)
-    return {}
+    """Fig. 7 and Fig. 9, Case 2: as for eq. 66 with the bounds (0.21, 0.23, 0.2) of eq. 67 and
+    the paper's mu = 1.0274. Also compares the convergence with the eq. 66 case and finds the
+    first trial at which y reaches y_d at t = 5 s (the paper: j = 350; the default run is
+    extended to 350 trials when config.trials >= 300)."""
+    assert preset is not None
+    return _case2(preset, config, hssv.UNCERTAINTY_BOUNDS_EQ67, PAPER_MU_EQ67, "67", "Fig. 7/9")
 
 
 def case3_measurement_noise(preset: Optional[str], config: ReproduceConfig) -> dict:
     """Fig. 8, Case 3: adaptive-weight POILC (w = 1) with zero-mean Gaussian output noise of
-    variance 0.005 added at every trial (seed config.seed, fresh noise per trial), x0 = [0, 0.1],
-    config.trials trials. Measures the noise-free and measured ||e_j|| per trial, the bounded
-    final level against sqrt(N 0.005), and plots Fig. 8(a) error norm, 8(b) y_J vs q_com."""
-    _not_implemented(case3_measurement_noise)
-    return {}
+    variance 0.005, fresh every trial (situation 3, seed config.seed), x0 = [0, 0.1],
+    config.trials trials; and, as a contrast, the same realisation in every trial (situation 1).
+    Measures the measured and the noise-free final ||E_J|| against sqrt(N 0.005), boundedness
+    and monotonicity; Fig. 8(a) error norm, 8(b) y_J vs q_com."""
+    assert preset is not None
+    facts = _spectra(preset, config)
+    setup = _setup(preset, config.horizon, config.dt)
+    law = AdaptiveWeightPOILC(w=1.0)
+    variance = hssv.MEASUREMENT_NOISE_VARIANCE
+    fresh = _run(preset, config, law, noise=GaussianNoise(variance))
+    same = _run(preset, config, law, noise=GaussianNoise(variance, same_every_trial=True))
+    nominal = _run(preset, config, law)
+    numbers: dict[str, Any] = {"noise_variance": variance, "noise_norm_expected": math.sqrt(config.horizon * variance)}
+    numbers.update(_adaptive_numbers(fresh, "situation3_"))
+    numbers["situation3_true_final_error_norm"] = float(np.linalg.norm(_true_error(preset, config, fresh.final_input)))
+    numbers["situation3_max_error_norm"] = float(np.max(fresh.error_norm))
+    numbers.update(_adaptive_numbers(same, "situation1_"))
+    numbers["situation1_true_final_error_norm"] = float(np.linalg.norm(_true_error(preset, config, same.final_input)))
+    numbers["nominal_final_error_norm"] = float(nominal.error_norm[-1])
+    bounded = fresh.stop_reason != "diverged" and numbers["situation3_max_error_norm"] <= BOUNDED_FACTOR * fresh.error_norm[0]
+    choice = f"{_preset_choice(preset)}; w = 1, law defaults; Gaussian noise var {variance}, seed {config.seed}"
+    claims = [
+        claim(
+            "According to the closed-loop error equation for a bounded random noise, the convergence to zero "
+            "has failed. However, the output error is kept bounded",
+            "Sec. 5, Case 3, Fig. 8, eq. 62",
+            f"measured ||E_J|| = {_rounded(numbers['situation3_final_error_norm'])} (sqrt(N var) = "
+            f"{_rounded(numbers['noise_norm_expected'])}), noise-free {_rounded(numbers['situation3_true_final_error_norm'])}; "
+            f"max ||E_j|| = {_rounded(numbers['situation3_max_error_norm'])}, stop: {fresh.stop_reason}",
+            bool(bounded and numbers["situation3_final_ratio"] > CONVERGED_RATIO),
+            choice + "; situation 3 (fresh noise every trial)",
+        ),
+        claim(
+            "In case Q_j is the same at any iteration, D_j = 0 and a monotonic convergence to a zero tracking "
+            "error is achieved.",
+            "Sec. 4.2, situation 1; Sec. 5, Case 3",
+            f"measured ||E_J||/||E_0|| = {_rounded(numbers['situation1_final_ratio'])}, monotone "
+            f"{format_value(numbers['situation1_monotone'])}; noise-free ||r - y_J|| = "
+            f"{_rounded(numbers['situation1_true_final_error_norm'])} (the output learns r - Q)",
+            bool(numbers["situation1_monotone"] and numbers["situation1_final_ratio"] <= CONVERGED_RATIO),
+            choice + "; situation 1 (one realisation every trial); 'zero' = measured error",
+        ),
+    ]
+    figure = _new_figure(config, figsize=(10, 4))
+    if figure is not None:
+        _error_axes(figure, 121, {"situation 3 (fresh noise)": fresh, "situation 1 (same noise)": same,
+                                  "noise-free": nominal}, f"Fig. 8(a): error norm, preset {preset}")
+        _output_axes(figure, 122, setup["times"], setup["reference"],
+                     {"measured y_J (situation 3)": fresh.final_output,
+                      "noise-free y_J (situation 3)": setup["reference"] - _true_error(preset, config, fresh.final_input)},
+                     "Fig. 8(b): pitch rate with measurement noise")
+        figure.tight_layout()
+    _ = facts
+    return {"numbers": numbers, "claims": claims, "figure": figure,
+            "series": {"situation3_error_norm": _series(fresh), "situation1_error_norm": _series(same)}}
+
+
+def _w_key(w: float) -> str:
+    return f"{w:g}"
 
 
 def weight_effect(preset: Optional[str], config: ReproduceConfig) -> dict:
-    """Fig. 10: the adaptive-weight POILC for several weights w (0, 0.01, 0.1, 1, 10) on the
-    nominal plant, config.trials trials each. Measures ||e_j|| per trial per w and the trials to
-    reach 1 % of ||e_0||, testing the claim that reducing w increases the convergence rate."""
-    _not_implemented(weight_effect)
-    return {}
+    """Fig. 10: the adaptive-weight POILC for the weights w of WEIGHT_SWEEP on the nominal
+    plant, config.trials trials each. Measures the final ||E_J|| and the trials to reach
+    1 % of ||E_0|| per w, testing the claim that reducing w increases the convergence rate."""
+    assert preset is not None
+    _spectra(preset, config)
+    runs = {w: _run(preset, config, AdaptiveWeightPOILC(w=w)) for w in WEIGHT_SWEEP}
+    numbers: dict[str, Any] = {}
+    for w, h in runs.items():
+        numbers[f"final_error_norm_w={_w_key(w)}"] = float(h.error_norm[-1])
+        numbers[f"trials_to_converged_w={_w_key(w)}"] = _trials_to(h, CONVERGED_RATIO)
+        numbers[f"monotone_w={_w_key(w)}"] = bool(h.monotone)
+    finals = [float(runs[w].error_norm[-1]) for w in WEIGHT_SWEEP]
+    ordered = bool(np.all(np.diff(finals) >= 0))
+    spread = max(finals) / min(finals) if min(finals) > 0 else None
+    numbers["final_error_spread_ratio"] = spread
+    claims = [claim(
+        "reduction in w increases the rate of convergence",
+        "Sec. 5, Fig. 10",
+        "final ||E_J|| for w = " + ", ".join(f"{_w_key(w)}: {_rounded(v)}" for w, v in zip(WEIGHT_SWEEP, finals))
+        + f" (max/min {_rounded(spread)})",
+        ordered,
+        f"{_preset_choice(preset)}; law defaults; held = final ||E_J|| non-decreasing in w",
+    )]
+    figure = _new_figure(config, figsize=(6, 4))
+    if figure is not None:
+        _error_axes(figure, 111, {f"w = {_w_key(w)}": h for w, h in runs.items()}, f"Fig. 10: effect of w, preset {preset}")
+        figure.tight_layout()
+    return {"numbers": numbers, "claims": claims, "figure": figure,
+            "series": {f"error_norm_w={_w_key(w)}": _series(h) for w, h in runs.items()}}
 
 
 def gradient_and_noilc_with_limits(preset: Optional[str], config: ReproduceConfig) -> dict:
-    """Extension (not in the paper): gradient POILC and norm-optimal ILC (NOILC), each with and
-    without a cavitator deflection limit (input saturation) and an input-effort penalty, on the
-    nominal plant for config.trials trials. Measures the final ||e_J||, ||u_J|| and max |u_J|
-    per law and setting, and draws the trade-off curve of final error against effort over the
-    penalty weight."""
-    _not_implemented(gradient_and_noilc_with_limits)
-    return {}
+    """Extension (not in the paper): gradient POILC and norm-optimal ILC (NOILC) on Case 1
+    (nominal), Case 2 (eqs. 66 and 67, default choice) and Case 3 (situation 3), each without
+    and with a cavitator deflection limit |u| <= u_max (DEFLECTION_LIMIT_FRACTION of the peak
+    |delta_c| of the unconstrained NOILC on the nominal plant) and, for NOILC, with an effort
+    penalty (input_weight). Measures final ||E_J||, monotonicity and max |delta_c| per law and
+    setting, and the trade-off of final error against max |delta_c| over sweeps of
+    input_weight and u_max."""
+    assert preset is not None
+    setup = _setup(preset, config.horizon, config.dt)
+    cases: dict[str, dict[str, Any]] = {
+        "case1": {},
+        "case2_eq66": {"perturbation": (tuple(s * b for s, b in zip(CASE2_DEFAULT_SIGNS, hssv.UNCERTAINTY_BOUNDS_EQ66)), CASE2_DEFAULT_DOMAIN)},
+        "case2_eq67": {"perturbation": (tuple(s * b for s, b in zip(CASE2_DEFAULT_SIGNS, hssv.UNCERTAINTY_BOUNDS_EQ67)), CASE2_DEFAULT_DOMAIN)},
+        "case3": {"noise": GaussianNoise(hssv.MEASUREMENT_NOISE_VARIANCE)},
+    }
+    unconstrained = _run(preset, config, NormOptimalILC(w=1.0))
+    peak = float(np.max(np.abs(unconstrained.final_input)))
+    u_max = DEFLECTION_LIMIT_FRACTION * peak if peak > 0 else 1.0
+    numbers: dict[str, Any] = {"noilc_peak_abs_input_nominal": peak, "u_max": u_max}
+    laws = {
+        "gradient": GradientPOILC(w=1.0),
+        "gradient_limited": GradientPOILC(w=1.0, u_max=u_max),
+        "noilc": NormOptimalILC(w=1.0),
+        "noilc_limited": NormOptimalILC(w=1.0, u_max=u_max),
+        "noilc_penalty": NormOptimalILC(w=1.0, input_weight=EFFORT_PENALTY),
+    }
+    monotone_gradient = True
+    box_respected = True
+    histories = {}
+    for case, kwargs in cases.items():
+        for name, law in laws.items():
+            h = _run(preset, config, law, **kwargs)
+            histories[(case, name)] = h
+            s = _summary(h)
+            numbers[f"{case}_{name}_final_ratio"] = s["final_ratio"]
+            numbers[f"{case}_{name}_monotone"] = s["monotone"]
+            numbers[f"{case}_{name}_max_abs_input"] = s["max_abs_input"]
+            if name == "gradient" and case != "case3":
+                monotone_gradient &= s["monotone"]
+            if name.endswith("_limited"):
+                box_respected &= s["max_abs_input"] <= u_max * (1 + 1e-12)
+    trade_q = []
+    for q in INPUT_WEIGHT_SWEEP:
+        h = _run(preset, config, NormOptimalILC(w=1.0, input_weight=q))
+        trade_q.append((q, float(np.max(np.abs(h.final_input))), float(h.error_norm[-1])))
+        numbers[f"tradeoff_q={q:g}_max_abs_input"] = trade_q[-1][1]
+        numbers[f"tradeoff_q={q:g}_final_error_norm"] = trade_q[-1][2]
+    trade_box = []
+    for fraction in INPUT_LIMIT_FRACTIONS:
+        h = _run(preset, config, NormOptimalILC(w=1.0, u_max=fraction * peak if peak > 0 else 1.0))
+        trade_box.append((fraction, float(np.max(np.abs(h.final_input))), float(h.error_norm[-1])))
+        numbers[f"tradeoff_umax={fraction:g}peak_max_abs_input"] = trade_box[-1][1]
+        numbers[f"tradeoff_umax={fraction:g}peak_final_error_norm"] = trade_box[-1][2]
+    choice = (f"{_preset_choice(preset)}; w = 1; u_max = {DEFLECTION_LIMIT_FRACTION:g} x peak |delta_c| of the "
+              f"unconstrained nominal NOILC = {_rounded(u_max)} rad; input_weight {EFFORT_PENALTY:g}")
+    noilc_ratio = numbers["case1_noilc_final_ratio"]
+    claims = [
+        claim("Gradient POILC is monotone for any nonsingular G, also on a sign-indefinite G + G^T",
+              "poilc_rs.GradientPOILC docs (not the paper)",
+              f"monotone on case 1 and both case-2 plants: {format_value(monotone_gradient)}; case 1 ||E_J||/||E_0|| = "
+              f"{_rounded(numbers['case1_gradient_final_ratio'])}",
+              monotone_gradient, choice),
+        claim("NOILC (input_weight = 0) converges to zero error on the perfect model",
+              "poilc_rs.NormOptimalILC docs (not the paper)",
+              f"case 1 ||E_J||/||E_0|| = {_rounded(noilc_ratio)}; on eq. 67 plant "
+              f"{_rounded(numbers['case2_eq67_noilc_final_ratio'])}",
+              noilc_ratio <= CONVERGED_RATIO, choice),
+        claim("the input box |delta_c| <= u_max is respected by the limited laws",
+              "poilc_rs laws, u_max (projection)",
+              f"max |delta_c| of the limited runs <= {_rounded(u_max)}: {format_value(box_respected)}",
+              box_respected, choice),
+    ]
+    figure = _new_figure(config, figsize=(10, 4))
+    if figure is not None:
+        _error_axes(figure, 121, {name: histories[("case1", name)] for name in laws},
+                    f"Extension, case 1: error norm, preset {preset}")
+        axes = figure.add_subplot(122)
+        axes.loglog([p[1] for p in trade_q], [max(p[2], 1e-300) for p in trade_q], "o-", label="input_weight sweep")
+        axes.loglog([p[1] for p in trade_box], [max(p[2], 1e-300) for p in trade_box], "s-", label="u_max sweep")
+        axes.set_xlabel("max |delta_c| of u_J (rad)")
+        axes.set_ylabel("final ||E_J||")
+        axes.set_title("NOILC trade-off: error vs deflection")
+        axes.grid(True, which="both", alpha=0.3)
+        axes.legend(fontsize=7)
+        figure.tight_layout()
+    _ = setup
+    return {"numbers": numbers, "claims": claims, "figure": figure,
+            "series": {"tradeoff_input_weight": trade_q, "tradeoff_u_max_fraction": trade_box}}
 
 
 #: The experiments of ``poilc-rs reproduce``, in report order.
@@ -454,16 +1108,20 @@ def run(
         try:
             outcome = experiment.function(preset, config)
         except NotImplementedError as exc:
-            record.update(status="not implemented", reason=str(exc), numbers={}, claims=[], figure=None)
+            record.update(status="not implemented", reason=str(exc), numbers={}, claims=[], figure=None, series={})
         else:
             record.update(status="done", numbers=outcome.get("numbers", {}), claims=outcome.get("claims", []))
             record["figure"] = _save_figure(outcome.get("figure"), experiment, preset, config)
+            record["series"] = outcome.get("series", {})
         records.append(_json_ready(record))
+    _run.cache_clear()
+    _setup.cache_clear()
     results = {
-        "schema": 1,
+        "schema": 2,
         "paper": "Yahyazadeh & Ranjbar Noei, Robotica 2014, section 5",
         "config": config.to_json(),
         "software": _software(),
+        "open_choices": list(OPEN_CHOICES),
         "experiments": records,
     }
     (config.out / "results.json").write_text(json.dumps(results, indent=2, allow_nan=False) + "\n", encoding="utf-8")
@@ -506,6 +1164,19 @@ def render_report(results: dict[str, Any]) -> str:
     ]
     done = [r for r in results["experiments"] if r["status"] == "done"]
     pending = [r for r in results["experiments"] if r["status"] != "done"]
+    lines += ["## Summary", ""]
+    for preset in [None, *config["presets"]]:
+        rows = [(r, row) for r in done if r["preset"] == preset for row in r["claims"]]
+        if not rows:
+            continue
+        lines += [f"### {'model-independent' if preset is None else f'preset `{preset}`'}", ""]
+        for record, row in rows:
+            verdict = {None: "not testable here", True: "held", False: "**did not hold**"}[row["held"]]
+            lines.append(f"- {verdict}: \"{row['claim']}\" ({row['source']}; {record['name']})")
+        lines.append("")
+    lines += ["## Open choices (the paper leaves these open; this run's choices)", ""]
+    lines += [f"- {text}" for text in results.get("open_choices", [])]
+    lines.append("")
     for record in done:
         heading = record["title"] + (f" -- preset `{record['preset']}`" if record["preset"] else "")
         lines += [
@@ -531,7 +1202,7 @@ def render_report(results: dict[str, Any]) -> str:
         if record["figure"]:
             lines += [f"![{record['name']}]({record['figure']})", ""]
     if pending:
-        lines += ["## Not implemented yet", "", "No numbers are reported for these; each will run:", ""]
+        lines += ["## Not run", "", "No numbers are reported for these; each will run:", ""]
         presets_of: dict[str, list[str]] = {}
         for record in pending:
             presets_of.setdefault(record["name"], []).append(record["preset"])
@@ -539,7 +1210,7 @@ def render_report(results: dict[str, Any]) -> str:
             record = next(r for r in pending if r["name"] == name)
             named = [f"`{p}`" for p in presets if p]
             scope = f" (presets {', '.join(named)})" if named else ""
-            lines.append(f"- **{record['title']}**{scope}: {record['description']}")
+            lines.append(f"- **{record['title']}**{scope} ({record['reason']}): {record['description']}")
         lines.append("")
     return "\n".join(lines)
 
@@ -579,6 +1250,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="samples per trial, the lifted dimension (default: %(default)s = 5 s at 1 ms)")
     parser.add_argument("--seed", type=_non_negative_int, default=0, help="noise seed (default: %(default)s)")
     parser.add_argument("--no-figures", action="store_true", help="do not draw PNG figures (no matplotlib needed)")
+    parser.add_argument("--store-outputs", action="store_true",
+                        help="save every trial's output of Case 1 to outputs/case1-<preset>.npz")
 
 
 def _check_writable(directory: Path) -> Optional[str]:
@@ -599,7 +1272,7 @@ def command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         parser.error(f"argument --out: cannot write to {str(args.out)!r}: {reason}")
     presets = hssv.PRESETS if args.preset == ALL_PRESETS else (args.preset,)
     config = ReproduceConfig(out=args.out, presets=presets, trials=args.trials, horizon=args.horizon,
-                             seed=args.seed, figures=not args.no_figures)
+                             seed=args.seed, figures=not args.no_figures, store_outputs=args.store_outputs)
     try:
         run(config)
     except ImportError as exc:
