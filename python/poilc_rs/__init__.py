@@ -12,6 +12,8 @@ from .laws import AdaptiveWeightPOILC, GradientPOILC, NormOptimalILC, OwensFengP
 from .lifted import DENSE_MAX_DIM, LiftedOperator
 from .noise import FixedNoise, GaussianNoise, SinusoidNoise, TrialNoise
 from .plant import StateSpace
+from .spectral import (Bracket, SpectralBounds, UncertaintyMeasure, perturb_plant, spectral_bounds,
+                       toeplitz_inertia, uncertainty_column, uncertainty_measure)
 from .trials import Learner, TrialHistory, run_trials
 
 from . import hssv  # noqa: E402  (the section-5 vehicle model; needs StateSpace)
@@ -36,4 +38,6 @@ __all__ = [
     "hssv",
     "reference",
     "run_trials",
+    "Bracket", "SpectralBounds", "UncertaintyMeasure", "perturb_plant", "spectral_bounds",
+    "toeplitz_inertia", "uncertainty_column", "uncertainty_measure",
 ]

@@ -16,6 +16,7 @@ use crate::error::Error;
 mod laws;
 mod lifted;
 mod plant;
+mod spectral;
 
 /// Maps a core error to the Python exception the public API documents.
 pub(crate) fn to_py_err(error: Error) -> PyErr {
@@ -54,5 +55,6 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     plant::register(m)?;
     lifted::register(m)?;
     laws::register(m)?;
+    spectral::register(m)?;
     Ok(())
 }

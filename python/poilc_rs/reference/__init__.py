@@ -7,9 +7,12 @@ compiled extension.
 
 from .lifted import LiftedOperator
 from .plant import StateSpace, expm, lower_toeplitz
+from .spectral import spectral_bounds, symbol_bounds, toeplitz_inertia
+from .uncertainty import perturb_plant, uncertainty_column, uncertainty_measure
 
 from .laws import AdaptiveWeightPOILC, GradientPOILC, NormOptimalILC, OwensFengPOILC, PTypeILC, adaptive_f
 from .trials import run_trials
 
 __all__ = ["LiftedOperator", "StateSpace", "expm", "lower_toeplitz"]
 __all__ += ["AdaptiveWeightPOILC", "GradientPOILC", "NormOptimalILC", "OwensFengPOILC", "PTypeILC", "adaptive_f", "run_trials"]
+__all__ += ["perturb_plant", "spectral_bounds", "symbol_bounds", "toeplitz_inertia", "uncertainty_column", "uncertainty_measure"]
