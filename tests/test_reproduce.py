@@ -112,15 +112,42 @@ def test_tiny_run_writes_results_report_and_figures(tiny_run):
     assert report.startswith("# poilc_rs")
 
 
-def test_law_experiments_are_reported_as_not_implemented_without_numbers(tiny_run):
-    _, results, report = tiny_run
-    pending = [r for r in results["experiments"] if r["status"] != "done"]
-    assert {r["name"] for r in pending} >= {"fig3_owens_feng_vs_adaptive", "fig4_fig5_case1", "fig6_case2_eq66",
-                                             "fig7_fig9_case2_eq67", "fig8_case3_noise", "fig10_weight"}
-    for record in pending:
-        assert record["status"] == "not implemented"
-        assert record["numbers"] == {} and record["claims"] == [] and record["figure"] is None
-        assert record["description"] and record["description"] in report
+def test_tiny_run_covers_every_experiment_with_numbers_claims_and_figures(tiny_run):
+    out, results, _ = tiny_run
+    ran = {(r["name"], r["preset"]): r for r in results["experiments"]}
+    for experiment in reproduce.EXPERIMENTS:
+        for preset in (hssv.PRESETS if experiment.per_preset else (None,)):
+            record = ran[(experiment.name, preset)]
+            assert record["status"] == "done", (experiment.name, preset, record.get("reason"))
+            assert record["numbers"] and record["claims"], experiment.name
+            assert (out / record["figure"]).stat().st_size > 0
+            for row in record["claims"]:
+                assert set(row) == {"claim", "source", "measured", "held", "open_choice"}
+                assert row["held"] in (True, False, None)
+
+
+def test_tiny_run_law_numbers_are_consistent(tiny_run):
+    _, results, _ = tiny_run
+    numbers = {(r["name"], r["preset"]): r["numbers"] for r in results["experiments"]}
+    for preset in hssv.PRESETS:
+        case1 = numbers[("fig4_fig5_case1", preset)]
+        assert case1["updates"] == 2 and case1["theorem_violations"] <= 2 and case1["lemma_violations"] <= 2
+        assert case1["final_ratio"] == pytest.approx(case1["final_error_norm"] / case1["initial_error_norm"])
+        assert case1["beta_max_abs"] <= case1["beta_cap_lambda_max"] + case1["beta_cap_lambda_min"]
+        fig3 = numbers[("fig3_owens_feng_vs_adaptive", preset)]
+        assert fig3["adaptive_final_error_norm"] == case1["final_error_norm"]  # the same run
+        for eq in ("fig6_case2_eq66", "fig7_fig9_case2_eq67"):
+            case2 = numbers[(eq, preset)]
+            assert case2["mu_continuous_min"] <= case2["mu_default"] <= case2["mu_continuous_max"]
+            assert case2["vertices_final_error_min"] <= case2["final_error_norm"] <= case2["vertices_final_error_max"]
+            assert case2["nominal_final_error_norm"] == case1["final_error_norm"]
+        ext = numbers[("ext_gradient_noilc_limits", preset)]
+        for case in ("case1", "case2_eq66", "case2_eq67", "case3"):
+            for law in ("gradient_limited", "noilc_limited"):
+                assert ext[f"{case}_{law}_max_abs_input"] <= ext["u_max"] * (1 + 1e-12)
+        assert ext["u_max"] == pytest.approx(reproduce.DEFLECTION_LIMIT_FRACTION * ext["noilc_peak_abs_input_nominal"])
+    # The paper-consistent G + G^T is indefinite even at N = 300.
+    assert numbers[("fig3_owens_feng_vs_adaptive", "paper-consistent")]["definiteness"] == "indefinite"
 
 
 def _report_sections(report: str) -> dict[tuple[str, str], str]:
@@ -135,7 +162,7 @@ def test_report_prints_exactly_the_numbers_of_results_json(tiny_run):
     assert len(sections) == len(done)
     for record in done:
         section = sections[(record["name"], str(record["preset"]))]
-        rows = dict(re.findall(r"^\| `(\w+)` \| (.*) \|$", section, flags=re.MULTILINE))
+        rows = dict(re.findall(r"^\| `([^`]+)` \| (.*) \|$", section, flags=re.MULTILINE))
         assert set(rows) == set(record["numbers"])
         for key, value in record["numbers"].items():
             assert rows[key] == reproduce.format_value(value), key
@@ -144,6 +171,7 @@ def test_report_prints_exactly_the_numbers_of_results_json(tiny_run):
         claim_rows = re.findall(r"^\| \"(.*)\" \((.*?)\) \| (.*) \| (.*) \| (.*) \|$", section, flags=re.MULTILINE)
         assert len(claim_rows) == len(record["claims"])
         for row, expected in zip(claim_rows, record["claims"]):
+            row = tuple(cell.replace("\\|", "|") for cell in row)
             assert row[0] == expected["claim"] and row[1] == expected["source"]
             assert row[2] == expected["measured"]
             assert row[3] == {None: "n/a", True: "yes", False: "**no**"}[expected["held"]]
@@ -193,11 +221,70 @@ def test_full_horizon_command_peaks_at_half_period(tmp_path):
     assert numbers["last_time_s"] == pytest.approx(5.0) and numbers["samples_after_T"] == 0
 
 
-def test_lower_toeplitz_is_eq_13():
-    g = np.array([1.0, 2.0, 3.0])
-    np.testing.assert_array_equal(reproduce._lower_toeplitz(g), [[1, 0, 0], [2, 1, 0], [3, 2, 1]])
-    random = np.random.default_rng(5).standard_normal(37)
-    np.testing.assert_array_equal(reproduce._lower_toeplitz(random), dense_lifted(random))
+def test_report_summary_lists_every_claim_with_its_verdict(tiny_run):
+    _, results, report = tiny_run
+    summary = report.split("## Summary", 1)[1].split("## Open choices", 1)[0]
+    bullets = re.findall(r"^- (held|\*\*did not hold\*\*|not testable here): \"(.*)\" \((.*); (\S+)\)$",
+                         summary, flags=re.MULTILINE)
+    expected = [
+        ({True: "held", False: "**did not hold**", None: "not testable here"}[row["held"]], row["claim"], row["source"],
+         record["name"])
+        for preset in [None, *results["config"]["presets"]]
+        for record in results["experiments"] if record["preset"] == preset and record["status"] == "done"
+        for row in record["claims"]
+    ]
+    assert bullets == expected
+    assert report.index("## Summary") < report.index("## Open choices") < report.index("<!-- experiment:")
+
+
+def test_report_lists_the_open_choices_of_results_json(tiny_run):
+    _, results, report = tiny_run
+    assert results["open_choices"] == reproduce.OPEN_CHOICES
+    for text in results["open_choices"]:
+        assert f"- {text}" in report
+    for name in ("f0", "f_sign", "psi", "which F enters"):
+        assert any(name in text for text in results["open_choices"]), name
+
+
+def test_store_outputs_saves_every_trial_of_case1(capsys, tmp_path):
+    code, err = run_cli(capsys, "reproduce", "--out", str(tmp_path), "--preset", "physical", "--horizon", "40",
+                        "--trials", "3", "--no-figures", "--store-outputs")
+    assert code == 0, err
+    with np.load(tmp_path / "outputs" / "case1-physical.npz") as data:
+        assert data["outputs"].shape == (4, 40) and data["times"].shape == (40,)
+    results = json.loads((tmp_path / "results.json").read_text())
+    (case1,) = [r for r in results["experiments"] if r["name"] == "fig4_fig5_case1"]
+    assert case1["numbers"]["outputs_file"] == "outputs/case1-physical.npz"
+
+
+def test_without_spectral_bounds_the_dense_fallback_is_small_n_only(tmp_path, monkeypatch):
+    import poilc_rs
+
+    monkeypatch.delattr(poilc_rs, "spectral_bounds", raising=False)
+    monkeypatch.delattr(poilc_rs, "uncertainty_measure", raising=False)
+    reproduce._setup.cache_clear()
+    config = reproduce.ReproduceConfig(out=tmp_path, horizon=60, trials=2, figures=False)
+    facts = reproduce.model_facts("paper-consistent", config)["numbers"]
+    assert facts["spectral_method"].startswith("dense numpy fallback")
+    G = dense_lifted(hssv.model("paper-consistent").markov_parameters(60))
+    eig = np.linalg.eigvalsh(G + G.T)
+    assert facts["lambda_min"] == pytest.approx(eig[0]) and facts["lambda_max"] == pytest.approx(eig[-1])
+    big = reproduce.ReproduceConfig(out=tmp_path, horizon=reproduce.DENSE_FALLBACK_MAX_HORIZON + 1, trials=1, figures=False)
+    with pytest.raises(NotImplementedError, match="spectral_bounds"):
+        reproduce.case1_perfect_model("physical", big)
+    reproduce._setup.cache_clear()
+    reproduce._run.cache_clear()
+
+
+def test_mu_is_zero_for_the_nominal_plant_and_matches_the_definition(tmp_path):
+    config = reproduce.ReproduceConfig(out=tmp_path, horizon=80, trials=1, figures=False)
+    nominal = hssv.model("physical")
+    assert reproduce._mu(nominal, nominal, 80) == pytest.approx(0.0, abs=1e-20)
+    perturbed = reproduce._perturbed_plant("physical", config, (0.21, 0.13, 0.11), "continuous")
+    g, g2 = nominal.markov_parameters(80), perturbed.markov_parameters(80)
+    G, G2 = dense_lifted(g), dense_lifted(g2)
+    P = (G2 - G) @ np.linalg.inv(G)  # eq. 53: Delta G = P G
+    assert reproduce._mu(nominal, perturbed, 80) == pytest.approx(np.linalg.norm(P, 2) ** 2, rel=1e-6)
 
 
 def test_console_script_points_at_main():

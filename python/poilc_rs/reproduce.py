@@ -247,8 +247,10 @@ THEOREM2_MU_BOUND: float = 0.25
 CASE2_DEFAULT_SIGNS: tuple[float, float, float] = (1.0, 1.0, 1.0)
 CASE2_DEFAULT_DOMAIN: str = "continuous"
 
-#: Fig. 10: the weights w swept.
+#: Fig. 10: the weights w swept, and the relative change of the final error that counts as an
+#: effect of w at all.
 WEIGHT_SWEEP: tuple[float, ...] = (0.01, 0.1, 1.0, 10.0, 100.0)
+WEIGHT_EFFECT_MIN: float = 1e-3
 
 #: Extension: NOILC effort penalties q (input_weight) and input boxes (fractions of the peak
 #: |δ_c| of the unconstrained NOILC on the nominal plant) for the trade-off curve.
@@ -370,6 +372,14 @@ def _mu(nominal: StateSpace, perturbed: StateSpace, horizon: int) -> Optional[fl
     except (ValueError, FloatingPointError, OverflowError):
         return None
     return value if math.isfinite(value) else None
+
+
+def _parallel_map(function: Callable, items: Sequence) -> list:
+    """``[function(x) for x in items]`` on two threads (the Rust core releases the GIL)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        return list(pool.map(function, items))
 
 
 def _summary(history: Any) -> dict[str, Any]:
@@ -562,8 +572,8 @@ def owens_feng_vs_adaptive_weight(preset: Optional[str], config: ReproduceConfig
             "Sec. 5, Fig. 3",
             f"Owens-Feng ||E_J||/||E_0|| = {_rounded(c['final_ratio'])} after {c['updates']} trials "
             f"(G + G^T {facts['definiteness']})",
-            c["final_ratio"] > CONVERGED_RATIO,
-            choice + f"; 'fails to converge' = ratio > {CONVERGED_RATIO:g}",
+            None if facts["definiteness"] != "indefinite" else c["final_ratio"] > CONVERGED_RATIO,
+            choice + f"; 'fails to converge' = ratio > {CONVERGED_RATIO:g}; n/a when G + G^T is not indefinite (premise)",
         ),
         claim(
             "In contrast, the proposed ILC technique offers a perfect tracking.",
@@ -658,8 +668,22 @@ def case1_perfect_model(preset: Optional[str], config: ReproduceConfig) -> dict:
     numbers = _adaptive_numbers(history)
     numbers["first_sample_error_final"] = float(history.final_error[0])
     numbers["s2"], numbers["lambda_max"], numbers["lambda_min"] = facts["s2"], facts["lambda_max"], facts["lambda_min"]
+    # |β_(j+1)| = |F_j| ‖E_j‖² / (2 (w + ‖E_j‖² S²)) < |F_j| / (2 S²) (eqs. 29-30): the step
+    # the printed law can take at most, for F = −λ_max and F = −λ_min.
+    numbers["beta_cap_lambda_max"] = abs(facts["lambda_max"]) / (2.0 * facts["s2"])
+    numbers["beta_cap_lambda_min"] = abs(facts["lambda_min"]) / (2.0 * facts["s2"])
     choice = f"{_preset_choice(preset)}; w = 1; f0, f_sign, psi library defaults; {_spectra_text(facts)}"
     claims = _lemma_theorem_claims(numbers, history, choice, "Case 1, Fig. 4")
+    claims.append(claim(
+        "Parameter beta_(j+1) = -Phi_j / (2 (w + Psi_j)) with F_(j+1) from eq. 28 drives the error to zero",
+        "eqs. 28-30 (as printed)",
+        f"|beta_(j+1)| < |F_j|/(2 S^2) = {_rounded(numbers['beta_cap_lambda_max'])} (F = -lambda_max) or "
+        f"{_rounded(numbers['beta_cap_lambda_min'])} (F = -lambda_min); measured beta_1 = {_rounded(numbers['beta_first'])}, "
+        f"|beta_J| = {_rounded(numbers['beta_final_abs'])}, {numbers['beta_sign_changes']} sign changes; "
+        f"||E_J||/||E_0|| = {_rounded(numbers['final_ratio'])}",
+        numbers["final_ratio"] <= CONVERGED_RATIO,
+        choice,
+    ))
     claims.append(claim(
         "It is seen that command tracking was satisfactory and a perfect tracking is achieved.",
         "Sec. 5, Case 1, Fig. 4",
@@ -699,16 +723,17 @@ def _case2(preset: str, config: ReproduceConfig, bounds: tuple[float, float, flo
     nominal = setup["plant"]
     law = AdaptiveWeightPOILC(w=1.0)
     default_deltas = tuple(sign * b for sign, b in zip(CASE2_DEFAULT_SIGNS, bounds))
-    mu_by: dict[str, Optional[float]] = {}
-    for domain in ("continuous", "discrete"):
-        for deltas in hssv.sign_vertices(bounds):
-            with np.errstate(all="ignore"):
-                try:
-                    perturbed = _perturbed_plant(preset, config, deltas, domain)
-                except (ValueError, FloatingPointError):
-                    mu_by[f"{domain}{deltas}"] = None
-                    continue
-            mu_by[f"{domain}{deltas}"] = _mu(nominal, perturbed, config.horizon)
+    def mu_of(choice_: tuple[str, tuple[float, float, float]]) -> Optional[float]:
+        domain, deltas = choice_
+        with np.errstate(all="ignore"):
+            try:
+                perturbed = _perturbed_plant(preset, config, deltas, domain)
+            except (ValueError, FloatingPointError):
+                return None
+        return _mu(nominal, perturbed, config.horizon)
+
+    choices = [(domain, deltas) for domain in ("continuous", "discrete") for deltas in hssv.sign_vertices(bounds)]
+    mu_by = {f"{domain}{deltas}": value for (domain, deltas), value in zip(choices, _parallel_map(mu_of, choices))}
     mu_default = mu_by[f"{CASE2_DEFAULT_DOMAIN}{default_deltas}"]
     numbers: dict[str, Any] = {"mu_default": mu_default, "mu_paper": paper_mu[0]}
     for domain in ("continuous", "discrete"):
@@ -731,12 +756,10 @@ def _case2(preset: str, config: ReproduceConfig, bounds: tuple[float, float, flo
         numbers["final_error_norm_at_config_trials"] = float(history.error_norm[config.trials])
     else:
         numbers["final_error_norm_at_config_trials"] = float(history.error_norm[-1])
-    vertex_finals = []
-    vertex_monotone = 0
-    for deltas in hssv.sign_vertices(bounds):
-        h = _run(preset, config, law, perturbation=(deltas, CASE2_DEFAULT_DOMAIN))
-        vertex_finals.append(float(h.error_norm[-1]))
-        vertex_monotone += int(h.monotone)
+    vertex_runs = _parallel_map(lambda deltas: _run(preset, config, law, perturbation=(deltas, CASE2_DEFAULT_DOMAIN)),
+                                hssv.sign_vertices(bounds))
+    vertex_finals = [float(h.error_norm[-1]) for h in vertex_runs]
+    vertex_monotone = sum(int(h.monotone) for h in vertex_runs)
     numbers["vertices_final_error_min"] = min(vertex_finals)
     numbers["vertices_final_error_max"] = max(vertex_finals)
     numbers["vertices_monotone"] = vertex_monotone
@@ -797,21 +820,24 @@ def _case2(preset: str, config: ReproduceConfig, bounds: tuple[float, float, flo
         ))
         end_errors = np.abs(np.asarray(setup["reference"])[-1] - history.outputs[:, -1])
         tolerance = END_POINT_TOLERANCE * float(np.max(np.abs(setup["reference"])))
-        hit = np.flatnonzero(end_errors <= tolerance)
+        outside = np.flatnonzero(end_errors > tolerance)
+        stays_from = 0 if outside.size == 0 else (int(outside[-1]) + 1 if outside[-1] + 1 < end_errors.size else None)
         numbers["end_time_s"] = float(setup["times"][-1])
+        numbers["end_point_error_initial"] = float(end_errors[0])
         numbers["end_point_error_final"] = float(end_errors[-1])
-        numbers["end_point_first_trial_within_tolerance"] = int(hit[0]) if hit.size else None
+        numbers["end_point_within_tolerance_from_trial"] = stays_from
         numbers["end_point_trials_run"] = int(history.updates)
         covers = setup["times"][-1] >= hssv.COMMAND_PERIOD - 0.5 * config.dt
+        testable = covers and history.updates >= 350
+        numbers["end_point_error_j350"] = float(end_errors[350]) if testable else None
         claims.append(claim(
             "in Fig. 7 for j = 350, the system reaches the desired output at t = 5.",
             "Sec. 5, remark 2, Figs. 7 and 9",
-            f"|e_j(t = {_rounded(numbers['end_time_s'])} s)| <= {_rounded(tolerance)} first at j = "
-            f"{format_value(numbers['end_point_first_trial_within_tolerance'])} (of {history.updates} trials run); "
-            f"|e_J| there = {_rounded(numbers['end_point_error_final'])}",
-            None if not (covers and history.updates >= 350)
-            else bool(hit.size and hit[0] <= 350),
-            choice + f"; 'reaches' = |e| <= {END_POINT_TOLERANCE:g} peak|q_com|; held = reached by j = 350",
+            f"|e_j(t = {_rounded(numbers['end_time_s'])} s)|: j = 0 {_rounded(numbers['end_point_error_initial'])}, "
+            f"j = 350 {_rounded(numbers['end_point_error_j350'])}; within {_rounded(tolerance)} from trial "
+            f"{format_value(stays_from)} on (of {history.updates} run)",
+            None if not testable else bool(end_errors[350] <= tolerance),
+            choice + f"; 'reaches' = |e(5 s)| <= {END_POINT_TOLERANCE:g} peak|q_com| at j = 350",
         ))
     figure = _new_figure(config, figsize=(10, 4))
     if figure is not None:
@@ -920,7 +946,7 @@ def weight_effect(preset: Optional[str], config: ReproduceConfig) -> dict:
         numbers[f"trials_to_converged_w={_w_key(w)}"] = _trials_to(h, CONVERGED_RATIO)
         numbers[f"monotone_w={_w_key(w)}"] = bool(h.monotone)
     finals = [float(runs[w].error_norm[-1]) for w in WEIGHT_SWEEP]
-    ordered = bool(np.all(np.diff(finals) >= 0))
+    ordered = bool(np.all(np.diff(finals) >= 0) and finals[-1] > finals[0] * (1.0 + WEIGHT_EFFECT_MIN))
     spread = max(finals) / min(finals) if min(finals) > 0 else None
     numbers["final_error_spread_ratio"] = spread
     claims = [claim(
@@ -929,7 +955,8 @@ def weight_effect(preset: Optional[str], config: ReproduceConfig) -> dict:
         "final ||E_J|| for w = " + ", ".join(f"{_w_key(w)}: {_rounded(v)}" for w, v in zip(WEIGHT_SWEEP, finals))
         + f" (max/min {_rounded(spread)})",
         ordered,
-        f"{_preset_choice(preset)}; law defaults; held = final ||E_J|| non-decreasing in w",
+        f"{_preset_choice(preset)}; law defaults; held = final ||E_J|| non-decreasing in w and "
+        f"{_rounded(1 + WEIGHT_EFFECT_MIN)}x larger at the largest w than at the smallest",
     )]
     figure = _new_figure(config, figsize=(6, 4))
     if figure is not None:
@@ -977,7 +1004,8 @@ def gradient_and_noilc_with_limits(preset: Optional[str], config: ReproduceConfi
             numbers[f"{case}_{name}_final_ratio"] = s["final_ratio"]
             numbers[f"{case}_{name}_monotone"] = s["monotone"]
             numbers[f"{case}_{name}_max_abs_input"] = s["max_abs_input"]
-            if name == "gradient" and case != "case3":
+            numbers[f"{case}_{name}_stop_reason"] = s["stop_reason"]
+            if name == "gradient" and case == "case1":
                 monotone_gradient &= s["monotone"]
             if name.endswith("_limited"):
                 box_respected &= s["max_abs_input"] <= u_max * (1 + 1e-12)
@@ -997,15 +1025,17 @@ def gradient_and_noilc_with_limits(preset: Optional[str], config: ReproduceConfi
               f"unconstrained nominal NOILC = {_rounded(u_max)} rad; input_weight {EFFORT_PENALTY:g}")
     noilc_ratio = numbers["case1_noilc_final_ratio"]
     claims = [
-        claim("Gradient POILC is monotone for any nonsingular G, also on a sign-indefinite G + G^T",
+        claim("Gradient POILC is monotone for any nonsingular G (plant = model), also on a sign-indefinite G + G^T",
               "poilc_rs.GradientPOILC docs (not the paper)",
-              f"monotone on case 1 and both case-2 plants: {format_value(monotone_gradient)}; case 1 ||E_J||/||E_0|| = "
-              f"{_rounded(numbers['case1_gradient_final_ratio'])}",
+              f"case 1: monotone {format_value(monotone_gradient)}, ||E_J||/||E_0|| = "
+              f"{_rounded(numbers['case1_gradient_final_ratio'])}; on the perturbed eq. 66 / 67 plants (no guarantee): "
+              f"{_rounded(numbers['case2_eq66_gradient_final_ratio'])} / {_rounded(numbers['case2_eq67_gradient_final_ratio'])} "
+              f"(stop: {histories[('case2_eq66', 'gradient')].stop_reason} / {histories[('case2_eq67', 'gradient')].stop_reason})",
               monotone_gradient, choice),
         claim("NOILC (input_weight = 0) converges to zero error on the perfect model",
               "poilc_rs.NormOptimalILC docs (not the paper)",
-              f"case 1 ||E_J||/||E_0|| = {_rounded(noilc_ratio)}; on eq. 67 plant "
-              f"{_rounded(numbers['case2_eq67_noilc_final_ratio'])}",
+              f"case 1 ||E_J||/||E_0|| = {_rounded(noilc_ratio)}; on the perturbed eq. 66 / 67 plants (no guarantee) "
+              f"{_rounded(numbers['case2_eq66_noilc_final_ratio'])} / {_rounded(numbers['case2_eq67_noilc_final_ratio'])}",
               noilc_ratio <= CONVERGED_RATIO, choice),
         claim("the input box |delta_c| <= u_max is respected by the limited laws",
               "poilc_rs laws, u_max (projection)",
