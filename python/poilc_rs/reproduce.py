@@ -34,7 +34,8 @@ import numpy as np
 
 import poilc_rs
 from poilc_rs import hssv
-from poilc_rs.laws import AdaptiveWeightPOILC, GradientPOILC, NormOptimalILC, OwensFengPOILC, dense_constants
+from poilc_rs.laws import (F0_RULES, F_SIGN_CHOICES, PSI_CHOICES, AdaptiveWeightPOILC, GradientPOILC, NormOptimalILC,
+                           OwensFengPOILC, dense_constants)
 from poilc_rs.lifted import LiftedOperator
 from poilc_rs.noise import GaussianNoise
 from poilc_rs.plant import StateSpace
@@ -691,6 +692,29 @@ def case1_perfect_model(preset: Optional[str], config: ReproduceConfig) -> dict:
         numbers["final_ratio"] <= CONVERGED_RATIO,
         choice + f"; 'perfect' = ratio <= {CONVERGED_RATIO:g}",
     ))
+    # How much the paper's open choices matter: every (f0, f_sign, psi) of the library.
+    variants = [(f0, f_sign, psi) for f0 in F0_RULES for f_sign in F_SIGN_CHOICES for psi in PSI_CHOICES]
+    variant_runs = _parallel_map(
+        lambda v: _run(preset, config, AdaptiveWeightPOILC(w=1.0, f0=v[0], f_sign=v[1], psi=v[2])), variants)
+    ratios = []
+    for (f0, f_sign, psi), h in zip(variants, variant_runs):
+        ratio = float(h.error_norm[-1] / h.error_norm[0]) if h.error_norm[0] > 0 else 0.0
+        ratios.append(ratio)
+        numbers[f"choice_f0={f0}_f_sign={f_sign}_psi={psi}_final_ratio"] = ratio
+        numbers[f"choice_f0={f0}_f_sign={f_sign}_psi={psi}_monotone"] = bool(h.monotone)
+    best = int(np.argmin(ratios))
+    numbers["choices_best_final_ratio"] = ratios[best]
+    numbers["choices_best"] = "f0={}, f_sign={}, psi={}".format(*variants[best])
+    claims.append(claim(
+        "F_j and S^2 ... are treated as design parameters (even the same for Phi_j and Psi_j) by which the "
+        "error norm converges to zero",
+        "Note after eq. 47, eq. 48",
+        f"over the {len(variants)} readings (f0, f_sign, psi): ||E_J||/||E_0|| in [{_rounded(min(ratios))}, "
+        f"{_rounded(max(ratios))}], best {numbers['choices_best']}; "
+        f"{sum(int(h.monotone) for h in variant_runs)} of {len(variants)} monotone",
+        min(ratios) <= CONVERGED_RATIO,
+        f"{_preset_choice(preset)}; w = 1; held = some reading converges (ratio <= {CONVERGED_RATIO:g})",
+    ))
     if config.store_outputs and history.outputs is not None:
         (config.out / "outputs").mkdir(exist_ok=True)
         np.savez_compressed(config.out / "outputs" / f"case1-{preset}.npz", outputs=history.outputs,
@@ -834,8 +858,10 @@ def _case2(preset: str, config: ReproduceConfig, bounds: tuple[float, float, flo
             "in Fig. 7 for j = 350, the system reaches the desired output at t = 5.",
             "Sec. 5, remark 2, Figs. 7 and 9",
             f"|e_j(t = {_rounded(numbers['end_time_s'])} s)|: j = 0 {_rounded(numbers['end_point_error_initial'])}, "
-            f"j = 350 {_rounded(numbers['end_point_error_j350'])}; within {_rounded(tolerance)} from trial "
-            f"{format_value(stays_from)} on (of {history.updates} run)",
+            f"j = 350 {_rounded(numbers['end_point_error_j350'])}; "
+            + (f"within {_rounded(tolerance)} from trial {stays_from} on" if stays_from is not None
+               else f"not within {_rounded(tolerance)} at the last trial")
+            + f" (of {history.updates} run)",
             None if not testable else bool(end_errors[350] <= tolerance),
             choice + f"; 'reaches' = |e(5 s)| <= {END_POINT_TOLERANCE:g} peak|q_com| at j = 350",
         ))
