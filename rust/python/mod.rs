@@ -15,6 +15,7 @@ use crate::error::Error;
 
 mod laws;
 mod lifted;
+mod norm_optimal;
 mod plant;
 mod spectral;
 
@@ -56,5 +57,6 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     lifted::register(m)?;
     laws::register(m)?;
     spectral::register(m)?;
+    norm_optimal::register(m)?;
     Ok(())
 }
