@@ -257,23 +257,15 @@ def test_store_outputs_saves_every_trial_of_case1(capsys, tmp_path):
     assert case1["numbers"]["outputs_file"] == "outputs/case1-physical.npz"
 
 
-def test_without_spectral_bounds_the_dense_fallback_is_small_n_only(tmp_path, monkeypatch):
-    import poilc_rs
-
-    monkeypatch.delattr(poilc_rs, "spectral_bounds", raising=False)
-    monkeypatch.delattr(poilc_rs, "uncertainty_measure", raising=False)
-    reproduce._setup.cache_clear()
+def test_model_facts_use_the_spectral_bounds(tmp_path):
     config = reproduce.ReproduceConfig(out=tmp_path, horizon=60, trials=2, figures=False)
     facts = reproduce.model_facts("paper-consistent", config)["numbers"]
-    assert facts["spectral_method"].startswith("dense numpy fallback")
+    assert facts["spectral_method"].startswith("poilc_rs.spectral_bounds")
     G = dense_lifted(hssv.model("paper-consistent").markov_parameters(60))
     eig = np.linalg.eigvalsh(G + G.T)
-    assert facts["lambda_min"] == pytest.approx(eig[0]) and facts["lambda_max"] == pytest.approx(eig[-1])
-    big = reproduce.ReproduceConfig(out=tmp_path, horizon=reproduce.DENSE_FALLBACK_MAX_HORIZON + 1, trials=1, figures=False)
-    with pytest.raises(NotImplementedError, match="spectral_bounds"):
-        reproduce.case1_perfect_model("physical", big)
-    reproduce._setup.cache_clear()
-    reproduce._run.cache_clear()
+    assert facts["lambda_min"] == pytest.approx(eig[0], rel=1e-9) and facts["lambda_max"] == pytest.approx(eig[-1], rel=1e-9)
+    assert facts["s2"] == pytest.approx(np.linalg.norm(G, 2) ** 2, rel=1e-9)
+    assert facts["lambda_min_lower"] <= facts["lambda_min"] <= facts["lambda_min_upper"]
 
 
 def test_mu_is_zero_for_the_nominal_plant_and_matches_the_definition(tmp_path):

@@ -11,10 +11,11 @@ choice that decided it) and optionally a matplotlib figure. The runner writes
 * ``figures/*.png``: one figure per experiment and preset (needs ``poilc_rs[plot]``).
 
 Every law experiment runs the library's laws exactly as implemented, with their documented
-defaults; the open choices of the paper are listed in :data:`OPEN_CHOICES` and in REPORT.md. An
-experiment that cannot run (e.g. spectral bounds at large N before ``poilc_rs.spectral_bounds``
-is available) raises :class:`NotImplementedError` and is reported as *not run*, with the
-reason. No number is ever filled in by hand or fitted to the paper's.
+defaults; the open choices of the paper are listed in :data:`OPEN_CHOICES` and in REPORT.md.
+S², λ(G + Gᵀ) come from :func:`poilc_rs.spectral_bounds` and μ from
+:func:`poilc_rs.uncertainty_measure` (both matrix-free). An experiment that raises
+:class:`NotImplementedError` is reported as *not run*, with the reason. No number is ever filled
+in by hand or fitted to the paper's.
 """
 
 from __future__ import annotations
@@ -32,20 +33,19 @@ from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 
-import poilc_rs
 from poilc_rs import hssv
 from poilc_rs.laws import (F0_RULES, F_SIGN_CHOICES, PSI_CHOICES, AdaptiveWeightPOILC, GradientPOILC, NormOptimalILC,
-                           OwensFengPOILC, dense_constants)
+                           OwensFengPOILC)
 from poilc_rs.lifted import LiftedOperator
 from poilc_rs.noise import GaussianNoise
 from poilc_rs.plant import StateSpace
+from poilc_rs.spectral import spectral_bounds, uncertainty_measure
 from poilc_rs.trials import run_trials
 
 __all__ = [
     "ReproduceConfig",
     "Experiment",
     "EXPERIMENTS",
-    "DENSE_FALLBACK_MAX_HORIZON",
     "OPEN_CHOICES",
     "PLOT_EXTRA_HINT",
     "claim",
@@ -219,11 +219,6 @@ def command_figure(preset: Optional[str], config: ReproduceConfig) -> dict:
 
 # --- shared machinery: spectra, μ, cached runs ------------------------------------------------
 
-#: TEMPORARY (TODO(spectral)): until ``poilc_rs.spectral_bounds`` / ``uncertainty_measure`` (branch
-#: ``spectral``) are merged, S², λ(G + Gᵀ) and μ are computed densely with ``numpy.linalg`` up to
-#: this N only; beyond it the experiments that need them are reported as not run.
-DENSE_FALLBACK_MAX_HORIZON: int = 1500
-
 #: ‖E_J‖/‖E_0‖ at or below this counts as "converged to zero" / "perfect tracking" within the
 #: run (the paper gives no number; a named criterion of this reproduction).
 CONVERGED_RATIO: float = 1e-2
@@ -287,48 +282,24 @@ def _rounded(value: Optional[float]) -> str:
     return format_value(value)
 
 
-def _dense_spectra(markov: np.ndarray) -> dict[str, Any]:
-    """TEMPORARY dense fallback (TODO(spectral)): numpy.linalg at small N only."""
-    from .reference.plant import lower_toeplitz
-
-    lifted = lower_toeplitz(markov)
-    s2, lmax, lmin = dense_constants(lifted)
-    return {"s2": s2, "s2_lower": s2, "s2_upper": s2, "lambda_max": lmax, "lambda_max_lower": lmax,
-            "lambda_max_upper": lmax, "lambda_min": lmin, "lambda_min_lower": lmin, "lambda_min_upper": lmin,
-            "definiteness": "positive" if lmin > 0 else "negative" if lmax < 0 else "indefinite",
-            "spectral_method": "dense numpy fallback (temporary)"}
-
-
 @lru_cache(maxsize=None)
 def _setup(preset: str, horizon: int, dt: float) -> dict[str, Any]:
     """Nominal model, command, and (S², λ_max, λ_min) of G + Gᵀ for one preset (cached)."""
     plant = hssv.model(preset, dt)
     times = hssv.time_grid(horizon, dt, int(plant.relative_degree))
     reference_signal = hssv.pitch_rate_command(times)
-    spectral = getattr(poilc_rs, "spectral_bounds", None)
     operator = LiftedOperator.from_plant(plant, horizon)
-    if spectral is not None:
-        b = spectral(operator)
-        facts = {"s2": b.s2.estimate, "s2_lower": b.s2.lower, "s2_upper": b.s2.upper,
-                 "lambda_max": b.lambda_max.estimate, "lambda_max_lower": b.lambda_max.lower,
-                 "lambda_max_upper": b.lambda_max.upper, "lambda_min": b.lambda_min.estimate,
-                 "lambda_min_lower": b.lambda_min.lower, "lambda_min_upper": b.lambda_min.upper,
-                 "definiteness": str(b.definiteness), "spectral_method": f"poilc_rs.spectral_bounds ({b.method})"}
-    elif horizon <= DENSE_FALLBACK_MAX_HORIZON:
-        facts = _dense_spectra(np.asarray(operator.markov_parameters))
-    else:
-        facts = None
+    b = spectral_bounds(operator)
+    facts = {"s2": b.s2.estimate, "s2_lower": b.s2.lower, "s2_upper": b.s2.upper,
+             "lambda_max": b.lambda_max.estimate, "lambda_max_lower": b.lambda_max.lower,
+             "lambda_max_upper": b.lambda_max.upper, "lambda_min": b.lambda_min.estimate,
+             "lambda_min_lower": b.lambda_min.lower, "lambda_min_upper": b.lambda_min.upper,
+             "definiteness": str(b.definiteness), "spectral_method": f"poilc_rs.spectral_bounds ({b.method})"}
     return {"plant": plant, "operator": operator, "times": times, "reference": reference_signal, "spectra": facts}
 
 
 def _spectra(preset: str, config: ReproduceConfig) -> dict[str, Any]:
-    facts = _setup(preset, config.horizon, config.dt)["spectra"]
-    if facts is None:
-        raise NotImplementedError(
-            f"needs poilc_rs.spectral_bounds (branch spectral, not merged yet) for N = {config.horizon} > "
-            f"{DENSE_FALLBACK_MAX_HORIZON}, the dense fallback's limit"
-        )
-    return facts
+    return _setup(preset, config.horizon, config.dt)["spectra"]
 
 
 def _bounds(preset: str, config: ReproduceConfig) -> tuple[float, float, float]:
@@ -346,30 +317,8 @@ def _perturbed_plant(preset: str, config: ReproduceConfig, deltas: Sequence[floa
 
 def _mu(nominal: StateSpace, perturbed: StateSpace, horizon: int) -> Optional[float]:
     """μ = ‖P‖², P = ΔG G⁻¹ (eqs. 53–55), or None when it is not finite (G⁻¹ or ΔG overflow)."""
-    measure = getattr(poilc_rs, "uncertainty_measure", None)
     try:
-        if measure is not None:
-            value = float(measure(nominal, perturbed, horizon).mu.estimate)
-        else:
-            # TEMPORARY dense fallback (TODO(spectral)): P by forward substitution, ‖P‖ by SVD.
-            if horizon > DENSE_FALLBACK_MAX_HORIZON:
-                raise NotImplementedError(
-                    f"needs poilc_rs.uncertainty_measure (branch spectral) for N = {horizon} > "
-                    f"{DENSE_FALLBACK_MAX_HORIZON}"
-                )
-            from scipy.linalg import solve_triangular
-
-            from .reference.plant import lower_toeplitz
-
-            with np.errstate(all="ignore"):
-                g = np.asarray(nominal.markov_parameters(horizon))
-                g_perturbed = np.asarray(perturbed.markov_parameters(horizon))
-                if not np.all(np.isfinite(g_perturbed)):
-                    return None
-                p = solve_triangular(lower_toeplitz(g), g_perturbed - g, lower=True)
-                if not np.all(np.isfinite(p)):
-                    return None
-                value = float(np.linalg.svd(lower_toeplitz(p), compute_uv=False)[0] ** 2)
+        value = float(uncertainty_measure(nominal, perturbed, horizon).mu.estimate)
     except (ValueError, FloatingPointError, OverflowError):
         return None
     return value if math.isfinite(value) else None
@@ -467,8 +416,8 @@ def model_facts(preset: Optional[str], config: ReproduceConfig) -> dict:
     """Model facts of section 5 for one preset: continuous poles and the zero of q/δ_c (minimum
     or non-minimum phase), stability, the relative degree l (eq. 6) and g_l after ZOH at dt,
     and S² = λ_max(GᵀG) and the extreme eigenvalues of G + Gᵀ at N = horizon (eqs. 13-14, 28)
-    with brackets and the resulting definiteness (matrix-free spectral_bounds; a dense
-    numpy fallback at small N until it is merged)."""
+    with brackets and the resulting definiteness (poilc_rs.spectral_bounds, matrix-free beyond
+    N = 256)."""
     assert preset is not None
     poles = hssv.poles(preset)
     zeros = hssv.pitch_rate_zeros(preset)
@@ -489,21 +438,17 @@ def model_facts(preset: Optional[str], config: ReproduceConfig) -> dict:
         "horizon": config.horizon,
     }
     facts = setup["spectra"]
-    definiteness = None
-    if facts is not None:
-        for key in ("s2", "s2_lower", "s2_upper", "lambda_max", "lambda_max_lower", "lambda_max_upper",
-                    "lambda_min", "lambda_min_lower", "lambda_min_upper"):
-            numbers[key] = float(facts[key])
-        definiteness = {"positive": "positive definite", "negative": "negative definite"}.get(
-            facts["definiteness"], facts["definiteness"])
-        numbers["spectral_method"] = facts["spectral_method"]
+    for key in ("s2", "s2_lower", "s2_upper", "lambda_max", "lambda_max_lower", "lambda_max_upper",
+                "lambda_min", "lambda_min_lower", "lambda_min_upper"):
+        numbers[key] = float(facts[key])
+    definiteness = {"positive": "positive definite", "negative": "negative definite"}.get(
+        facts["definiteness"], facts["definiteness"])
+    numbers["spectral_method"] = facts["spectral_method"]
     numbers["sign_definiteness"] = definiteness
     choice = _preset_choice(preset)
     sym_measured = (
         f"lambda(G + G^T) in [{_rounded(numbers['lambda_min'])}, {_rounded(numbers['lambda_max'])}] "
         f"at N = {config.horizon}: {definiteness}"
-        if facts is not None
-        else f"not computed (N = {config.horizon}: needs spectral_bounds, dense fallback only to {DENSE_FALLBACK_MAX_HORIZON})"
     )
     claims = [
         claim(
@@ -525,14 +470,14 @@ def model_facts(preset: Optional[str], config: ReproduceConfig) -> dict:
             "G + G^T is sign-indefinite",
             "Sec. 5, eq. 14",
             sym_measured,
-            None if definiteness is None else definiteness == "indefinite",
+            None if definiteness == "undetermined" else definiteness == "indefinite",
             f"{choice}; N = {config.horizon}, dt = {config.dt} s",
         ),
         claim(
             "Term F_j != 0 denotes that the maximum Eigenvalue of G + G^T is nonzero.",
             "Sec. 5, Case 1",
             f"max lambda(G + G^T) = {_rounded(numbers.get('lambda_max'))}",
-            None if facts is None else numbers["lambda_max"] != 0.0,
+            numbers["lambda_max"] != 0.0,
             f"{choice}; N = {config.horizon}",
         ),
     ]
