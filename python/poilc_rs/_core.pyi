@@ -1,18 +1,69 @@
-"""Type stubs of the compiled core (poilc_rs._core). Use the public API in poilc_rs instead."""
+"""Type stubs of the compiled core (poilc_rs._core). Use the public API in poilc_rs instead.
 
-from typing import Optional, Tuple
+Mirrors the pyo3 binding in rust/python/*.rs; ``tests/test_stubs.py`` checks it against the
+built module with ``mypy.stubtest``. Array arguments must be contiguous 1-D float64 NumPy
+arrays (the binding does not convert lists or other dtypes; non-contiguous arrays raise
+TypeError). Core errors map to ValueError (bad argument), MemoryError (too large) and
+FloatingPointError (numerical failure).
+"""
+
+from typing import Any, Dict, List, Literal, Optional, Tuple, TypedDict, final
 
 import numpy as np
 from numpy.typing import NDArray
 
 _F = NDArray[np.float64]
+# (estimate, lower, upper)
+_Bracket = Tuple[float, float, float]
+_Definiteness = Literal["positive", "negative", "indefinite", "undetermined"]
+_SpectralMethodUsed = Literal["dense", "matrix-free"]
+_StopReason = Literal["trials", "tol", "zero_error", "f_zero", "diverged"]
 
+__all__ = [
+    "DENSE_MAX_DIM",
+    "RELATIVE_DEGREE_RTOL",
+    "__version__",
+    "Plant",
+    "LiftedOperator",
+    "AUTO_DENSE_MAX_DIM",
+    "DEFAULT_INERTIA_MAX_DIM",
+    "DEFAULT_MAX_ITERATIONS",
+    "DEFAULT_SPECTRAL_TOL",
+    "spectral_bounds",
+    "toeplitz_inertia",
+    "uncertainty_column_from_plants",
+    "uncertainty_column_from_markov",
+    "uncertainty_measure",
+    "norm_optimal_update",
+    "Law",
+    "Learner",
+    "run_trials_core",
+    "adaptive_f_core",
+    "DIVERGENCE_FACTOR",
+    "CERTIFICATE_RTOL",
+]
+
+# rust/python/mod.rs
 DENSE_MAX_DIM: int
 RELATIVE_DEGREE_RTOL: float
 __version__: str
 
+# rust/python/spectral.rs
+AUTO_DENSE_MAX_DIM: int
+DEFAULT_INERTIA_MAX_DIM: int
+DEFAULT_MAX_ITERATIONS: int
+DEFAULT_SPECTRAL_TOL: float
+
+# rust/python/laws.rs
+DIVERGENCE_FACTOR: float
+CERTIFICATE_RTOL: float
+
+# rust/python/plant.rs
+@final
 class Plant:
-    def __init__(self, a: _F, b: _F, c: _F, d: float, dt: Optional[float] = None) -> None: ...
+    """A discrete SISO plant (eq. 3); ``a`` is the row-major n×n matrix flattened."""
+
+    def __new__(cls, a: _F, b: _F, c: _F, d: float, dt: Optional[float] = None) -> "Plant": ...
     @staticmethod
     def from_continuous(a: _F, b: _F, c: _F, d: float, dt: float) -> "Plant": ...
     def matrices(self) -> Tuple[_F, _F, _F, float]: ...
@@ -23,6 +74,8 @@ class Plant:
     def free_response(self, x0: _F, n: int) -> _F: ...
     def simulate(self, u: _F, x0: _F) -> _F: ...
 
+# rust/python/lifted.rs (no constructor: build with from_plant / from_markov)
+@final
 class LiftedOperator:
     @staticmethod
     def from_plant(plant: Plant, n: int) -> "LiftedOperator": ...
@@ -31,10 +84,101 @@ class LiftedOperator:
     @property
     def dim(self) -> int: ...
     @property
-    def method(self) -> str: ...
+    def method(self) -> Literal["recursion", "fft", "dense"]: ...
     def markov_parameters(self) -> _F: ...
     def matvec(self, x: _F) -> _F: ...
     def rmatvec(self, x: _F) -> _F: ...
     def to_dense(self) -> NDArray[np.float64]: ...
 
+# rust/python/spectral.rs
+def spectral_bounds(
+    op: LiftedOperator,
+    method: str,
+    tol: float,
+    max_iterations: int,
+    inertia_max_dim: int,
+    symbol_grid: Optional[int],
+) -> Tuple[
+    _Bracket,  # s2
+    _Bracket,  # lambda_max
+    _Bracket,  # lambda_min
+    _Definiteness,
+    _SpectralMethodUsed,
+    int,  # operator_applications
+    int,  # inertia_counts
+    Optional[int],  # negative_eigenvalues
+    float,  # zero_shift
+]: ...
+def toeplitz_inertia(t: _F, sigma: float) -> Tuple[int, float]:
+    """(number of eigenvalues below the shift, the shift used)."""
+def uncertainty_column_from_plants(nominal: Plant, perturbed: Plant, n: int) -> _F: ...
+def uncertainty_column_from_markov(g: _F, g_perturbed: _F) -> _F: ...
+def uncertainty_measure(
+    p: _F, method: str, tol: float, max_iterations: int, symbol_grid: Optional[int]
+) -> Tuple[_Bracket, int]:
+    """((estimate, lower, upper) of ‖P‖², operator applications)."""
+
+# rust/python/norm_optimal.rs
 def norm_optimal_update(plant: Plant, u: _F, e: _F, w: float, input_weight: float = 0.0) -> _F: ...
+
+# rust/python/laws.rs
+@final
+class Law:
+    """kind: "ptype", "owens_feng", "adaptive", "gradient" or "norm_optimal"; params: the law's
+    numbers and names (see rust/python/laws.rs)."""
+
+    def __new__(cls, kind: str, params: Dict[str, Any], u_max: Optional[float] = None) -> "Law": ...
+
+class _TrialsResult(TypedDict):
+    error_norm: _F
+    beta: Optional[_F]
+    rho_squared: Optional[_F]
+    cost: Optional[_F]
+    f: Optional[_F]
+    psi: Optional[_F]
+    phi: Optional[_F]
+    ratio: _F
+    lemma_held: Optional[List[bool]]
+    theorem_held: List[bool]
+    stop: _StopReason
+    final_input: _F
+    final_output: _F
+    final_error: _F
+    outputs: Optional[_F]
+
+def run_trials_core(
+    model: LiftedOperator,
+    plant: LiftedOperator,
+    free_response: _F,
+    reference: _F,
+    law: Law,
+    trials: int,
+    u0: Optional[_F] = None,
+    noise_kind: str = "none",
+    noise: Optional[Dict[str, Any]] = None,
+    tol: Optional[float] = None,
+    record_outputs: bool = False,
+) -> _TrialsResult: ...
+def adaptive_f_core(lambda_max: float, lambda_min: float, phi: float) -> float:
+    """F_{j+1} of eq. 28."""
+
+class _StepRecord(TypedDict):
+    error_norm: float
+    f_zero: bool
+    beta: Optional[float]
+    rho_squared: Optional[float]
+    cost: Optional[float]
+    f: Optional[float]
+    psi: Optional[float]
+    phi: Optional[float]
+
+@final
+class Learner:
+    def __new__(cls, model: LiftedOperator, reference: _F, law: Law, u0: Optional[_F] = None) -> "Learner": ...
+    def next_input(self) -> _F: ...
+    @property
+    def trial(self) -> int: ...
+    @property
+    def f_current(self) -> float: ...
+    def update(self, measured_output: _F) -> _StepRecord: ...
+    def restore(self, trial: int, input: _F, f_current: float) -> None: ...

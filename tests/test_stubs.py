@@ -1,0 +1,32 @@
+"""The type stub python/poilc_rs/_core.pyi matches the compiled module it describes.
+
+``mypy.stubtest`` imports the built ``poilc_rs._core`` and compares every name, signature
+(parameter names, kinds and defaults), class and constant against the stub; it fails on a
+name missing from either side or on any mismatch, so a binding change that is not mirrored
+in the stub fails this test.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+
+def test_core_stub_matches_compiled_module(tmp_path):
+    pytest.importorskip("mypy")
+    pytest.importorskip("mypy.stubtest")
+    pytest.importorskip("poilc_rs._core")
+    # Run in a scratch directory so mypy's cache (.mypy_cache in the working directory) never
+    # lands in the source tree.
+    result = subprocess.run(
+        [sys.executable, "-m", "mypy.stubtest", "poilc_rs._core"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    report = result.stdout + result.stderr
+    assert result.returncode == 0, report
+    assert "error:" not in report, report
