@@ -76,7 +76,7 @@ pub struct ToeplitzFft {
 }
 
 /// The smallest even 2^a 3^b 5^c ≥ `min` (fast sizes for rustfft).
-fn fast_even_len(min: usize) -> usize {
+pub(crate) fn fast_even_len(min: usize) -> usize {
     let mut len = min.max(2);
     loop {
         let mut m = len;

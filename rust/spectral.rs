@@ -28,7 +28,7 @@ use faer::{Mat, Side};
 use realfft::RealFftPlanner;
 
 use crate::error::{ensure_finite, Error, Result};
-use crate::lifted::{lower_toeplitz, LiftedOperator, LinearOperator, DENSE_MAX_DIM};
+use crate::lifted::{fast_even_len, lower_toeplitz, LiftedOperator, LinearOperator, DENSE_MAX_DIM};
 
 /// `"auto"` uses the dense route up to this N (exact and fast there), matrix-free beyond.
 pub const AUTO_DENSE_MAX_DIM: usize = 256;
@@ -201,23 +201,6 @@ pub struct SymbolBounds {
     /// The allowance added between grid points to 2 Re ĝ (and, separately computed, to |ĝ|).
     pub slack_real: f64,
     pub slack_abs: f64,
-}
-
-/// The smallest even 2^a 3^b 5^c ≥ `min`.
-fn fast_even_len(min: usize) -> usize {
-    let mut len = min.max(2);
-    loop {
-        let mut m = len;
-        for p in [2, 3, 5] {
-            while m % p == 0 {
-                m /= p;
-            }
-        }
-        if m == 1 && len % 2 == 0 {
-            return len;
-        }
-        len += 1;
-    }
 }
 
 /// The default symbol grid: M with the second-order slack `D₂ h²/4` (h = 2π/M,
