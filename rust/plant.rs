@@ -214,6 +214,20 @@ pub(crate) fn ensure_output_finite(y: &[f64]) -> Result<()> {
     }
 }
 
+/// Runs `$body` with two zeroed state buffers of length `$n`: fixed-size arrays for n ≤ 4
+/// (the common plants, where a constant length lets the recursion unroll), vectors beyond.
+macro_rules! with_state {
+    ($n:expr, |$s:ident, $next:ident| $body:expr) => {
+        match $n {
+            1 => { let ($s, $next) = (&mut [0.0; 1][..], &mut [0.0; 1][..]); $body }
+            2 => { let ($s, $next) = (&mut [0.0; 2][..], &mut [0.0; 2][..]); $body }
+            3 => { let ($s, $next) = (&mut [0.0; 3][..], &mut [0.0; 3][..]); $body }
+            4 => { let ($s, $next) = (&mut [0.0; 4][..], &mut [0.0; 4][..]); $body }
+            n => { let ($s, $next) = (&mut vec![0.0; n][..], &mut vec![0.0; n][..]); $body }
+        }
+    };
+}
+
 /// The plant rewritten so that its lifted map (eq. 12) is produced one sample a step:
 ///
 /// ```text
@@ -257,16 +271,7 @@ impl LiftedRealization {
 
     /// `y += G u` (forward recursion).
     pub fn accumulate_forward(&self, u: &[f64], y: &mut [f64]) {
-        let n = self.n;
-        let mut s = vec![0.0; n];
-        let mut next = vec![0.0; n];
-        for (ui, yi) in u.iter().zip(y.iter_mut()) {
-            *yi += self.d_l * ui + dot(&self.c_l, &s);
-            for (r, nr) in next.iter_mut().enumerate() {
-                *nr = dot(&self.a[r * n..(r + 1) * n], &s) + self.b[r] * ui;
-            }
-            std::mem::swap(&mut s, &mut next);
-        }
+        with_state!(self.n, |s, next| self.forward_kernel(s, next, u, y))
     }
 
     /// `y = G u`.
@@ -278,14 +283,36 @@ impl LiftedRealization {
     /// `y = Gᵀ v` (adjoint recursion backwards in time):
     /// `q(N) = 0`, `y_k = D_l v_k + Bᵀ q(k+1)`, `q(k) = Aᵀ q(k+1) + C_lᵀ v_k`.
     pub fn apply_transpose(&self, v: &[f64], y: &mut [f64]) {
-        let n = self.n;
-        let mut q = vec![0.0; n];
-        let mut next = vec![0.0; n];
+        with_state!(self.n, |q, next| self.adjoint_kernel(q, next, v, y))
+    }
+
+    /// The forward recursion on state buffers whose length n is, for small plants, a
+    /// compile-time constant (fixed arrays: the loops unroll and lose their bounds checks).
+    #[inline(always)]
+    fn forward_kernel(&self, s: &mut [f64], next: &mut [f64], u: &[f64], y: &mut [f64]) {
+        let n = s.len();
+        let (a, b, c) = (&self.a[..n * n], &self.b[..n], &self.c_l[..n]);
+        let (mut s, mut next) = (s, next);
+        for (ui, yi) in u.iter().zip(y.iter_mut()) {
+            *yi += self.d_l * ui + dot(c, s);
+            for (r, nr) in next.iter_mut().enumerate() {
+                *nr = dot(&a[r * n..(r + 1) * n], s) + b[r] * ui;
+            }
+            std::mem::swap(&mut s, &mut next);
+        }
+    }
+
+    /// The adjoint recursion, on state buffers as in [`Self::forward_kernel`].
+    #[inline(always)]
+    fn adjoint_kernel(&self, q: &mut [f64], next: &mut [f64], v: &[f64], y: &mut [f64]) {
+        let n = q.len();
+        let (a, b, c) = (&self.a[..n * n], &self.b[..n], &self.c_l[..n]);
+        let (mut q, mut next) = (q, next);
         for (vk, yk) in v.iter().zip(y.iter_mut()).rev() {
-            *yk = self.d_l * vk + dot(&self.b, &q);
-            next.iter_mut().zip(&self.c_l).for_each(|(x, c)| *x = c * vk);
+            *yk = self.d_l * vk + dot(b, q);
+            next.iter_mut().zip(c).for_each(|(x, c)| *x = c * vk);
             for (r, qr) in q.iter().enumerate() {
-                let row = &self.a[r * n..(r + 1) * n];
+                let row = &a[r * n..(r + 1) * n];
                 next.iter_mut().zip(row).for_each(|(x, a)| *x += a * qr);
             }
             std::mem::swap(&mut q, &mut next);
