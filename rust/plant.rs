@@ -214,20 +214,6 @@ pub(crate) fn ensure_output_finite(y: &[f64]) -> Result<()> {
     }
 }
 
-/// Runs `$body` with two zeroed state buffers of length `$n`: fixed-size arrays for n ≤ 4
-/// (the common plants, where a constant length lets the recursion unroll), vectors beyond.
-macro_rules! with_state {
-    ($n:expr, |$s:ident, $next:ident| $body:expr) => {
-        match $n {
-            1 => { let ($s, $next) = (&mut [0.0; 1][..], &mut [0.0; 1][..]); $body }
-            2 => { let ($s, $next) = (&mut [0.0; 2][..], &mut [0.0; 2][..]); $body }
-            3 => { let ($s, $next) = (&mut [0.0; 3][..], &mut [0.0; 3][..]); $body }
-            4 => { let ($s, $next) = (&mut [0.0; 4][..], &mut [0.0; 4][..]); $body }
-            n => { let ($s, $next) = (&mut vec![0.0; n][..], &mut vec![0.0; n][..]); $body }
-        }
-    };
-}
-
 /// The plant rewritten so that its lifted map (eq. 12) is produced one sample a step:
 ///
 /// ```text
@@ -271,7 +257,13 @@ impl LiftedRealization {
 
     /// `y += G u` (forward recursion).
     pub fn accumulate_forward(&self, u: &[f64], y: &mut [f64]) {
-        with_state!(self.n, |s, next| self.forward_kernel(s, next, u, y))
+        match self.n {
+            1 => self.forward_fixed::<1>(u, y),
+            2 => self.forward_fixed::<2>(u, y),
+            3 => self.forward_fixed::<3>(u, y),
+            4 => self.forward_fixed::<4>(u, y),
+            _ => self.forward_dynamic(u, y),
+        }
     }
 
     /// `y = G u`.
@@ -283,36 +275,72 @@ impl LiftedRealization {
     /// `y = Gᵀ v` (adjoint recursion backwards in time):
     /// `q(N) = 0`, `y_k = D_l v_k + Bᵀ q(k+1)`, `q(k) = Aᵀ q(k+1) + C_lᵀ v_k`.
     pub fn apply_transpose(&self, v: &[f64], y: &mut [f64]) {
-        with_state!(self.n, |q, next| self.adjoint_kernel(q, next, v, y))
+        match self.n {
+            1 => self.adjoint_fixed::<1>(v, y),
+            2 => self.adjoint_fixed::<2>(v, y),
+            3 => self.adjoint_fixed::<3>(v, y),
+            4 => self.adjoint_fixed::<4>(v, y),
+            _ => self.adjoint_dynamic(v, y),
+        }
     }
 
-    /// The forward recursion on state buffers whose length n is, for small plants, a
-    /// compile-time constant (fixed arrays: the loops unroll and lose their bounds checks).
-    #[inline(always)]
-    fn forward_kernel(&self, s: &mut [f64], next: &mut [f64], u: &[f64], y: &mut [f64]) {
-        let n = s.len();
-        let (a, b, c) = (&self.a[..n * n], &self.b[..n], &self.c_l[..n]);
-        let (mut s, mut next) = (s, next);
+    /// (A, B, C_l) as fixed-size arrays, for the unrolled recursions of plants with n = K ≤ 4.
+    fn fixed_matrices<const K: usize>(&self) -> ([[f64; K]; K], [f64; K], [f64; K]) {
+        (
+            std::array::from_fn(|r| std::array::from_fn(|j| self.a[r * K + j])),
+            std::array::from_fn(|r| self.b[r]),
+            std::array::from_fn(|r| self.c_l[r]),
+        )
+    }
+
+    /// The forward recursion with the state in registers (n = K known at compile time).
+    fn forward_fixed<const K: usize>(&self, u: &[f64], y: &mut [f64]) {
+        let (a, b, c) = self.fixed_matrices::<K>();
+        let mut s = [0.0; K];
         for (ui, yi) in u.iter().zip(y.iter_mut()) {
-            *yi += self.d_l * ui + dot(c, s);
+            *yi += self.d_l * ui + dot(&c, &s);
+            s = std::array::from_fn(|r| dot(&a[r], &s) + b[r] * ui);
+        }
+    }
+
+    /// The adjoint recursion with the state in registers; same arithmetic as the dynamic one.
+    fn adjoint_fixed<const K: usize>(&self, v: &[f64], y: &mut [f64]) {
+        let (a, b, c) = self.fixed_matrices::<K>();
+        let mut q = [0.0; K];
+        for (vk, yk) in v.iter().zip(y.iter_mut()).rev() {
+            *yk = self.d_l * vk + dot(&b, &q);
+            let mut next: [f64; K] = std::array::from_fn(|j| c[j] * vk);
+            for (row, qr) in a.iter().zip(&q) {
+                next.iter_mut().zip(row).for_each(|(x, a)| *x += a * qr);
+            }
+            q = next;
+        }
+    }
+
+    /// The forward recursion for any order.
+    fn forward_dynamic(&self, u: &[f64], y: &mut [f64]) {
+        let n = self.n;
+        let mut s = vec![0.0; n];
+        let mut next = vec![0.0; n];
+        for (ui, yi) in u.iter().zip(y.iter_mut()) {
+            *yi += self.d_l * ui + dot(&self.c_l, &s);
             for (r, nr) in next.iter_mut().enumerate() {
-                *nr = dot(&a[r * n..(r + 1) * n], s) + b[r] * ui;
+                *nr = dot(&self.a[r * n..(r + 1) * n], &s) + self.b[r] * ui;
             }
             std::mem::swap(&mut s, &mut next);
         }
     }
 
-    /// The adjoint recursion, on state buffers as in [`Self::forward_kernel`].
-    #[inline(always)]
-    fn adjoint_kernel(&self, q: &mut [f64], next: &mut [f64], v: &[f64], y: &mut [f64]) {
-        let n = q.len();
-        let (a, b, c) = (&self.a[..n * n], &self.b[..n], &self.c_l[..n]);
-        let (mut q, mut next) = (q, next);
+    /// The adjoint recursion for any order.
+    fn adjoint_dynamic(&self, v: &[f64], y: &mut [f64]) {
+        let n = self.n;
+        let mut q = vec![0.0; n];
+        let mut next = vec![0.0; n];
         for (vk, yk) in v.iter().zip(y.iter_mut()).rev() {
-            *yk = self.d_l * vk + dot(b, q);
-            next.iter_mut().zip(c).for_each(|(x, c)| *x = c * vk);
+            *yk = self.d_l * vk + dot(&self.b, &q);
+            next.iter_mut().zip(&self.c_l).for_each(|(x, c)| *x = c * vk);
             for (r, qr) in q.iter().enumerate() {
-                let row = &a[r * n..(r + 1) * n];
+                let row = &self.a[r * n..(r + 1) * n];
                 next.iter_mut().zip(row).for_each(|(x, a)| *x += a * qr);
             }
             std::mem::swap(&mut q, &mut next);
