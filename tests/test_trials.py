@@ -21,7 +21,11 @@ NOILC = True  # the norm-optimal solver (rust/norm_optimal.rs) is in the core
 @st.composite
 def laws(draw):
     u_max = draw(st.one_of(st.none(), st.floats(0.05, 5.0)))
-    w = draw(st.sampled_from([0.0, 1e-3, 0.1, 1.0, 10.0]))
+    # w = 0 is left out of this trajectory comparison: Owens–Feng's β = EᵀGE/‖GE‖² is then
+    # scale-invariant, so once E_j nears rounding level β is set by the direction of rounding
+    # noise and two correct implementations part ways (measured: relative ‖E_j‖ differences
+    # growing like 1/‖E_j‖, and an exact-zero stop one trial apart). w > 0 keeps β smooth in E.
+    w = draw(st.sampled_from([1e-3, 0.1, 1.0, 10.0]))
     kind = draw(st.sampled_from(["ptype", "owens_feng", "adaptive", "gradient"] + (["noilc"] if NOILC else [])))
     if kind == "ptype":
         return poilc_rs.PTypeILC(gain=draw(st.floats(-1.0, 1.0)), u_max=u_max)
