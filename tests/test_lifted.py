@@ -84,7 +84,6 @@ def test_long_products_release_the_gil():
     G = poilc_rs.LiftedOperator.from_plant(plant, n)
     u = np.ones(n)
     done = threading.Event()
-    counts = []
 
     def work():
         for _ in range(3):
@@ -98,7 +97,6 @@ def test_long_products_release_the_gil():
     while not done.is_set():
         ticks += 1
     thread.join()
-    counts.append(ticks)
     # With the GIL held for the whole product the loop above could advance only at the
     # interpreter's switch interval (5 ms); released, it spins freely.
     assert ticks > 10_000
