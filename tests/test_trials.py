@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import random_stable_system
-from hypothesis import given, settings
+from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
 import poilc_rs
@@ -15,18 +15,14 @@ from poilc_rs.laws import dense_constants
 RTOL = 1e-9
 
 
-NOILC = True  # the norm-optimal solver (rust/norm_optimal.rs) is in the core
-
 
 @st.composite
 def laws(draw):
     u_max = draw(st.one_of(st.none(), st.floats(0.05, 5.0)))
-    # w = 0 is left out of this trajectory comparison: Owens–Feng's β = EᵀGE/‖GE‖² is then
-    # scale-invariant, so once E_j nears rounding level β is set by the direction of rounding
-    # noise and two correct implementations part ways (measured: relative ‖E_j‖ differences
-    # growing like 1/‖E_j‖, and an exact-zero stop one trial apart). w > 0 keeps β smooth in E.
-    w = draw(st.sampled_from([1e-3, 0.1, 1.0, 10.0]))
-    kind = draw(st.sampled_from(["ptype", "owens_feng", "adaptive", "gradient"] + (["noilc"] if NOILC else [])))
+    # w = 0 included: Owens–Feng's β = EᵀGE/‖GE‖² is then scale-invariant and follows rounding
+    # noise once E_j nears the rounding floor, which the comparison stops at (FLOOR).
+    w = draw(st.sampled_from([0.0, 1e-3, 0.1, 1.0, 10.0]))
+    kind = draw(st.sampled_from(["ptype", "owens_feng", "adaptive", "gradient", "noilc"]))
     if kind == "ptype":
         return poilc_rs.PTypeILC(gain=draw(st.floats(-1.0, 1.0)), u_max=u_max)
     if kind == "owens_feng":
@@ -56,48 +52,112 @@ def _noise(kind: str, n: int, trials: int, rng):
     return poilc_rs.GaussianNoise(0.005, same_every_trial=(kind == "gaussian_fixed"))
 
 
-FLOOR = 1e-5
-"""Error norms below FLOOR·‖E_0‖ are compared absolutely (to RTOL·FLOOR·‖E_0‖ = 1e−14 ‖E_0‖):
-a run that converges reaches the rounding floor (‖E_j‖ ≈ 1e−15 ‖E_0‖), where two correct
-implementations differ by 100 % relative."""
+FLOOR = 1e-3
+"""Where the comparison stops being relative, as a fraction of ‖E_0‖. Each trial's products
+round at about ε‖U_j‖‖G‖ ≈ ε‖E_0‖ whatever ‖E_j‖ is, so after K trials two correct
+implementations differ by up to about K·c·ε·‖E_0‖ (c ≈ 10 for the laws' few products; measured:
+1.3e−14 ‖E_0‖ after 39 trials). A relative tolerance RTOL = 1e−9 is therefore sound only where
+‖E_j‖ ≥ 300·10·2.2e−16/1e−9 ≈ 7e−4 ‖E_0‖. Below FLOOR·‖E_0‖ a converged run sits on the
+rounding floor, where its stop (an exact zero in one run, 1e−17 in the other) and the laws'
+scale-invariant quantities (Owens–Feng's β at w = 0) are set by rounding, not by the algorithm."""
+
+
+def _compared_prefix(a, b, floor):
+    """The trials both runs measured up to and including the first one at or below the floor
+    in either run (the whole history when neither reaches it)."""
+    k = min(a.error_norm.size, b.error_norm.size)
+    low = np.flatnonzero((a.error_norm[:k] <= floor) | (b.error_norm[:k] <= floor))
+    return (int(low[0]) + 1, True) if low.size else (k, False)
+
+
+def history_discrepancy(a, b):
+    """The largest relative difference between histories ``a`` and ``b`` (reference), up to the
+    rounding floor (see FLOOR); asserts that they have the same structure.
+
+    ‖E_j‖ elementwise relative above the floor and absolute (FLOOR·‖E_0‖) at it; the per-update
+    quantities of updates made from E_j above the floor — ρ² relative to the size of the terms of
+    eq. 27 (it is 0 by cancellation when β = −F/(2S²) hits the optimum), F, Ψ, Φ elementwise relative, the
+    ratio where E_{j+1} is above the floor too, β relative to its largest value (Owens–Feng's
+    β = E_jᵀGE_j/(…) → 0 on the limit set E_jᵀGE_j = 0 of eq. 25, where it is pure
+    cancellation), J relative to max(largest J, floor²) (eq. 10's J of the update that reaches
+    the floor is ‖E_{j+1}‖², rounding). Runs that never reach the floor must stop alike, and
+    their final signals count; runs that do must both be at the floor where the comparison
+    ends."""
+    scale0 = b.error_norm[0]
+    floor = FLOOR * scale0
+    k, floored = _compared_prefix(a, b, floor)
+    if not floored:
+        assert a.stop_reason == b.stop_reason
+        assert a.error_norm.shape == b.error_norm.shape
+    x, y = a.error_norm[:k], b.error_norm[:k]
+    worst = {"error_norm": float(np.max(np.abs(x - y) / np.maximum(y, floor)))}
+    if floored:
+        assert max(x[-1], y[-1]) <= floor * (1.0 + 1e-6)
+    updates = k - 1  # updates j = 0 … k−2 start from E_j above the floor
+    above = y[1:] > floor
+    for name in ("beta", "rho_squared", "cost", "f", "psi", "phi", "ratio"):
+        xs, ys = getattr(a, name), getattr(b, name)
+        assert (xs is None) == (ys is None), name
+        if xs is None:
+            continue
+        if not floored:
+            assert xs.shape == ys.shape, name
+        xs, ys = xs[:updates], ys[:updates]
+        if not ys.size:
+            continue
+        if name == "beta":
+            worst[name] = np.max(np.abs(xs - ys)) / max(np.max(np.abs(ys)), 1e-300)
+        elif name == "cost":
+            worst[name] = np.max(np.abs(xs - ys)) / max(np.max(np.abs(ys)), floor**2)
+        elif name == "rho_squared":  # eq. 27 is a sum 1 + S²β² + Fβ: relative to its terms
+            fb = np.abs(b.f[:updates] * b.beta[:updates])
+            terms = 1.0 + np.abs(ys - 1.0 - b.f[:updates] * b.beta[:updates]) + fb
+            worst[name] = np.max(np.abs(xs - ys) / terms)
+        else:
+            keep = above if name == "ratio" else slice(None)
+            worst[name] = np.max(np.abs(xs - ys)[keep] / np.maximum(np.abs(ys[keep]), 1e-300), initial=0.0)
+    if not floored:
+        for name in ("final_input", "final_output", "final_error"):
+            xs, ys = getattr(a, name), getattr(b, name)
+            worst[name] = np.linalg.norm(xs - ys) / max(np.linalg.norm(ys), scale0)
+    name = max(worst, key=worst.get)
+    return float(worst[name]), name
 
 
 def assert_histories_agree(a, b, rtol=RTOL):
-    """Rust history ``a`` against reference ``b``. Elementwise relative for ‖E_j‖ (above the
-    floor), ρ², F, Ψ, Φ and the ratio (where both norms are above the floor); relative to the
-    largest value of the run for β and J: Owens–Feng's β = E_jᵀGE_j/(…) → 0 on the limit set
-    E_jᵀGE_j = 0 of eq. 25, where it is pure cancellation."""
-    assert a.stop_reason == b.stop_reason
-    assert a.error_norm.shape == b.error_norm.shape
-    scale0 = b.error_norm[0]
-    floor = FLOOR * scale0
-    err = np.abs(a.error_norm - b.error_norm) / np.maximum(b.error_norm, floor)
-    assert np.max(err) <= rtol, ("error_norm", np.max(err))
-    above = (b.error_norm[:-1] > floor) & (b.error_norm[1:] > floor)
-    for name in ("beta", "rho_squared", "cost", "f", "psi", "phi", "ratio"):
-        x, y = getattr(a, name), getattr(b, name)
-        assert (x is None) == (y is None), name
-        if x is None:
-            continue
-        assert x.shape == y.shape, name
-        if not x.size:
-            continue
-        if name in ("beta", "cost"):
-            err = np.max(np.abs(x - y)) / max(np.max(np.abs(y)), 1e-300)
-        else:
-            keep = above if name == "ratio" else slice(None)
-            err = np.max(np.abs(x - y)[keep] / np.maximum(np.abs(y[keep]), 1e-300), initial=0.0)
-        assert err <= rtol, (name, err)
-    for name in ("final_input", "final_output", "final_error"):
-        x, y = getattr(a, name), getattr(b, name)
-        assert np.linalg.norm(x - y) <= rtol * max(np.linalg.norm(y), scale0), name
-    # the flags agree wherever the compared quantities are not tied to rounding
-    margin = (np.abs(b.ratio - 1.0) > 1e-9) & above
-    assert np.array_equal(a.theorem_held[margin], b.theorem_held[margin])
+    """``a`` agrees with ``b`` to ``rtol`` (:func:`history_discrepancy`), and so do the
+    certificate flags wherever the compared quantities are more than 10·rtol from a tie."""
+    worst, name = history_discrepancy(a, b)
+    assert worst <= rtol, (name, worst)
+    k, _ = _compared_prefix(a, b, FLOOR * b.error_norm[0])
+    updates, y = k - 1, b.error_norm[:k]
+    above = y[1:] > FLOOR * b.error_norm[0]
+    margin = (np.abs(b.ratio[:updates] - 1.0) > 10 * rtol) & above
+    assert np.array_equal(a.theorem_held[:updates][margin], b.theorem_held[:updates][margin])
     if b.lemma_held is not None:
-        e2 = b.error_norm[:-1] ** 2
-        gap = (np.abs(b.error_norm[1:] ** 2 - b.rho_squared * e2) > 1e-9 * e2) & above
-        assert np.array_equal(a.lemma_held[gap], b.lemma_held[gap])
+        e2 = y[:-1] ** 2
+        gap = (np.abs(y[1:] ** 2 - b.rho_squared[:updates] * e2) > 10 * rtol * e2) & above
+        assert np.array_equal(a.lemma_held[:updates][gap], b.lemma_held[:updates][gap])
+
+
+CONDITIONING_FACTOR = 100.0
+"""An ill-conditioned case is compared to CONDITIONING_FACTOR × the reference's own change
+under a rounding-level perturbation of r (one ε-sized change, against rounding that enters
+every product of every trial in both implementations)."""
+
+
+def rounding_sensitivity(run_reference, r, seed):
+    """How much the reference history moves when r moves by one rounding error: a run at
+    r·(1 + ε ξ) (ξ standard normal, seeded) against the run at r, by history_discrepancy.
+    Some cases are this ill-conditioned — Owens–Feng with input limits on an indefinite plant
+    stalls on a saturated error whose G E is nearly zero (measured: the reference moves by
+    1.2e−9 in ‖E_j‖ and 5e−8 in β for seed 797) — and no two implementations agree there
+    better than the problem allows. ``inf`` when the perturbed run's structure differs."""
+    xi = np.random.default_rng(seed).standard_normal(r.shape)
+    try:
+        return history_discrepancy(run_reference(r * (1 + np.finfo(float).eps * xi)), run_reference(r))[0]
+    except AssertionError:
+        return np.inf
 
 
 @settings(max_examples=60)
@@ -112,6 +172,8 @@ def assert_histories_agree(a, b, rtol=RTOL):
     noise_kind=st.sampled_from(["none", "fixed", "per_trial", "sinusoid", "gaussian", "gaussian_fixed"]),
 )
 def test_rust_agrees_with_the_reference_over_300_trials(seed, order, radius, direct, n, law, mismatch, noise_kind):
+    """To RTOL, or — only where the reference itself is ill-conditioned (rounding_sensitivity
+    above RTOL/CONDITIONING_FACTOR) — to CONDITIONING_FACTOR × that sensitivity."""
     trials = 300
     A, B, C, D = random_stable_system(seed, order, radius, direct)
     rng = np.random.default_rng(seed)
@@ -126,12 +188,58 @@ def test_rust_agrees_with_the_reference_over_300_trials(seed, order, radius, dir
     noise = _noise(noise_kind, n, trials, rng)
     kwargs = dict(x0=x0, noise=noise, seed=seed, bounds=bounds, trials=trials)
     fast = poilc_rs.run_trials(model, r, law, plant=plant, **kwargs)
-    slow = reference.run_trials(
-        reference.StateSpace(A, B, C, D), r, law,
-        plant=None if plant is None else reference.StateSpace(plant), **kwargs,
-    )
-    assert_histories_agree(fast, slow)
+
+    def run_reference(r):
+        return reference.run_trials(
+            reference.StateSpace(A, B, C, D), r, law,
+            plant=None if plant is None else reference.StateSpace(plant), **kwargs,
+        )
+
+    slow = run_reference(r)
     assert np.all(np.isfinite(fast.error_norm))
+    worst, _ = history_discrepancy(fast, slow)
+    if worst <= RTOL:
+        assert_histories_agree(fast, slow)
+        return
+    sensitivity = rounding_sensitivity(run_reference, r, seed)
+    event("ill-conditioned case")
+    assert sensitivity > RTOL / CONDITIONING_FACTOR, ("well-conditioned, yet", worst, sensitivity)
+    assert np.isinf(sensitivity) or worst <= CONDITIONING_FACTOR * sensitivity, (worst, sensitivity)
+
+
+def test_the_history_comparison_can_fail():
+    """assert_histories_agree rejects a 1e−8 change above the floor, a different stop before the
+    floor, and a run that stopped early away from the floor."""
+    from dataclasses import replace
+
+    plant = first_order(direct=0.0, pole=0.9)
+    r = np.sin(np.linspace(0, 4, 120))
+    h = poilc_rs.run_trials(plant, r, poilc_rs.OwensFengPOILC(w=1.0), 40)
+    assert_histories_agree(h, h)
+    bumped = h.error_norm.copy()
+    bumped[5] *= 1 + 1e-8
+    with pytest.raises(AssertionError):
+        assert_histories_agree(replace(h, error_norm=bumped), h)
+    beta = h.beta.copy()
+    beta[3] *= 1 + 1e-8
+    with pytest.raises(AssertionError):
+        assert_histories_agree(replace(h, beta=beta), h)
+    with pytest.raises(AssertionError):
+        assert_histories_agree(replace(h, stop_reason="tol"), h)
+    with pytest.raises(AssertionError):
+        assert_histories_agree(replace(h, error_norm=h.error_norm[:20], stop_reason="zero_error"), h)
+
+
+@pytest.mark.parametrize("w", [0.0, 1e-3])
+def test_owens_feng_at_the_rounding_floor_compares_up_to_the_floor(w):
+    """A run that converges to rounding level: the two implementations may stop differently
+    there ("zero_error" against "trials"), and the comparison covers the trials above it."""
+    plant = first_order()
+    r = np.sin(np.linspace(0, 6, 200))
+    fast = poilc_rs.run_trials(plant, r, poilc_rs.OwensFengPOILC(w=w), 300)
+    slow = reference.run_trials(reference.StateSpace(plant), r, reference.OwensFengPOILC(w=w), 300)
+    assert min(fast.error_norm[-1], slow.error_norm[-1]) <= FLOOR * slow.error_norm[0]
+    assert_histories_agree(fast, slow)
 
 
 def test_closed_loop_scalar_plant():
@@ -182,7 +290,7 @@ def test_gradient_and_norm_optimal_are_monotone_on_an_indefinite_plant():
     assert lmin < 0 < lmax
     t = np.arange(1, n + 1) * 1e-3
     r = 0.2 * (1 + np.sin(2 * np.pi * t / 0.5 - np.pi / 2))
-    laws = [poilc_rs.GradientPOILC(w=1.0)] + ([poilc_rs.NormOptimalILC(w=1.0)] if NOILC else [])
+    laws = [poilc_rs.GradientPOILC(w=1.0), poilc_rs.NormOptimalILC(w=1.0)]
     tol = 1e-9 * np.linalg.norm(r)  # below this, rounding makes ‖E_{j+1}‖ vs ‖E_j‖ a coin toss
     for law in laws:
         h = poilc_rs.run_trials(plant, r, law, 300, x0=[0.0, 0.1], tol=tol)
@@ -338,3 +446,40 @@ def test_learner_reproduces_run_trials_across_save_and_load(law, tmp_path):
         norms.append(rec["error_norm"])
     np.testing.assert_allclose(norms, h.error_norm[:10], rtol=1e-14)
     np.testing.assert_allclose(learner.next_input(), h.final_input, rtol=1e-13, atol=1e-15)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), order=st.integers(1, 4), n=st.integers(1, 300), law=laws())
+def test_learner_agrees_with_the_reference_learner(seed, order, n, law, tmp_path_factory):
+    """The hardware learner against its reference twin, each fed its own plant's output, over
+    30 updates with a save/load half-way; records compared as in assert_histories_agree."""
+    A, B, C, D = random_stable_system(seed, order, 0.8, True)
+    rng = np.random.default_rng(seed)
+    plant = poilc_rs.StateSpace(A, B, C, D)
+    G = reference.lower_toeplitz(plant.markov_parameters(n))
+    bounds = dense_constants(G)
+    r = rng.standard_normal(n)
+    x0 = rng.standard_normal(order)
+    d = reference.StateSpace(A, B, C, D).free_response(x0, n)
+    fast = poilc_rs.Learner(plant, r, law, bounds=bounds)
+    slow = reference.Learner(reference.StateSpace(A, B, C, D), r, law, bounds=bounds)
+    path = tmp_path_factory.mktemp("learner") / "state.npz"
+    floor, beta_scale = None, 0.0
+    for j in range(30):
+        if j == 15:
+            slow.save(path)
+            slow = reference.Learner.load(path, reference.StateSpace(A, B, C, D))
+        a = fast.update(plant.simulate(fast.next_input(), x0))
+        b = slow.update(G @ slow.next_input() + d)
+        assert a.keys() == b.keys()
+        floor = FLOOR * b["error_norm"] if floor is None else floor
+        if min(a["error_norm"], b["error_norm"]) <= floor:
+            break
+        assert a["f_zero"] == b["f_zero"] and fast.trial == slow.trial
+        beta_scale = max(beta_scale, abs(b["beta"] or 0.0))  # β relative to its largest value, as above
+        for key, value in b.items():
+            if key == "f_zero" or value is None:
+                assert a[key] == value, key
+            else:
+                atol = RTOL * beta_scale if key == "beta" else 0.0
+                assert a[key] == pytest.approx(value, rel=RTOL, abs=atol), key

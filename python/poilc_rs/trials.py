@@ -9,19 +9,19 @@ they differ in the paper's uncertainty cases (eqs. 49–52).
 
 from __future__ import annotations
 
-import json
-import os
-from typing import Any, Dict, Optional, Tuple, Union
+from typing import Any, Dict, Optional, Tuple
 
 import numpy as np
 
 from . import _core
 from ._history import CERTIFICATE_RTOL, DIVERGENCE_FACTOR, TrialHistory, check_tol, check_trials
 from ._validation import FloatArray, as_vector
-from .laws import LAW_TYPES, AdaptiveWeightPOILC, as_constants, check_law, dense_constants
+from ._learner_file import LearnerFile
+from .laws import AdaptiveWeightPOILC, as_constants, check_law
 from .lifted import LiftedOperator
 from .noise import as_noise, as_seed, check_noise, core_noise
 from .plant import StateSpace, as_state_space
+from .spectral import spectral_bounds
 
 
 def _operator(system: Any, n: int, name: str) -> LiftedOperator:
@@ -43,18 +43,11 @@ def _free_response(plant: Any, x0: Any, n: int) -> FloatArray:
 
 
 def plant_constants(model: LiftedOperator, bounds: Any) -> Tuple[float, float, float]:
-    """(S², λ_max(G+Gᵀ), λ_min(G+Gᵀ)) of the model: from ``bounds`` when given, else from
-    ``poilc_rs.spectral_bounds`` when available, else by dense ``numpy.linalg`` (small N)."""
+    """(S², λ_max(G+Gᵀ), λ_min(G+Gᵀ)) of the model: from ``bounds`` when given (a
+    :class:`SpectralBounds` or a triple), else from :func:`poilc_rs.spectral_bounds`."""
     if bounds is not None:
         return as_constants(bounds)
-    import poilc_rs
-
-    spectral = getattr(poilc_rs, "spectral_bounds", None)
-    if spectral is not None:  # the spectral helper's module, once merged
-        return as_constants(spectral(model))
-    from .reference.plant import lower_toeplitz
-
-    return dense_constants(lower_toeplitz(model.markov_parameters))
+    return as_constants(spectral_bounds(model))
 
 
 def _core_law(law: Any, model: LiftedOperator, bounds: Any) -> Tuple[Any, Optional[Tuple[float, float, float]]]:
@@ -134,17 +127,13 @@ def run_trials(
     )
 
 
-LEARNER_FORMAT = "poilc_rs.Learner"
-LEARNER_VERSION = 1
-
-
-class Learner:
+class Learner(LearnerFile):
     """Trial-by-trial learning for hardware: apply :meth:`next_input` (U_j) to the real system,
     hand the measured Y_j to :meth:`update`, repeat. The state (trial index, U_j, F_j) can be
-    saved with :meth:`save` and restored with :meth:`load`.
+    saved with :meth:`save` and restored with :meth:`load` (:mod:`poilc_rs._learner_file`).
 
     ``Learner(model, reference, law, bounds=None, u0=None)``; ``model`` a StateSpace or a
-    LiftedOperator, as in :func:`run_trials`.
+    LiftedOperator, as in :func:`run_trials`. Its twin is :class:`poilc_rs.reference.Learner`.
     """
 
     def __init__(self, model: Any, reference: Any, law: Any, bounds: Any = None, u0: Any = None):
@@ -158,10 +147,6 @@ class Learner:
                                    None if u0 is None else as_vector(u0, "u0", n))
 
     @property
-    def law(self) -> Any:
-        return self._law
-
-    @property
     def trial(self) -> int:
         """j, the index of the coming trial."""
         return int(self._core.trial)
@@ -172,63 +157,20 @@ class Learner:
 
     def update(self, measured_output: Any) -> Dict[str, Any]:
         """Takes the measured Y_j, forms E_j = r − Y_j and moves to U_{j+1}. Returns ‖E_j‖ and
-        the law's β_{j+1}, ρ²_{j+1}, J, F_j, Ψ_j, Φ_j (None where undefined) and ``f_zero``
-        (True when F_j = 0 stopped the adaptive law: the input did not change)."""
+        the law's β_{j+1}, ρ²_{j+1}, J (eq. 26, adaptive law only), F_j, Ψ_j, Φ_j (None where
+        undefined) and ``f_zero`` (True when F_j = 0 stopped the adaptive law: the input did
+        not change). At E_j = 0 the input and the trial index stay."""
         y = as_vector(measured_output, "measured_output", self._reference.shape[0])
         return dict(self._core.update(y))
 
-    def save(self, path: Union[str, os.PathLike]) -> None:
-        """Writes the state to an ``.npz`` file (format version 1)."""
-        law = {"class": type(self._law).__name__, "fields": {k: getattr(self._law, k) for k in self._law.__dataclass_fields__}}
-        np.savez(
-            path,
-            format=np.array(LEARNER_FORMAT),
-            version=np.array(LEARNER_VERSION),
-            law=np.array(json.dumps(law)),
-            constants=np.array(self._constants if self._constants is not None else [], dtype=np.float64),
-            reference=self._reference,
-            markov=self._model.markov_parameters,
-            trial=np.array(self.trial),
-            input=self.next_input(),
-            f_current=np.array(float(self._core.f_current)),
-        )
+    def _model_markov(self) -> FloatArray:
+        return self._model.markov_parameters
 
-    @classmethod
-    def load(cls, path: Union[str, os.PathLike], model: Any) -> "Learner":
-        """Restores a learner saved by :meth:`save` for the same ``model`` (checked by its
-        Markov parameters). Raises ``ValueError`` for a corrupt or foreign file."""
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                fields = {k: data[k] for k in data.files}
-        except Exception as exc:
-            raise ValueError(f"state: could not read {os.fspath(path)!r} as a saved Learner ({exc})") from None
-        required = ("format", "version", "law", "constants", "reference", "markov", "trial", "input", "f_current")
-        missing = [k for k in required if k not in fields]
-        if missing:
-            raise ValueError(f"state: not a saved Learner (missing {', '.join(missing)})")
-        if str(fields["format"]) != LEARNER_FORMAT:
-            raise ValueError(f"state: not a saved Learner (format {str(fields['format'])!r})")
-        if int(fields["version"]) != LEARNER_VERSION:
-            raise ValueError(f"state: format version {int(fields['version'])} is not supported (expected {LEARNER_VERSION})")
-        try:
-            spec = json.loads(str(fields["law"]))
-            law_type = {t.__name__: t for t in LAW_TYPES}[spec["class"]]
-            law = law_type(**spec["fields"])
-        except Exception as exc:
-            raise ValueError(f"state: the saved law is corrupt ({exc})") from None
-        constants = fields["constants"]
-        bounds = tuple(float(c) for c in constants) if constants.size == 3 else None
-        reference = fields["reference"]
-        learner = cls(model, reference, law, bounds=bounds if isinstance(law, AdaptiveWeightPOILC) else None)
-        markov = fields["markov"]
-        if markov.shape != learner._model.markov_parameters.shape or not np.array_equal(markov, learner._model.markov_parameters):
-            raise ValueError("state: was saved for a different model (Markov parameters differ)")
-        trial = int(fields["trial"])
-        if trial < 0:
-            raise ValueError(f"state: trial index {trial} is negative")
-        u = as_vector(fields["input"], "state.input", reference.shape[0])
-        learner._core.restore(trial, u, float(fields["f_current"]))
-        return learner
+    def _f_current(self) -> float:
+        return float(self._core.f_current)
+
+    def _restore(self, trial: int, u: FloatArray, f_current: float) -> None:
+        self._core.restore(trial, u, f_current)
 
 
 __all__ = ["CERTIFICATE_RTOL", "DIVERGENCE_FACTOR", "Learner", "TrialHistory", "run_trials"]

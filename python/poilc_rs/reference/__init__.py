@@ -10,12 +10,13 @@ from .lifted import LiftedOperator
 from .norm_optimal import norm_optimal_update
 from .plant import StateSpace, expm, lower_toeplitz
 from .spectral import spectral_bounds, symbol_bounds, toeplitz_inertia
-from .trials import run_trials
+from .trials import Learner, run_trials
 from .uncertainty import perturb_plant, uncertainty_column, uncertainty_measure
 
 __all__ = [
     "AdaptiveWeightPOILC",
     "GradientPOILC",
+    "Learner",
     "LiftedOperator",
     "NormOptimalILC",
     "OwensFengPOILC",

@@ -6,10 +6,11 @@ Same signature and semantics as :func:`poilc_rs.run_trials`; see there and
 
 from __future__ import annotations
 
-from typing import Any, Optional
+from typing import Any, Dict, Optional
 
 import numpy as np
 
+from .._learner_file import RECORD_KEYS, LearnerFile
 from .._history import CERTIFICATE_RTOL, DIVERGENCE_FACTOR, TrialHistory, check_tol, check_trials
 from .._validation import FloatArray, as_vector
 from ..laws import AdaptiveWeightPOILC, GradientPOILC, OwensFengPOILC, as_constants, check_law, dense_constants
@@ -187,3 +188,54 @@ def run_trials(
         final_error=e,
         outputs=np.vstack(outputs) if outputs is not None else None,
     )
+
+
+class Learner(LearnerFile):
+    """Reference twin of :class:`poilc_rs.Learner` (dense G, the :class:`LawState` update of
+    :func:`run_trials`); same constructor, records and save/load format."""
+
+    def __init__(self, model: Any, reference: Any, law: Any, bounds: Any = None, u0: Any = None):
+        self._law = check_law(law)
+        self._reference = as_vector(reference, "reference")
+        n = self._reference.shape[0]
+        self._G = _dense(model, n, "model")
+        self._constants = None
+        if isinstance(self._law, AdaptiveWeightPOILC):
+            self._constants = dense_constants(self._G) if bounds is None else as_constants(bounds)
+        self._state = LawState(self._law, self._G, self._constants)
+        self._u = np.zeros(n) if u0 is None else as_vector(u0, "u0", n)
+        self._trial = 0
+
+    @property
+    def trial(self) -> int:
+        return self._trial
+
+    def next_input(self) -> FloatArray:
+        return self._u.copy()
+
+    def update(self, measured_output: Any) -> Dict[str, Any]:
+        y = as_vector(measured_output, "measured_output", self._reference.shape[0])
+        e = self._reference - y
+        e2 = float(e @ e)
+        record: Dict[str, Any] = {k: None for k in RECORD_KEYS}
+        record.update(error_norm=np.sqrt(e2), f_zero=False)
+        if e2 == 0.0:
+            return record
+        out = self._state.step(self._u, e)
+        if out is None:
+            record["f_zero"] = True
+            return record
+        self._u, rec = out
+        record.update(rec)
+        self._trial += 1
+        return record
+
+    def _model_markov(self) -> FloatArray:
+        return self._G[:, 0].copy()
+
+    def _f_current(self) -> float:
+        return float(self._state.f)
+
+    def _restore(self, trial: int, u: FloatArray, f_current: float) -> None:
+        self._trial, self._u = trial, u.copy()
+        self._state.f = f_current

@@ -1,0 +1,115 @@
+"""The saved-state file of a hardware learner, shared by :class:`poilc_rs.Learner` and its
+reference twin :class:`poilc_rs.reference.Learner` (format version 1, an ``.npz`` without
+pickles): the law, the model's constants, the reference, the model's Markov parameters (to
+refuse a different model on load), the trial index j, U_j and F_j."""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any, Dict, Optional, Tuple, TypeVar, Union
+
+import numpy as np
+
+from ._validation import FloatArray, as_vector
+from .laws import LAW_TYPES, AdaptiveWeightPOILC
+
+LEARNER_FORMAT = "poilc_rs.Learner"
+LEARNER_VERSION = 1
+
+RECORD_KEYS = ("error_norm", "f_zero", "beta", "rho_squared", "cost", "f", "psi", "phi")
+"""The keys of the record :meth:`update` returns."""
+
+_L = TypeVar("_L", bound="LearnerFile")
+
+
+class LearnerFile:
+    """Save/load for a learner. Subclasses provide ``__init__(model, reference, law, bounds=,
+    u0=)``, ``law``, ``trial``, ``next_input()`` and the three hooks below."""
+
+    _law: Any
+    _reference: FloatArray
+    _constants: Optional[Tuple[float, float, float]]
+
+    @property
+    def law(self) -> Any:
+        return self._law
+
+    @property
+    def trial(self) -> int:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def next_input(self) -> FloatArray:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def _model_markov(self) -> FloatArray:  # pragma: no cover - overridden
+        """The model's Markov parameters g_l … g_{l+N−1} (the first column of G)."""
+        raise NotImplementedError
+
+    def _f_current(self) -> float:  # pragma: no cover - overridden
+        """F_j for the coming update (adaptive law; 0 otherwise)."""
+        raise NotImplementedError
+
+    def _restore(self, trial: int, u: FloatArray, f_current: float) -> None:  # pragma: no cover
+        raise NotImplementedError
+
+    def save(self, path: Union[str, os.PathLike]) -> None:
+        """Writes the state to an ``.npz`` file (format version 1)."""
+        law = {"class": type(self._law).__name__, "fields": {k: getattr(self._law, k) for k in self._law.__dataclass_fields__}}
+        np.savez(
+            path,
+            format=np.array(LEARNER_FORMAT),
+            version=np.array(LEARNER_VERSION),
+            law=np.array(json.dumps(law)),
+            constants=np.array(self._constants if self._constants is not None else [], dtype=np.float64),
+            reference=self._reference,
+            markov=self._model_markov(),
+            trial=np.array(self.trial),
+            input=self.next_input(),
+            f_current=np.array(float(self._f_current())),
+        )
+
+    @classmethod
+    def load(cls: "type[_L]", path: Union[str, os.PathLike], model: Any) -> _L:
+        """Restores a learner saved by :meth:`save` for the same ``model`` (checked by its
+        Markov parameters). Raises ``ValueError`` naming ``state`` for a corrupt or foreign
+        file."""
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                fields: Dict[str, Any] = {k: data[k] for k in data.files}
+        except Exception as exc:
+            raise ValueError(f"state: could not read {os.fspath(path)!r} as a saved Learner ({exc})") from None
+        required = ("format", "version", "law", "constants", "reference", "markov", "trial", "input", "f_current")
+        missing = [k for k in required if k not in fields]
+        if missing:
+            raise ValueError(f"state: not a saved Learner (missing {', '.join(missing)})")
+        if str(fields["format"]) != LEARNER_FORMAT:
+            raise ValueError(f"state: not a saved Learner (format {str(fields['format'])!r})")
+        if int(fields["version"]) != LEARNER_VERSION:
+            raise ValueError(f"state: format version {int(fields['version'])} is not supported (expected {LEARNER_VERSION})")
+        try:
+            spec = json.loads(str(fields["law"]))
+            law_type = {t.__name__: t for t in LAW_TYPES}[spec["class"]]
+            law = law_type(**spec["fields"])
+        except Exception as exc:
+            raise ValueError(f"state: the saved law is corrupt ({exc})") from None
+        constants = fields["constants"]
+        bounds = tuple(float(c) for c in constants) if constants.size == 3 else None
+        reference = fields["reference"]
+        learner = cls(model, reference, law, bounds=bounds if isinstance(law, AdaptiveWeightPOILC) else None)  # type: ignore[call-arg]
+        markov = fields["markov"]
+        own = learner._model_markov()
+        if markov.shape != own.shape or not np.array_equal(markov, own):
+            raise ValueError("state: was saved for a different model (Markov parameters differ)")
+        trial = int(fields["trial"])
+        if trial < 0:
+            raise ValueError(f"state: trial index {trial} is negative")
+        u = as_vector(fields["input"], "state.input", reference.shape[0])
+        f_current = float(fields["f_current"])
+        if not np.isfinite(f_current):
+            raise ValueError("state: F_j is not finite")
+        learner._restore(trial, u, f_current)
+        return learner
+
+
+__all__ = ["LEARNER_FORMAT", "LEARNER_VERSION", "LearnerFile", "RECORD_KEYS"]
