@@ -6,15 +6,25 @@
 //! * [`plant`]: the discrete LTI plant (eq. 3), relative degree (eq. 6), Markov parameters and
 //!   the lifted simulation Y = G U + d (eqs. 11–14);
 //! * [`lifted`]: the lifted operator G and Gᵀ, matrix-free or dense;
+//! * [`spectral`]: S², λ_min and λ_max of G + Gᵀ with guaranteed brackets (eq. 28), using
+//!   [`levinson`], the exact inertia of symmetric Toeplitz matrices;
+//! * [`uncertainty`]: the perturbed plants of eq. 65 and the measure μ of eqs. 53–55;
+//! * [`laws`]: the learning laws (eqs. 8, 10, 23, 26–30, 48 and the baselines);
 //! * [`norm_optimal`]: the exact O(N)-per-trial norm-optimal ILC update (Riccati sweeps);
+//! * [`noise`]: the measurement noise of §4.2 (situations 1–3), counter-based and seeded;
+//! * [`trials`]: the trial loop with its per-trial certificate (eqs. 31, 37) and the learner.
 //!
 //! The Python binding lives in `python/` and is compiled only with the `python` feature.
 
 pub mod error;
+pub mod laws;
+pub mod levinson;
 pub mod lifted;
+pub mod noise;
 pub mod norm_optimal;
 pub mod plant;
 pub mod spectral;
+pub mod trials;
 pub mod uncertainty;
 
 #[cfg(feature = "python")]
@@ -23,6 +33,3 @@ mod python;
 pub use error::{Error, Result};
 pub use lifted::{LiftedOperator, LinearOperator, Method};
 pub use plant::StateSpace;
-pub mod laws;
-pub mod noise;
-pub mod trials;

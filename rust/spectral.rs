@@ -14,12 +14,12 @@
 //!   Markov parameters in use, every eigenvalue of G + Gᵀ lies in [min 2 Re ĝ, max 2 Re ĝ] and
 //!   σ_max(G) ≤ max |ĝ|. Made rigorous on an FFT grid by bounding the symbol between grid points
 //!   (documented on [`symbol_bounds`]). Cheap at any N, loose on lightly damped plants.
-//! * **Exact inertia by Levinson–Durbin** ([`toeplitz_inertia`]): G + Gᵀ − σI is symmetric
+//! * **Exact inertia by Levinson–Durbin** ([`crate::levinson`]): G + Gᵀ − σI is symmetric
 //!   Toeplitz, its LDLᵀ pivots are the Levinson prediction errors, so by Sylvester's law of
 //!   inertia their number of negative signs is the number of eigenvalues below σ. O(N²) time,
 //!   O(N) memory. It certifies definiteness (one count at σ = 0), turns a Ritz value into a
-//!   bracket as tight as asked (one count just below it), and finds λ_min to any tolerance by a
-//!   safeguarded regula falsi on the last pivot ([`toeplitz_min_eigenvalue`]) where Lanczos stalls.
+//!   bracket as tight as asked (one count just below it), and finds λ_min to any tolerance by
+//!   Laguerre's method on det(G + Gᵀ − σI) ([`toeplitz_min_eigenvalue`]) where Lanczos stalls.
 //!
 //! The dense route (faer `self_adjoint_eigenvalues`, `singular_values`) is kept for checks and
 //! small N.
@@ -28,6 +28,10 @@ use faer::{Mat, Side};
 use realfft::RealFftPlanner;
 
 use crate::error::{ensure_finite, Error, Result};
+pub use crate::levinson::{
+    refine_min_eigenvalue, toeplitz_inertia, toeplitz_min_eigenvalue, Inertia, MAX_SHIFT_NUDGES, PIVOT_ZERO_FACTOR,
+    SHIFT_NUDGE,
+};
 use crate::lifted::{fast_even_len, lower_toeplitz, LiftedOperator, LinearOperator, DENSE_MAX_DIM};
 
 /// `"auto"` uses the dense route up to this N (exact and fast there), matrix-free beyond.
@@ -37,8 +41,12 @@ pub const AUTO_DENSE_MAX_DIM: usize = 256;
 /// count: 0.8 Gflop at this limit). Beyond it the outer bounds come from the symbol only.
 pub const DEFAULT_INERTIA_MAX_DIM: usize = 20_000;
 
-/// Default cap on Lanczos steps (each step is one application of G + Gᵀ or of GᵀG).
-pub const DEFAULT_MAX_ITERATIONS: usize = 3000;
+/// Default cap on Lanczos steps per run (each step applies G + Gᵀ or GᵀG, two operator
+/// applications). With the symbol-frequency start vectors, λ_max and S² of the HSSV models
+/// settle within 20 steps; an eigenvalue at the bottom of a tight cluster (the physical model's
+/// λ_min) would need thousands, and is bracketed by inertia counts instead, or (beyond
+/// `inertia_max_dim`) by the symbol. At N = 10⁶ a step costs about 10 ms.
+pub const DEFAULT_MAX_ITERATIONS: usize = 400;
 
 /// Default relative tolerance of the brackets (see [`SpectralOptions::tol`]).
 pub const DEFAULT_TOL: f64 = 1e-10;
@@ -47,17 +55,6 @@ pub const DEFAULT_TOL: f64 = 1e-10;
 /// inner side of a Lanczos bracket is widened by `RITZ_ROUNDING_FACTOR · ε · √N · ‖A‖`.
 pub const RITZ_ROUNDING_FACTOR: f64 = 16.0;
 
-/// A Levinson pivot E_k counts as zero (its sign untrustworthy) when
-/// `|E_k| ≤ PIVOT_ZERO_FACTOR · ε · (1 + ‖a_k‖₁) · ‖T‖₁`, with a_k the predictor of that step.
-pub const PIVOT_ZERO_FACTOR: f64 = 64.0;
-
-/// On a near-zero pivot the shift σ is moved down by `SHIFT_NUDGE · ‖T‖₁ · 4^attempt`
-/// (attempt = 0, 1, …, [`MAX_SHIFT_NUDGES`] − 1) and the count restarted; the shift actually
-/// used is reported in [`Inertia::shift`].
-pub const SHIFT_NUDGE: f64 = 1e-13;
-
-/// Number of shift nudges tried before giving up with [`Error::Numerical`].
-pub const MAX_SHIFT_NUDGES: usize = 8;
 
 /// A value with a bracket that contains the exact value.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -201,16 +198,24 @@ pub struct SymbolBounds {
     /// The allowance added between grid points to 2 Re ĝ (and, separately computed, to |ĝ|).
     pub slack_real: f64,
     pub slack_abs: f64,
+    /// The grid frequencies in [0, π] of min 2 Re ĝ, max 2 Re ĝ and max |ĝ| (where the extreme
+    /// eigenvectors of G + Gᵀ and singular vectors of G concentrate; Lanczos starts there).
+    pub omega_real_min: f64,
+    pub omega_real_max: f64,
+    pub omega_abs_max: f64,
 }
 
 /// The default symbol grid: M with the second-order slack `D₂ h²/4` (h = 2π/M,
-/// D₂ = Σ k²|g_k|) about `1e−5 · Σ|g_k|`, clamped to `[max(8N, 2¹⁶), max(32N, 2²²)]`.
+/// D₂ = Σ k²|g_k|) about `1e−5 · Σ|g_k|`, clamped to `[max(4N, 2¹⁴), max(8N, 2¹⁷)]`. The upper
+/// clamp keeps the FFT to a few milliseconds at N = 5000 (2²² points cost 40–90 ms there);
+/// where inertia counts run, the symbol only supplies starting brackets, and beyond that a
+/// 1e−3-relative slack is small next to the symbol's own looseness on lightly damped plants.
 pub fn default_symbol_grid(g: &[f64]) -> usize {
     let n = g.len();
     let s0: f64 = g.iter().map(|v| v.abs()).sum();
     let d2: f64 = g.iter().enumerate().map(|(k, v)| (k as f64).powi(2) * v.abs()).sum();
-    let lo = (8 * n).max(1 << 16);
-    let hi = (32 * n).max(1 << 22);
+    let lo = (4 * n).max(1 << 14);
+    let hi = (8 * n).max(1 << 17);
     let want = if s0 > 0.0 {
         2.0 * std::f64::consts::PI * (d2 / (4.0 * 1e-5 * s0)).sqrt()
     } else {
@@ -256,11 +261,19 @@ pub fn symbol_bounds(g: &[f64], grid: usize) -> Result<SymbolBounds> {
     let slack_real = (d1 * h).min(d2 * h * h / 4.0) + 2.0 * rounding;
     let slack_abs = (d1 * h / 2.0).min(std::f64::consts::SQRT_2 * d2 * h * h / 8.0) + rounding;
     let (mut fmin, mut fmax, mut amax) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
-    for z in &spec {
+    let (mut jmin, mut jmax, mut jabs) = (0usize, 0usize, 0usize);
+    for (j, z) in spec.iter().enumerate() {
         let f = 2.0 * z.re;
-        fmin = fmin.min(f);
-        fmax = fmax.max(f);
-        amax = amax.max(z.norm());
+        if f < fmin {
+            (fmin, jmin) = (f, j);
+        }
+        if f > fmax {
+            (fmax, jmax) = (f, j);
+        }
+        let a = z.norm();
+        if a > amax {
+            (amax, jabs) = (a, j);
+        }
     }
     if !(fmin.is_finite() && fmax.is_finite() && amax.is_finite()) {
         return Err(Error::Numerical("the symbol of G overflowed".into()));
@@ -272,188 +285,10 @@ pub fn symbol_bounds(g: &[f64], grid: usize) -> Result<SymbolBounds> {
         grid,
         slack_real,
         slack_abs,
+        omega_real_min: jmin as f64 * h,
+        omega_real_max: jmax as f64 * h,
+        omega_abs_max: jabs as f64 * h,
     })
-}
-
-// ---------------------------------------------------------------------------------------------
-// Levinson–Durbin inertia.
-
-/// The result of one inertia count of a symmetric Toeplitz matrix T − σI.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Inertia {
-    /// Number of eigenvalues of T below `shift`.
-    pub negative: usize,
-    /// The σ actually used (the requested one, or nudged down after a near-zero pivot).
-    pub shift: f64,
-    /// The last pivot E_{N−1} = det(T_N − σ)/det(T_{N−1} − σ).
-    pub last_pivot: f64,
-    /// Whether the only negative pivot is the last one (then σ lies between λ_min(T_N) and
-    /// λ_min(T_{N−1}), where E_{N−1} is smooth and decreasing in σ).
-    pub only_last_negative: bool,
-}
-
-/// One Levinson–Durbin sweep over T − σI (first column `t`, t_0 replaced by t_0 − σ); `None` on a
-/// near-zero pivot (see [`PIVOT_ZERO_FACTOR`]).
-///
-/// With E_0 = t_0 − σ and predictor a of order k: κ = −(t_{k+1} + Σ_i a_i t_{k+1−i}) / E_k,
-/// a_i ← a_i + κ a_{k+1−i}, a_{k+1} = κ, E_{k+1} = E_k (1 − κ)(1 + κ). E_k is the k-th pivot of
-/// the LDLᵀ factorisation of T − σI (the ratio of consecutive leading principal minors).
-fn levinson_sweep(t: &[f64], sigma: f64, norm: f64, a: &mut Vec<f64>) -> Option<Inertia> {
-    let n = t.len();
-    a.clear();
-    let mut e = t[0] - sigma;
-    let zero = |e: f64, a1: f64| e.abs() <= PIVOT_ZERO_FACTOR * f64::EPSILON * (1.0 + a1) * norm;
-    if !e.is_finite() || zero(e, 0.0) {
-        return None;
-    }
-    let mut negative = usize::from(e < 0.0);
-    let mut last_negative = e < 0.0;
-    for k in 0..n - 1 {
-        // t_{k+1} + Σ_{i=1..k} a_i t_{k+1−i}; a[i−1] holds a_i.
-        let acc = t[k + 1] + a.iter().zip(t[1..=k].iter().rev()).map(|(x, y)| x * y).sum::<f64>();
-        let kappa = -acc / e;
-        let (head, tail) = a.split_at_mut(k / 2);
-        let (middle, tail) = tail.split_at_mut(k % 2);
-        let mut a_norm1 = 0.0;
-        for (x, y) in head.iter_mut().zip(tail.iter_mut().rev()) {
-            let (xo, yo) = (*x, *y);
-            *x = xo + kappa * yo;
-            *y = yo + kappa * xo;
-            a_norm1 += x.abs() + y.abs();
-        }
-        if let Some(m) = middle.first_mut() {
-            *m += kappa * *m;
-            a_norm1 += m.abs();
-        }
-        a.push(kappa);
-        a_norm1 += kappa.abs();
-        e *= (1.0 - kappa) * (1.0 + kappa);
-        if !e.is_finite() || zero(e, a_norm1) {
-            return None;
-        }
-        last_negative = e < 0.0;
-        negative += usize::from(last_negative);
-    }
-    Some(Inertia {
-        negative,
-        shift: sigma,
-        last_pivot: e,
-        only_last_negative: last_negative && negative == 1,
-    })
-}
-
-/// ‖T‖₁ of the symmetric Toeplitz matrix with first column `t` (bounds its spectral radius).
-fn toeplitz_norm1(t: &[f64]) -> f64 {
-    t[0].abs() + 2.0 * t[1..].iter().map(|v| v.abs()).sum::<f64>()
-}
-
-/// The number of eigenvalues below σ of the symmetric Toeplitz matrix with first column `t`
-/// (for G + Gᵀ: `2g_l, g_{l+1}, …`), by the Levinson–Durbin recursion and Sylvester's law of
-/// inertia; O(N²) time, O(N) memory. On a near-zero pivot σ is nudged down (see
-/// [`SHIFT_NUDGE`]) and the shift used is reported.
-pub fn toeplitz_inertia(t: &[f64], sigma: f64) -> Result<Inertia> {
-    if t.is_empty() {
-        return Err(Error::argument("t", "is empty"));
-    }
-    ensure_finite("t", t)?;
-    if !sigma.is_finite() {
-        return Err(Error::argument("sigma", format!("must be finite, got {sigma}")));
-    }
-    let norm = toeplitz_norm1(t) + sigma.abs();
-    let mut a = Vec::with_capacity(t.len());
-    let mut shift = sigma;
-    for attempt in 0..MAX_SHIFT_NUDGES {
-        if let Some(inertia) = levinson_sweep(t, shift, norm, &mut a) {
-            return Ok(inertia);
-        }
-        shift = sigma - SHIFT_NUDGE * norm.max(f64::MIN_POSITIVE) * 4f64.powi(attempt as i32);
-    }
-    Err(Error::Numerical(format!(
-        "the Levinson inertia count of G + Gᵀ − σI met a near-zero pivot at σ = {sigma} and at \
-         {MAX_SHIFT_NUDGES} nudged shifts down to {shift}"
-    )))
-}
-
-/// λ_min of the symmetric Toeplitz matrix with first column `t`, bracketed to width ≤ `abs_tol`
-/// from a starting bracket: `lo` with no eigenvalue below it and `hi` with at least one.
-/// Safeguarded regula falsi (Illinois) on the last Levinson pivot, which is smooth and
-/// decreasing between λ_min(T_{N−1}) and −∞ and vanishes at λ_min(T_N), with bisection whenever
-/// that pivot is not usable. Returns the bracket and the number of counts used.
-pub fn toeplitz_min_eigenvalue(t: &[f64], lo: f64, hi: f64, abs_tol: f64) -> Result<(f64, f64, usize)> {
-    let mut counts = 0usize;
-    let mut count = |s: f64| {
-        counts += 1;
-        toeplitz_inertia(t, s)
-    };
-    let at_lo = count(lo)?;
-    if at_lo.negative != 0 {
-        return Err(Error::Numerical(format!(
-            "inertia count contradicts the lower bound {lo}: {} eigenvalues below it",
-            at_lo.negative
-        )));
-    }
-    let at_hi = count(hi)?;
-    if at_hi.negative == 0 {
-        return Err(Error::Numerical(format!("no eigenvalue below the upper bound {hi}")));
-    }
-    let (mut lo, mut f_lo) = (at_lo.shift, at_lo.last_pivot);
-    let mut hi_state = at_hi;
-    let mut hi = at_hi.shift;
-    let mut f_hi = if at_hi.only_last_negative { Some(at_hi.last_pivot) } else { None };
-    let mut side = 0i32; // which end moved last (Illinois): −1 lo, +1 hi
-    let abs_tol = abs_tol.max(4.0 * f64::EPSILON * lo.abs().max(hi.abs()));
-    let mut iterations = 0;
-    while hi - lo > abs_tol {
-        iterations += 1;
-        if iterations > 400 {
-            return Err(Error::Numerical("λ_min refinement did not converge".into()));
-        }
-        let width = hi - lo;
-        let sigma = match f_hi {
-            Some(fh) if f_lo > 0.0 && fh < 0.0 => {
-                let s = lo + f_lo * width / (f_lo - fh);
-                s.clamp(lo + 1e-3 * width, hi - 1e-3 * width)
-            }
-            _ => 0.5 * (lo + hi),
-        };
-        let probe = count(sigma)?;
-        let moved = if probe.negative == 0 {
-            lo = probe.shift;
-            f_lo = probe.last_pivot;
-            if side == -1 {
-                if let Some(fh) = f_hi.as_mut() {
-                    *fh *= 0.5;
-                }
-            }
-            -1
-        } else {
-            hi = probe.shift;
-            hi_state = probe;
-            f_hi = if probe.only_last_negative { Some(probe.last_pivot) } else { None };
-            if side == 1 {
-                f_lo *= 0.5;
-            }
-            1
-        };
-        side = moved;
-        // Sandwich: after a regula falsi step, probe just across the new end towards the root.
-        if hi - lo > abs_tol && f_hi.is_some() {
-            let s = if moved == -1 { lo + 0.5 * abs_tol } else { hi - 0.5 * abs_tol };
-            if s > lo && s < hi {
-                let p = count(s)?;
-                if p.negative == 0 {
-                    lo = p.shift;
-                    f_lo = p.last_pivot;
-                } else {
-                    hi = p.shift;
-                    hi_state = p;
-                    f_hi = if p.only_last_negative { Some(p.last_pivot) } else { None };
-                }
-            }
-        }
-    }
-    let _ = hi_state;
-    Ok((lo, hi, counts))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -472,25 +307,54 @@ pub struct LanczosExtremes {
 
 /// Lanczos on GᵀG runs at least min(2N + 10, S2_MIN_STEPS) steps before its stagnation test
 /// may stop it: S² has no inertia certificate, and a near-degenerate top pair of singular values
-/// (gap ~1e−6 relative) lets the Ritz value settle on the second one for a while. With 2N + 10
-/// plain Lanczos steps every eigenvalue is found in practice; beyond N = 595 this is a heuristic.
-pub const S2_MIN_STEPS: usize = 1200;
+/// (gap ~1e−6 relative) could let the Ritz value settle on the second one for a while. It starts
+/// on the wave at the frequency of max |ĝ| ([`start_vector`]), where the top singular vectors
+/// live; measured on both HSSV models at N = 5000: 14 digits within 20 steps.
+pub const S2_MIN_STEPS: usize = 100;
+
+/// With inertia counts to follow, Lanczos on G + Gᵀ stops after max(this, N/8) steps (about
+/// the cost of three counts) even if unsettled: an extreme eigenvalue at the bottom of a tight
+/// cluster (the physical HSSV's λ_min, at ω = π) would take it thousands of steps, while the
+/// counts bracket it from any Ritz value.
+pub const CERTIFIED_LANCZOS_MIN_CAP: usize = 300;
 
 /// Lanczos recomputes its extreme Ritz values every this many steps (the stagnation test
 /// compares values this many steps apart).
 pub const CHECK_EVERY: usize = 10;
 
-/// A deterministic start vector (xorshift), so results are reproducible.
-fn start_vector(n: usize) -> Vec<f64> {
+/// A deterministic start vector, so results are reproducible: a small xorshift noise (every
+/// eigenvector has a component along it) plus, for each frequency ω in `omegas`, the wave
+/// sin(π(j+1)/(N+1)) (cos ω c_j + sin ω c_j), c_j = j − (N−1)/2. The eigenvectors of a Toeplitz
+/// matrix at an extreme of its symbol are close to such a half-sine-enveloped wave at the
+/// extreme's frequency, so Lanczos starts near them instead of discovering them.
+pub fn start_vector(n: usize, omegas: &[f64]) -> Vec<f64> {
     let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
-    (0..n)
+    let mut v: Vec<f64> = (0..n)
         .map(|_| {
             state ^= state << 13;
             state ^= state >> 7;
             state ^= state << 17;
             (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         })
-        .collect()
+        .collect();
+    let noise = v.iter().map(|x| x * x).sum::<f64>().sqrt().max(f64::MIN_POSITIVE);
+    let weight = if omegas.is_empty() { 1.0 } else { 0.1 };
+    v.iter_mut().for_each(|x| *x *= weight / noise);
+    let centre = 0.5 * (n as f64 - 1.0);
+    for &omega in omegas {
+        let wave: Vec<f64> = (0..n)
+            .map(|j| {
+                let envelope = (std::f64::consts::PI * (j + 1) as f64 / (n + 1) as f64).sin();
+                let c = omega * (j as f64 - centre);
+                envelope * (c.cos() + c.sin())
+            })
+            .collect();
+        let norm = wave.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if norm > 0.0 {
+            v.iter_mut().zip(&wave).for_each(|(x, w)| *x += w / norm);
+        }
+    }
+    v
 }
 
 /// Number of eigenvalues below x of the symmetric tridiagonal (alpha, beta) (Sturm sequence).
@@ -545,14 +409,21 @@ fn tridiagonal_extremes(alpha: &[f64], beta: &[f64]) -> (f64, f64) {
 /// `stall_tol`, on an invariant subspace, or after `max_steps`.
 pub fn lanczos_extremes(
     n: usize,
+    start: &[f64],
     apply: &mut dyn FnMut(&[f64], &mut [f64]),
     max_steps: usize,
     stall_tol: f64,
     watch_min: bool,
     min_steps: usize,
 ) -> Result<LanczosExtremes> {
-    let mut v = start_vector(n);
+    if start.len() != n {
+        return Err(Error::argument("start", format!("has length {}, expected {n}", start.len())));
+    }
+    let mut v = start.to_vec();
     let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if !(norm > 0.0 && norm.is_finite()) {
+        return Err(Error::argument("start", "must be a finite, nonzero vector"));
+    }
     v.iter_mut().for_each(|x| *x /= norm);
     let mut v_prev = vec![0.0; n];
     let mut w = vec![0.0; n];
@@ -707,20 +578,44 @@ pub fn dense_spectral_bounds(g: &[f64]) -> Result<SpectralBounds> {
     })
 }
 
+/// Growth factor of the downward search of [`certify_min`].
+const PROBE_GROWTH: f64 = 16.0;
+
 /// Certifies λ_min of the symmetric Toeplitz T (first column `t`) from a Ritz value `ritz`
-/// (an upper bound up to `margin`) and the symbol's lower bound: one count just below `ritz`,
-/// and the regula falsi refinement when Lanczos had not reached λ_min.
+/// (an upper bound up to `margin`) and the symbol's lower bound `floor`: counts at
+/// ritz − margin − δ, δ = abs_tol, 16 abs_tol, 256 abs_tol, … until one finds no eigenvalue
+/// below (one count when Lanczos had converged), then [`refine_min_eigenvalue`] on the last gap.
 fn certify_min(t: &[f64], ritz: f64, margin: f64, floor: f64, abs_tol: f64, counts: &mut usize) -> Result<Bracket> {
-    let below = ritz - margin - abs_tol;
-    let probe = toeplitz_inertia(t, below)?;
-    *counts += 1;
-    if probe.negative == 0 {
-        let lower = probe.shift.max(floor);
-        return Ok(Bracket { estimate: ritz.max(lower), lower, upper: ritz + margin });
+    // Starting at the tolerance costs a few probes when Lanczos had not settled, but the nonzero
+    // counts they return are what lets refine_min_eigenvalue's square-root law aim at λ_min.
+    let mut delta = abs_tol;
+    let mut hi = (ritz + margin, usize::MAX);
+    let mut above = None;
+    loop {
+        let below = (ritz - margin - delta).max(floor);
+        let probe = toeplitz_inertia(t, below)?;
+        *counts += 1;
+        if probe.negative == 0 {
+            let lower = probe.shift.max(floor);
+            if hi.1 == usize::MAX {
+                // Lanczos had converged: [count, Ritz value] is the bracket.
+                return Ok(Bracket { estimate: ritz.max(lower).min(hi.0), lower, upper: hi.0 });
+            }
+            let (lo, up, used) = refine_min_eigenvalue(t, lower, hi, above, abs_tol)?;
+            *counts += used;
+            return Ok(Bracket { estimate: 0.5 * (lo + up), lower: lo, upper: up });
+        }
+        if below <= floor {
+            return Err(Error::Numerical(format!(
+                "inertia count contradicts the symbol's lower bound {floor} of λ_min(G + Gᵀ)"
+            )));
+        }
+        if hi.1 != usize::MAX {
+            above = Some(hi);
+        }
+        hi = (probe.shift, probe.negative);
+        delta *= PROBE_GROWTH;
     }
-    let (lo, hi, used) = toeplitz_min_eigenvalue(t, floor, probe.shift, abs_tol)?;
-    *counts += used;
-    Ok(Bracket { estimate: 0.5 * (lo + hi), lower: lo, upper: hi })
 }
 
 /// S² = λ_max(GᵀG) by Lanczos on GᵀG (inner bound, the estimate) and the symbol (outer).
@@ -731,6 +626,7 @@ fn s2_from_symbol(op: &dyn LinearOperator, symbol: &SymbolBounds, options: &Spec
     let upper = symbol.sigma_upper.powi(2);
     let gram = lanczos_extremes(
         n,
+        &start_vector(n, &[symbol.omega_abs_max]),
         &mut |x, y| {
             op.apply(x, &mut gx);
             op.apply_transpose(&gx, y);
@@ -812,15 +708,22 @@ pub fn spectral_bounds_of(op: &dyn LinearOperator, g: &[f64], options: &Spectral
     let mut applications = 0usize;
     let mut tmp = vec![0.0; n];
     let radius_guess = symbol.lambda_lower.abs().max(symbol.lambda_upper.abs());
+    let certified = n <= options.inertia_max_dim;
+    let sym_steps = if certified {
+        options.max_iterations.min(CERTIFIED_LANCZOS_MIN_CAP.max(n / 8))
+    } else {
+        options.max_iterations
+    };
     let sym = lanczos_extremes(
         n,
+        &start_vector(n, &[symbol.omega_real_min, symbol.omega_real_max]),
         &mut |x, y| {
             op.apply(x, y);
             op.apply_transpose(x, &mut tmp);
             y.iter_mut().zip(&tmp).for_each(|(a, b)| *a += b);
             applications += 2;
         },
-        options.max_iterations,
+        sym_steps,
         stall(radius_guess),
         true,
         0,
@@ -833,7 +736,7 @@ pub fn spectral_bounds_of(op: &dyn LinearOperator, g: &[f64], options: &Spectral
 
     let mut counts = 0usize;
     let (lambda_min, lambda_max, negative, zero_shift);
-    if n <= options.inertia_max_dim {
+    if certified {
         let t = symmetric_part_column(g);
         let neg_t: Vec<f64> = t.iter().map(|v| -v).collect();
         lambda_min = certify_min(&t, sym.min, margin_sym, symbol.lambda_lower, abs_tol(sym.min), &mut counts)?;

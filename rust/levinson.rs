@@ -1,0 +1,518 @@
+//! Exact inertia of a symmetric Toeplitz matrix T − σI by the Levinson–Durbin recursion, and
+//! λ_min(T) refined to any tolerance by Laguerre's method on det(T − σI).
+//!
+//! For G + Gᵀ (first column 2g_l, g_{l+1}, …) this certifies sign-definiteness with one count
+//! and turns a Ritz value into a bracket as tight as asked (`crate::spectral`).
+//!
+//! **The recursion.** With E_0 = t_0 − σ and the order-k predictor a (a_1 … a_k):
+//! κ = −(t_{k+1} + Σ_i a_i t_{k+1−i}) / E_k, a_i ← a_i + κ a_{k+1−i}, a_{k+1} = κ,
+//! E_{k+1} = E_k (1 − κ)(1 + κ). E_k is the k-th pivot of the LDLᵀ factorisation of T − σI (the
+//! ratio of consecutive leading principal minors), so by Sylvester's law of inertia the number
+//! of negative pivots is the number of eigenvalues below σ. O(N²) time, O(N) memory.
+//!
+//! The predictor is kept twice, forwards (a) and reversed (b, b_m = a_{k−m}, stored in a buffer
+//! that grows at its front), so that the update a ← a + κ b, b ← b + κ a and the next step's
+//! sum Σ b'_m t_{m+1} are one aligned, vectorisable pass instead of a reversed one and a dot.
+//!
+//! **Refinement.** Below λ_min every pivot is positive, and the same sweep can carry the first
+//! two σ-derivatives of every quantity, giving S₁ = Σ 1/(λ_i − σ) = −d/dσ log det(T − σI) and
+//! S₂ = Σ 1/(λ_i − σ)². Laguerre's step σ + N/(S₁ + √((N−1)(N S₂ − S₁²))) from σ < λ_min stays
+//! below λ_min and converges to it cubically (all roots of det(T − σI) are real), also when
+//! λ_min sits in a cluster where Krylov methods stall; and S₁ ≥ 1/(λ_min − σ),
+//! S₂ ≤ N/(λ_min − σ)² give the rigorous bracket σ ≤ λ_min ≤ σ + min(N/S₁, √(N/S₂)).
+
+use crate::error::{ensure_finite, Error, Result};
+
+/// A Levinson pivot E_k counts as zero (its sign untrustworthy) when
+/// `|E_k| ≤ PIVOT_ZERO_FACTOR · ε · (1 + ‖a_k‖₁) · ‖T‖₁`, with a_k the predictor of that step.
+pub const PIVOT_ZERO_FACTOR: f64 = 64.0;
+
+/// On a near-zero pivot the shift σ is moved down by `SHIFT_NUDGE · ‖T‖₁ · 4^attempt`
+/// (attempt = 0, 1, …, [`MAX_SHIFT_NUDGES`] − 1) and the count restarted; the shift actually
+/// used is reported in [`Inertia::shift`].
+pub const SHIFT_NUDGE: f64 = 1e-13;
+
+/// Number of shift nudges tried before giving up with [`Error::Numerical`].
+pub const MAX_SHIFT_NUDGES: usize = 8;
+
+/// Cap on refinement sweeps of [`toeplitz_min_eigenvalue`] (Laguerre needs a handful; the cap
+/// only guards against a pathological rounding loop).
+pub const MAX_REFINEMENT_SWEEPS: usize = 200;
+
+/// The result of one inertia count of a symmetric Toeplitz matrix T − σI.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inertia {
+    /// Number of eigenvalues of T below `shift`.
+    pub negative: usize,
+    /// The σ actually used (the requested one, or nudged down after a near-zero pivot).
+    pub shift: f64,
+    /// The last pivot E_{N−1} = det(T_N − σ)/det(T_{N−1} − σ).
+    pub last_pivot: f64,
+    /// Whether the only negative pivot is the last one (then σ lies between λ_min(T_N) and
+    /// λ_min(T_{N−1})).
+    pub only_last_negative: bool,
+}
+
+/// ‖T‖₁ of the symmetric Toeplitz matrix with first column `t` (bounds its spectral radius).
+pub fn toeplitz_norm1(t: &[f64]) -> f64 {
+    t[0].abs() + 2.0 * t[1..].iter().map(|v| v.abs()).sum::<f64>()
+}
+
+fn near_zero(e: f64, a_norm1: f64, norm: f64) -> bool {
+    !e.is_finite() || e.abs() <= PIVOT_ZERO_FACTOR * f64::EPSILON * (1.0 + a_norm1) * norm
+}
+
+/// Scratch of a sweep: the predictor forwards and reversed (see the module docs).
+struct Predictor {
+    a: Vec<f64>,
+    b: Vec<f64>,
+}
+
+impl Predictor {
+    fn new(n: usize) -> Self {
+        Predictor { a: Vec::with_capacity(n), b: vec![0.0; n] }
+    }
+}
+
+/// Predictor coefficients below this magnitude are set to zero. They are O(1) quantities, so
+/// this changes nothing a count can see (the pivot test works at 64 ε), but on fast-decaying
+/// plants they would otherwise sink into subnormal numbers, which cost ~100× a normal flop.
+pub const FLUSH_TO_ZERO: f64 = 1e-150;
+
+#[inline(always)]
+fn flushed(x: f64) -> f64 {
+    if x.abs() < FLUSH_TO_ZERO {
+        0.0
+    } else {
+        x
+    }
+}
+
+/// One fused step over m = 0 … k−1: a_m ← a_m + κ b_m, b_m ← b_m + κ a_m (old values), and
+/// returns (Σ b'_m t_{m+2}, Σ |a'_m|). Four independent accumulators keep it vectorisable.
+#[inline]
+fn fused_update(a: &mut [f64], b: &mut [f64], t: &[f64], kappa: f64) -> (f64, f64) {
+    let k = a.len();
+    let (mut dot, mut l1) = ([0.0f64; 4], [0.0f64; 4]);
+    let split = k - k % 4;
+    let (a4, a_rest) = a.split_at_mut(split);
+    let (b4, b_rest) = b.split_at_mut(split);
+    let (t4, t_rest) = t[..k].split_at(split);
+    for ((ac, bc), tc) in a4.chunks_exact_mut(4).zip(b4.chunks_exact_mut(4)).zip(t4.chunks_exact(4)) {
+        for l in 0..4 {
+            let (x, y) = (ac[l], bc[l]);
+            let (xn, yn) = (flushed(x + kappa * y), flushed(y + kappa * x));
+            ac[l] = xn;
+            bc[l] = yn;
+            dot[l] += yn * tc[l];
+            l1[l] += xn.abs();
+        }
+    }
+    let (mut d, mut s) = ((dot[0] + dot[1]) + (dot[2] + dot[3]), (l1[0] + l1[1]) + (l1[2] + l1[3]));
+    for ((x, y), tv) in a_rest.iter_mut().zip(b_rest.iter_mut()).zip(t_rest) {
+        let (xn, yn) = (flushed(*x + kappa * *y), flushed(*y + kappa * *x));
+        *x = xn;
+        *y = yn;
+        d += yn * tv;
+        s += xn.abs();
+    }
+    (d, s)
+}
+
+/// One Levinson–Durbin sweep over T − σI; `None` on a near-zero pivot.
+fn levinson_sweep(t: &[f64], sigma: f64, norm: f64, p: &mut Predictor) -> Option<Inertia> {
+    let n = t.len();
+    p.a.clear();
+    let mut e = t[0] - sigma;
+    if near_zero(e, 0.0, norm) {
+        return None;
+    }
+    let mut negative = usize::from(e < 0.0);
+    let mut last_negative = e < 0.0;
+    // acc = t_{k+1} + Σ_{i=1..k} a_i t_{k+1−i} for the coming step k (k = 0: t_1).
+    let mut acc = if n > 1 { t[1] } else { 0.0 };
+    for k in 0..n - 1 {
+        let kappa = flushed(-acc / e);
+        // b occupies p.b[n−1−k+1 …] before the step; after it, one more slot at the front.
+        let front = n - k;
+        let (_, b) = p.b.split_at_mut(front);
+        let (dot, a_norm1) = fused_update(&mut p.a, &mut b[..k], &t[2.min(n)..], kappa);
+        p.a.push(kappa);
+        p.b[front - 1] = kappa;
+        e *= (1.0 - kappa) * (1.0 + kappa);
+        if near_zero(e, a_norm1 + kappa.abs(), norm) {
+            return None;
+        }
+        last_negative = e < 0.0;
+        negative += usize::from(last_negative);
+        if k + 2 < n {
+            acc = t[k + 2] + kappa * t[1] + dot;
+        }
+    }
+    Some(Inertia { negative, shift: sigma, last_pivot: e, only_last_negative: last_negative && negative == 1 })
+}
+
+/// The number of eigenvalues below σ of the symmetric Toeplitz matrix with first column `t`
+/// (for G + Gᵀ: `2g_l, g_{l+1}, …`), by the Levinson–Durbin recursion and Sylvester's law of
+/// inertia; O(N²) time, O(N) memory. On a near-zero pivot σ is nudged down (see
+/// [`SHIFT_NUDGE`]) and the shift used is reported.
+pub fn toeplitz_inertia(t: &[f64], sigma: f64) -> Result<Inertia> {
+    check_column(t)?;
+    if !sigma.is_finite() {
+        return Err(Error::argument("sigma", format!("must be finite, got {sigma}")));
+    }
+    let t = &flushed_column(t);
+    let norm = toeplitz_norm1(t) + sigma.abs();
+    let mut p = Predictor::new(t.len());
+    let mut shift = sigma;
+    for attempt in 0..MAX_SHIFT_NUDGES {
+        if let Some(inertia) = levinson_sweep(t, shift, norm, &mut p) {
+            return Ok(inertia);
+        }
+        shift = sigma - SHIFT_NUDGE * norm.max(f64::MIN_POSITIVE) * 4f64.powi(attempt as i32);
+    }
+    Err(Error::Numerical(format!(
+        "the Levinson inertia count of G + Gᵀ − σI met a near-zero pivot at σ = {sigma} and at \
+         {MAX_SHIFT_NUDGES} nudged shifts down to {shift}"
+    )))
+}
+
+fn check_column(t: &[f64]) -> Result<()> {
+    if t.is_empty() {
+        return Err(Error::argument("t", "is empty"));
+    }
+    ensure_finite("t", t)
+}
+
+/// `t` with entries below [`FLUSH_TO_ZERO`]·‖T‖₁ set to zero (a change of T far below the
+/// 64 ε‖T‖₁ the pivot test allows; subnormal Markov parameters of fast-decaying plants would
+/// otherwise slow every product down).
+fn flushed_column(t: &[f64]) -> Vec<f64> {
+    let limit = FLUSH_TO_ZERO * toeplitz_norm1(t);
+    t.iter().map(|&v| if v.abs() < limit { 0.0 } else { v }).collect()
+}
+
+/// A value and its first two σ-derivatives.
+#[derive(Debug, Clone, Copy, Default)]
+struct Jet {
+    v: f64,
+    d: f64,
+    dd: f64,
+}
+
+/// A refinement sweep at σ below λ_min: S₁, S₂ (module docs) when every pivot is positive;
+/// `Ok(None)` when some pivot is not positive (σ ≥ λ_min up to rounding) or is near zero.
+fn derivative_sweep(t: &[f64], sigma: f64, norm: f64, p: &mut [Predictor; 3]) -> Option<(f64, f64)> {
+    let n = t.len();
+    for q in p.iter_mut() {
+        q.a.clear();
+    }
+    let t = &flushed_column(t);
+    let mut e = Jet { v: t[0] - sigma, d: -1.0, dd: 0.0 };
+    if e.v <= 0.0 || near_zero(e.v, 0.0, norm) {
+        return None;
+    }
+    let (mut s1, mut s2) = (1.0 / e.v, 1.0 / (e.v * e.v));
+    let mut acc = Jet { v: if n > 1 { t[1] } else { 0.0 }, d: 0.0, dd: 0.0 };
+    for k in 0..n - 1 {
+        // κ = −acc/E and its derivatives (from acc = −κ E).
+        let kv = flushed(-acc.v / e.v);
+        let kd = flushed(-(acc.d + kv * e.d) / e.v);
+        let kdd = flushed(-(acc.dd + 2.0 * kd * e.d + kv * e.dd) / e.v);
+        let front = n - k;
+        let [p0, p1, p2] = p;
+        let (b0, b1, b2) = (&mut p0.b[front..front + k], &mut p1.b[front..front + k], &mut p2.b[front..front + k]);
+        let (a0, a1, a2) = (&mut p0.a[..], &mut p1.a[..], &mut p2.a[..]);
+        let tt = &t[2.min(n)..];
+        let (mut dv, mut dd1, mut dd2, mut l1) = (0.0, 0.0, 0.0, 0.0);
+        for m in 0..k {
+            let (x, y) = (a0[m], b0[m]);
+            let (xd, yd) = (a1[m], b1[m]);
+            let (xdd, ydd) = (a2[m], b2[m]);
+            // a' = a + κ b and b' = b + κ a, differentiated twice.
+            let xn = flushed(x + kv * y);
+            let yn = flushed(y + kv * x);
+            let xdn = flushed(xd + kd * y + kv * yd);
+            let ydn = flushed(yd + kd * x + kv * xd);
+            let xddn = flushed(xdd + kdd * y + 2.0 * kd * yd + kv * ydd);
+            let yddn = flushed(ydd + kdd * x + 2.0 * kd * xd + kv * xdd);
+            a0[m] = xn;
+            b0[m] = yn;
+            a1[m] = xdn;
+            b1[m] = ydn;
+            a2[m] = xddn;
+            b2[m] = yddn;
+            dv += yn * tt[m];
+            dd1 += ydn * tt[m];
+            dd2 += yddn * tt[m];
+            l1 += xn.abs();
+        }
+        for (q, kappa) in p.iter_mut().zip([kv, kd, kdd]) {
+            q.a.push(kappa);
+            q.b[front - 1] = kappa;
+        }
+        // E' = E (1 − κ²), differentiated twice.
+        let one_minus = 1.0 - kv * kv;
+        let next = Jet {
+            v: e.v * one_minus,
+            d: e.d * one_minus - 2.0 * e.v * kv * kd,
+            dd: e.dd * one_minus - 4.0 * e.d * kv * kd - 2.0 * e.v * (kd * kd + kv * kdd),
+        };
+        e = next;
+        if e.v <= 0.0 || near_zero(e.v, l1 + kv.abs(), norm) {
+            return None;
+        }
+        let r = e.d / e.v;
+        s1 -= r; // −d/dσ log E_k
+        s2 += r * r - e.dd / e.v; // −d²/dσ² log E_k
+        if k + 2 < n {
+            acc = Jet { v: t[k + 2] + kv * t[1] + dv, d: kd * t[1] + dd1, dd: kdd * t[1] + dd2 };
+        }
+    }
+    if s1.is_finite() && s2.is_finite() && s1 > 0.0 && s2 > 0.0 {
+        Some((s1, s2))
+    } else {
+        None
+    }
+}
+
+/// λ_min of the symmetric Toeplitz matrix with first column `t`, bracketed to width ≤ `abs_tol`
+/// from a starting bracket: `lo` with no eigenvalue below it and `hi` with at least one (both
+/// are counted first). See [`refine_min_eigenvalue`]. Returns the bracket and the number of
+/// counts and sweeps (a refinement sweep costs about three counts).
+pub fn toeplitz_min_eigenvalue(t: &[f64], lo: f64, hi: f64, abs_tol: f64) -> Result<(f64, f64, usize)> {
+    check_column(t)?;
+    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        return Err(Error::argument("lo", format!("the bracket [{lo}, {hi}] is not a finite interval")));
+    }
+    let at_lo = toeplitz_inertia(t, lo)?;
+    if at_lo.negative != 0 {
+        return Err(Error::Numerical(format!("inertia count contradicts the lower bound {lo}: {} eigenvalues below it", at_lo.negative)));
+    }
+    let at_hi = toeplitz_inertia(t, hi)?;
+    if at_hi.negative == 0 {
+        return Err(Error::Numerical(format!("no eigenvalue below the upper bound {hi}")));
+    }
+    let (lo, hi, used) = refine_min_eigenvalue(t, at_lo.shift, (at_hi.shift, at_hi.negative), None, abs_tol)?;
+    Ok((lo, hi, used + 2))
+}
+
+/// Refines λ_min from a counted bracket: no eigenvalue below `lo`, `hi.1 ≥ 1` below `hi.0`, and
+/// optionally a second counted point `above` (σ > hi.0 with its count).
+///
+/// While more than one eigenvalue lies below `hi`, plain counts split the bracket (one count
+/// each): at the point the square-root law of eigenvalue counts near a quadratic extreme of the
+/// symbol predicts for λ_min from the two lowest nonzero counts (n(σ) ≈ √((σ − λ_min)/c)),
+/// safeguarded to the middle 90 % of the bracket, else at the midpoint. Once λ_min is alone
+/// below `hi`, one count just below `hi` may close the bracket; else Laguerre sweeps from `lo`
+/// (module docs) converge, cubically once λ_min is isolated, each certifying its σ.
+pub fn refine_min_eigenvalue(
+    t: &[f64],
+    lo: f64,
+    hi: (f64, usize),
+    above: Option<(f64, usize)>,
+    abs_tol: f64,
+) -> Result<(f64, f64, usize)> {
+    check_column(t)?;
+    let n = t.len();
+    let t = &flushed_column(t);
+    let (mut lo, (mut hi, mut n_hi)) = (lo, hi);
+    let mut above = above.filter(|&(s, c)| s > hi && c > n_hi);
+    let norm = toeplitz_norm1(t) + lo.abs().max(hi.abs());
+    let abs_tol = abs_tol.max(4.0 * f64::EPSILON * lo.abs().max(hi.abs()));
+    let mut jets = [Predictor::new(n), Predictor::new(n), Predictor::new(n)];
+    let mut work = 0usize;
+    let nf = n as f64;
+    let mut laguerre_from = lo;
+    let mut closing_tried = false;
+    while hi - lo > abs_tol {
+        work += 1;
+        if work > MAX_REFINEMENT_SWEEPS {
+            return Err(Error::Numerical("λ_min refinement did not converge".into()));
+        }
+        let width = hi - lo;
+        if n_hi > 1 {
+            let mid = 0.5 * (lo + hi);
+            let sigma = match above {
+                Some((s2, c2)) => {
+                    // n² ≈ (σ − λ_min)/c through (hi, n_hi) and (s2, c2): λ_min ≈ hi − c n_hi²;
+                    // aim just above it, where the count should drop to one.
+                    let c = (s2 - hi) / ((c2 * c2 - n_hi * n_hi) as f64);
+                    let guess = hi - c * ((n_hi * n_hi) as f64 - 1.0);
+                    if guess.is_finite() {
+                        guess.clamp(lo + 0.05 * width, hi - 0.05 * width)
+                    } else {
+                        mid
+                    }
+                }
+                None => mid,
+            };
+            let count = toeplitz_inertia(t, sigma)?;
+            if count.negative == 0 {
+                lo = lo.max(count.shift);
+                laguerre_from = lo;
+            } else if count.shift < hi {
+                above = Some((hi, n_hi));
+                (hi, n_hi) = (count.shift, count.negative);
+            }
+            continue;
+        }
+        // λ_min alone below hi. The split that isolated it aimed just above it, so first try
+        // to close the bracket from above with one count.
+        if !closing_tried {
+            closing_tried = true;
+            let closing = hi - 0.999 * abs_tol;
+            if closing > lo {
+                work += 1;
+                let count = toeplitz_inertia(t, closing)?;
+                if count.negative == 0 {
+                    lo = lo.max(count.shift);
+                    continue;
+                }
+                hi = hi.min(count.shift);
+            }
+        }
+        // Laguerre from below.
+        let sigma = if laguerre_from > lo && laguerre_from < hi { laguerre_from } else { lo };
+        match derivative_sweep(t, sigma, norm, &mut jets) {
+            Some((s1, s2)) => {
+                lo = lo.max(sigma);
+                hi = hi.min(sigma + (nf / s1).min((nf / s2).sqrt()));
+                let spread = ((nf - 1.0) * (nf * s2 - s1 * s1)).max(0.0).sqrt();
+                let step = nf / (s1 + spread);
+                laguerre_from = sigma + step;
+                if step < abs_tol && lo + 0.999 * abs_tol < hi {
+                    // Laguerre never overshoots: a step below the tolerance means λ_min is
+                    // probably within it, and one count just above `lo` closes the bracket.
+                    work += 1;
+                    let count = toeplitz_inertia(t, lo + 0.999 * abs_tol)?;
+                    if count.negative == 0 {
+                        lo = lo.max(count.shift);
+                    } else {
+                        hi = hi.min(count.shift);
+                    }
+                }
+            }
+            None => {
+                // σ within rounding of λ_min (or at/above it): settle with counts on both sides.
+                work += 1;
+                let count = toeplitz_inertia(t, sigma)?;
+                if count.negative == 0 {
+                    lo = lo.max(count.shift);
+                } else {
+                    hi = hi.min(count.shift);
+                }
+                let closing = if count.negative == 0 { lo + 0.999 * abs_tol } else { hi - 0.999 * abs_tol };
+                if closing > lo && closing < hi {
+                    work += 1;
+                    let count = toeplitz_inertia(t, closing)?;
+                    if count.negative == 0 {
+                        lo = lo.max(count.shift);
+                    } else {
+                        hi = hi.min(count.shift);
+                    }
+                }
+                laguerre_from = 0.5 * (lo + hi);
+            }
+        }
+        if hi < lo {
+            return Err(Error::Numerical(format!("inertia counts contradict each other near σ = {sigma}")));
+        }
+    }
+    Ok((lo, hi, work))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Dense symmetric Toeplitz eigenvalues by Jacobi rotations (small N, test only).
+    fn dense_eigenvalues(t: &[f64]) -> Vec<f64> {
+        let n = t.len();
+        let mut m: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| t[i.abs_diff(j)]).collect()).collect();
+        for _ in 0..100 {
+            let off: f64 = (0..n).flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j))).map(|(i, j)| m[i][j] * m[i][j]).sum();
+            if off < 1e-30 {
+                break;
+            }
+            for p in 0..n {
+                for q in p + 1..n {
+                    if m[p][q].abs() < 1e-300 {
+                        continue;
+                    }
+                    let theta = (m[q][q] - m[p][p]) / (2.0 * m[p][q]);
+                    let tt = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                    let c = 1.0 / (tt * tt + 1.0).sqrt();
+                    let s = tt * c;
+                    for k in 0..n {
+                        let (mkp, mkq) = (m[k][p], m[k][q]);
+                        m[k][p] = c * mkp - s * mkq;
+                        m[k][q] = s * mkp + c * mkq;
+                    }
+                    for k in 0..n {
+                        let (mpk, mqk) = (m[p][k], m[q][k]);
+                        m[p][k] = c * mpk - s * mqk;
+                        m[q][k] = s * mpk + c * mqk;
+                    }
+                }
+            }
+        }
+        let mut e: Vec<f64> = (0..n).map(|i| m[i][i]).collect();
+        e.sort_by(f64::total_cmp);
+        e
+    }
+
+    fn column(seed: u64, n: usize) -> Vec<f64> {
+        let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        (0..n)
+            .map(|k| {
+                s ^= s << 13;
+                s ^= s >> 7;
+                s ^= s << 17;
+                ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.8f64.powi(k as i32)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn counts_match_dense_eigenvalues() {
+        for seed in 1..20u64 {
+            let n = 1 + (seed as usize * 7) % 23;
+            let t = column(seed, n);
+            let eig = dense_eigenvalues(&t);
+            for i in 0..=n {
+                let sigma = match i {
+                    0 => eig[0] - 0.1,
+                    i if i == n => eig[n - 1] + 0.1,
+                    i => 0.5 * (eig[i - 1] + eig[i]),
+                };
+                if i > 0 && i < n && eig[i] - eig[i - 1] < 1e-9 {
+                    continue;
+                }
+                let c = toeplitz_inertia(&t, sigma).unwrap();
+                assert_eq!(c.negative, eig.iter().filter(|&&v| v < c.shift).count(), "seed {seed} σ {sigma}");
+            }
+        }
+    }
+
+    #[test]
+    fn laguerre_refinement_brackets_lambda_min() {
+        for seed in 1..20u64 {
+            let n = 2 + (seed as usize * 5) % 25;
+            let t = column(seed, n);
+            let eig = dense_eigenvalues(&t);
+            let radius = toeplitz_norm1(&t);
+            let (lo, hi, sweeps) = toeplitz_min_eigenvalue(&t, -radius - 1.0, eig[0] + 0.5, 1e-12 * radius).unwrap();
+            assert!(lo <= eig[0] + 1e-12 * radius && eig[0] - 1e-12 * radius <= hi, "seed {seed}: [{lo}, {hi}] vs {}", eig[0]);
+            assert!(hi - lo <= 1e-12 * radius * 1.0001, "seed {seed}: width {}", hi - lo);
+            assert!(sweeps <= 30, "seed {seed}: {sweeps} sweeps");
+        }
+    }
+
+    #[test]
+    fn bad_brackets_are_refused() {
+        assert!(matches!(toeplitz_min_eigenvalue(&[1.0], 2.0, 1.0, 1e-9), Err(Error::Argument { .. })));
+        assert!(matches!(toeplitz_min_eigenvalue(&[], 0.0, 1.0, 1e-9), Err(Error::Argument { .. })));
+        assert!(matches!(toeplitz_inertia(&[1.0, f64::NAN], 0.0), Err(Error::Argument { .. })));
+    }
+}
