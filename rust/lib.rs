@@ -26,3 +26,4 @@ pub use plant::StateSpace;
 pub mod laws;
 pub mod noise;
 pub mod trials;
+pub mod sweep;

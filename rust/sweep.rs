@@ -1,0 +1,810 @@
+//! Robustness sweeps: every (law, perturbed plant, noise seed) combination of a study over the
+//! uncertainty box of eq. 65, run in parallel with rayon, summarised one compact row a run.
+//!
+//! # What a run is
+//!
+//! The law knows only the nominal model G (its constants — S², λ(G+Gᵀ), the norm-optimal
+//! Riccati gains — come with the [`Law`] or from the one nominal operator); the output is produced
+//! by the perturbed plant of eq. 49 with ΔA = δ_a A, ΔB = δ_b B, ΔC = δ_c C (eq. 65, through
+//! [`perturb_plant`]), started from the same x0 (so d of eq. 12 is the perturbed plant's free
+//! response). Each run is exactly [`run_trials`] with `model` = nominal and `plant` = perturbed.
+//!
+//! # Row order and determinism
+//!
+//! With P perturbations, L laws and S seeds there are P·L·S rows; row `i` is
+//! `((p · L) + l) · S + s` (perturbation-major, then law, then seed). A row depends only on its
+//! own (p, l, s) — nothing is shared between runs but read-only inputs — and the rows are
+//! collected in this order, so the table is identical for any thread count and any split into
+//! row ranges. The noise of row (p, l, s) is the noise template with its seed set to
+//! `seeds[s]` ([`MeasurementNoise::Gaussian`]'s counter-based generator, see [`crate::noise`]):
+//! the same realisation for every perturbation and law (common random numbers), on any machine.
+//!
+//! # μ (eq. 55)
+//!
+//! When asked, μ = ‖P‖² with P = ΔG G⁻¹ (eqs. 53–55, [`uncertainty_measure`]) is computed once
+//! per perturbation touched by the requested rows (not per law or seed) and copied into its rows.
+//! Where P overflows (G⁻¹ of a non-minimum-phase plant grows too fast) μ is NaN and
+//! `mu_status` says so ([`MU_FAILED`]).
+//!
+//! # Bad input and failed runs
+//!
+//! [`Sweep::new`] validates everything — including building every perturbed plant and checking
+//! that it keeps the nominal order and relative degree — before any run; bad input is an
+//! [`Error::Argument`] naming the argument (and the perturbation's index). A run that still fails
+//! numerically (an output that overflows in the first trial) does not stop the sweep: its row has
+//! stop code [`STOP_ERROR`], NaN summaries, and the message is kept in [`SweepTable::errors`].
+//!
+//! Memory: the table (about 100 bytes a row) plus, per worker thread, the buffers of one
+//! [`run_trials`] (a few N-vectors); no N-vector is kept per run.
+
+use std::ops::Range;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+
+use crate::error::{ensure_finite, Error, Result};
+use crate::laws::{Law, LawRunner};
+use crate::lifted::LiftedOperator;
+use crate::noise::{splitmix64, MeasurementNoise};
+use crate::plant::StateSpace;
+use crate::spectral::SpectralOptions;
+use crate::trials::{run_trials, Plant, StopReason, TrialOptions};
+use crate::uncertainty::{perturb_plant, uncertainty_column_from_plants, uncertainty_measure, PerturbationDomain, RelativePerturbation};
+
+/// Stop codes of the `stop` column: the [`StopReason`]s, then [`STOP_ERROR`].
+pub const STOP_NAMES: [&str; 6] = ["trials", "tol", "zero_error", "f_zero", "diverged", "error"];
+
+/// Stop code of a run that could not be carried out (see the module documentation).
+pub const STOP_ERROR: u8 = 5;
+
+/// `mu_status`: μ was computed.
+pub const MU_COMPUTED: u8 = 0;
+/// `mu_status`: μ was not asked for.
+pub const MU_NOT_REQUESTED: u8 = 1;
+/// `mu_status`: P = ΔG G⁻¹ or ‖P‖² could not be computed (overflow); μ is NaN.
+pub const MU_FAILED: u8 = 2;
+
+/// Largest number of rows of one sweep (the table of 10⁸ rows is already ~10 GB).
+pub const MAX_ROWS: usize = 100_000_000;
+
+/// The code of a [`StopReason`] in [`STOP_NAMES`].
+pub fn stop_code(reason: StopReason) -> u8 {
+    match reason {
+        StopReason::Trials => 0,
+        StopReason::Tolerance => 1,
+        StopReason::ZeroError => 2,
+        StopReason::FZero => 3,
+        StopReason::Diverged => 4,
+    }
+}
+
+/// One perturbation of eq. 65: the signed relative changes and which matrices they scale.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Perturbation {
+    pub delta: RelativePerturbation,
+    pub domain: PerturbationDomain,
+}
+
+/// What a sweep runs. See the module documentation.
+pub struct SweepSpec {
+    /// The nominal discrete plant: what the laws know (model G) and the plant perturbed in
+    /// [`PerturbationDomain::Discrete`].
+    pub model: StateSpace,
+    /// The continuous-time matrices whose ZOH at the model's dt is `model`; required when a
+    /// perturbation is in [`PerturbationDomain::Continuous`] (whose dt must be the model's).
+    pub continuous: Option<StateSpace>,
+    /// r, of length N (the horizon).
+    pub reference: Vec<f64>,
+    /// x0 of every run (zeros when `None`).
+    pub x0: Option<Vec<f64>>,
+    pub laws: Vec<Law>,
+    pub perturbations: Vec<Perturbation>,
+    /// The noise of every run; a Gaussian template gets `seeds[s]` as its seed.
+    pub noise: MeasurementNoise,
+    /// The seeds; more than one needs Gaussian noise (other noise would repeat the same runs).
+    pub seeds: Vec<u64>,
+    /// Updates per run (as [`TrialOptions::trials`]).
+    pub trials: usize,
+    /// Stop a run when ‖E_j‖ ≤ tol (absolute, as [`TrialOptions::tol`]); also defines
+    /// `trials_to_tol`.
+    pub tol: Option<f64>,
+    /// Compute μ of eq. 55 with these options (`None`: skip it).
+    pub mu: Option<SpectralOptions>,
+}
+
+/// The columnar result: entry k of every column belongs to row `row[k]`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SweepTable {
+    /// Row index in the whole sweep (see the module documentation).
+    pub row: Vec<u64>,
+    pub perturbation: Vec<u64>,
+    pub law: Vec<u32>,
+    pub seed: Vec<u64>,
+    pub delta_a: Vec<f64>,
+    pub delta_b: Vec<f64>,
+    pub delta_c: Vec<f64>,
+    /// True when the continuous-time matrices were perturbed.
+    pub continuous: Vec<bool>,
+    /// μ = ‖ΔG G⁻¹‖² (eq. 55); NaN unless `mu_status` is [`MU_COMPUTED`].
+    pub mu: Vec<f64>,
+    pub mu_status: Vec<u8>,
+    /// ‖E_0‖.
+    pub initial_error: Vec<f64>,
+    /// ‖E_K‖ of the last recorded trial.
+    pub final_error: Vec<f64>,
+    /// ‖E_K‖ / ‖E_0‖ (0 when ‖E_0‖ = 0).
+    pub final_relative_error: Vec<f64>,
+    /// K, the number of updates made.
+    pub updates: Vec<u32>,
+    /// The first j with ‖E_j‖ ≤ tol, or −1 (also −1 without tol).
+    pub trials_to_tol: Vec<i64>,
+    /// max_t |U_K(t)| of the final input.
+    pub max_abs_input: Vec<f64>,
+    /// Theorem 1 (eq. 37) held in every update.
+    pub monotone: Vec<bool>,
+    /// Updates in which ‖E_{j+1}‖ < ‖E_j‖ failed.
+    pub theorem_violations: Vec<u32>,
+    /// Updates in which the Lemma (eq. 31) failed; −1 for laws without ρ.
+    pub lemma_violations: Vec<i64>,
+    /// Index into [`STOP_NAMES`].
+    pub stop: Vec<u8>,
+    /// (row, message) of the runs with stop code [`STOP_ERROR`].
+    pub errors: Vec<(u64, String)>,
+    /// How many μ evaluations this call made (one per perturbation touched, when asked).
+    pub mu_evaluations: usize,
+}
+
+/// The summary of one run (one row minus the columns known from its key).
+#[derive(Debug, Clone, PartialEq)]
+struct RunSummary {
+    initial_error: f64,
+    final_error: f64,
+    final_relative_error: f64,
+    updates: u32,
+    trials_to_tol: i64,
+    max_abs_input: f64,
+    monotone: bool,
+    theorem_violations: u32,
+    lemma_violations: i64,
+    stop: u8,
+    error: Option<String>,
+}
+
+impl RunSummary {
+    fn failed(message: String) -> Self {
+        RunSummary {
+            initial_error: f64::NAN,
+            final_error: f64::NAN,
+            final_relative_error: f64::NAN,
+            updates: 0,
+            trials_to_tol: -1,
+            max_abs_input: f64::NAN,
+            monotone: false,
+            theorem_violations: 0,
+            lemma_violations: -1,
+            stop: STOP_ERROR,
+            error: Some(message),
+        }
+    }
+}
+
+/// A validated sweep, ready to run any range of its rows.
+pub struct Sweep {
+    spec: SweepSpec,
+    model_operator: LiftedOperator,
+    x0: Vec<f64>,
+    relative_degree: usize,
+}
+
+fn perturbation_error(index: usize, p: &Perturbation, error: Error) -> Error {
+    let d = p.delta;
+    let what = format!(
+        "entry {index} (δ_a = {}, δ_b = {}, δ_c = {}): {error}",
+        d.delta_a, d.delta_b, d.delta_c
+    );
+    Error::argument("perturbations", what)
+}
+
+impl Sweep {
+    /// Validates the whole sweep (every perturbed plant is built and checked) without running it.
+    pub fn new(spec: SweepSpec) -> Result<Self> {
+        let n = spec.reference.len();
+        if n == 0 {
+            return Err(Error::argument("reference", "is empty (N = 0)"));
+        }
+        ensure_finite("reference", &spec.reference)?;
+        if spec.laws.is_empty() {
+            return Err(Error::argument("laws", "is empty; give at least one law"));
+        }
+        if spec.perturbations.is_empty() {
+            return Err(Error::argument("perturbations", "is empty; give at least one perturbation"));
+        }
+        if spec.seeds.is_empty() {
+            return Err(Error::argument("seeds", "is empty; give at least one seed"));
+        }
+        let gaussian = matches!(spec.noise, MeasurementNoise::Gaussian { .. });
+        if spec.seeds.len() > 1 && !gaussian {
+            return Err(Error::argument(
+                "seeds",
+                format!("has {} seeds, but only Gaussian noise uses a seed (the runs would repeat)", spec.seeds.len()),
+            ));
+        }
+        let rows = spec
+            .perturbations
+            .len()
+            .checked_mul(spec.laws.len())
+            .and_then(|r| r.checked_mul(spec.seeds.len()))
+            .filter(|&r| r <= MAX_ROWS)
+            .ok_or_else(|| Error::TooLarge(format!("a sweep is limited to {MAX_ROWS} rows (perturbations × laws × seeds)")))?;
+        debug_assert!(rows > 0);
+        if let Some(tol) = spec.tol {
+            if !(tol.is_finite() && tol >= 0.0) {
+                return Err(Error::argument("tol", format!("must be finite and ≥ 0, got {tol}")));
+            }
+        }
+        if let Some(options) = &spec.mu {
+            if !(options.tol.is_finite() && options.tol > 0.0 && options.tol < 1.0) {
+                return Err(Error::argument("mu_tol", format!("must be in (0, 1), got {}", options.tol)));
+            }
+            if options.max_iterations == 0 {
+                return Err(Error::argument("mu_max_iterations", "must be positive"));
+            }
+        }
+        spec.noise.validate(n, spec.trials)?;
+        let order = spec.model.order();
+        let x0 = match &spec.x0 {
+            Some(x0) => {
+                if x0.len() != order {
+                    return Err(Error::argument("x0", format!("has length {}, expected the plant order {order}", x0.len())));
+                }
+                ensure_finite("x0", x0)?;
+                x0.clone()
+            }
+            None => vec![0.0; order],
+        };
+        let relative_degree = spec.model.relative_degree()?;
+        let model_operator = LiftedOperator::from_plant(&spec.model, n)?;
+        for law in &spec.laws {
+            LawRunner::new(law, &model_operator)?; // e.g. the norm-optimal gains must exist
+        }
+        if spec.perturbations.iter().any(|p| matches!(p.domain, PerturbationDomain::Continuous { .. })) {
+            check_continuous(&spec)?;
+        }
+        let sweep = Sweep { spec, model_operator, x0, relative_degree };
+        // Every perturbed plant, before any run (cheap: a small matrix exponential at most).
+        sweep
+            .spec
+            .perturbations
+            .par_iter()
+            .enumerate()
+            .try_for_each(|(i, p)| sweep.perturbed_plant(p).map(|_| ()).map_err(|e| perturbation_error(i, p, e)))?;
+        Ok(sweep)
+    }
+
+    /// P·L·S, the number of rows.
+    pub fn rows(&self) -> usize {
+        self.spec.perturbations.len() * self.spec.laws.len() * self.spec.seeds.len()
+    }
+
+    /// The spec.
+    pub fn spec(&self) -> &SweepSpec {
+        &self.spec
+    }
+
+    /// (perturbation, law, seed) indices of a row.
+    pub fn key(&self, row: usize) -> (usize, usize, usize) {
+        let (laws, seeds) = (self.spec.laws.len(), self.spec.seeds.len());
+        (row / (laws * seeds), (row / seeds) % laws, row % seeds)
+    }
+
+    /// The perturbed plant of eq. 65 (discrete), checked to keep the nominal order and
+    /// relative degree (eq. 49 indexes G and G′ by the same Markov parameters).
+    fn perturbed_plant(&self, p: &Perturbation) -> Result<StateSpace> {
+        let base = match p.domain {
+            PerturbationDomain::Discrete => &self.spec.model,
+            PerturbationDomain::Continuous { .. } => self.spec.continuous.as_ref().ok_or_else(|| {
+                Error::argument("continuous", "a continuous-domain perturbation needs the continuous-time model")
+            })?,
+        };
+        let plant = perturb_plant(base, &p.delta, p.domain)?;
+        let l = plant.relative_degree()?;
+        if l != self.relative_degree {
+            return Err(Error::argument(
+                "perturbations",
+                format!("the perturbed plant has relative degree {l}, the nominal {}", self.relative_degree),
+            ));
+        }
+        Ok(plant)
+    }
+
+    /// μ of one perturbation and its status.
+    fn mu_of(&self, p: &Perturbation, options: &SpectralOptions) -> (f64, u8) {
+        let n = self.spec.reference.len();
+        let measured = self
+            .perturbed_plant(p)
+            .and_then(|plant| uncertainty_column_from_plants(&self.spec.model, &plant, n))
+            .and_then(|column| uncertainty_measure(&column, options));
+        match measured {
+            Ok((mu, _)) if mu.estimate.is_finite() => (mu.estimate, MU_COMPUTED),
+            _ => (f64::NAN, MU_FAILED),
+        }
+    }
+
+    fn run_one(&self, p: &Perturbation, law: &Law, seed: u64) -> RunSummary {
+        let n = self.spec.reference.len();
+        let seeded;
+        let noise = match &self.spec.noise {
+            MeasurementNoise::Gaussian { variance, same_every_trial, .. } => {
+                seeded = MeasurementNoise::Gaussian { variance: *variance, seed, same_every_trial: *same_every_trial };
+                &seeded
+            }
+            other => other,
+        };
+        let options = TrialOptions { trials: self.spec.trials, tol: self.spec.tol, record_outputs: false };
+        let history = self.perturbed_plant(p).and_then(|plant| {
+            let operator = LiftedOperator::from_plant(&plant, n)?;
+            let free_response = plant.free_response(&self.x0, n)?;
+            let plant = Plant { operator: &operator, free_response: &free_response };
+            run_trials(&self.model_operator, &plant, &self.spec.reference, law, None, noise, &options)
+        });
+        let h = match history {
+            Ok(h) => h,
+            Err(e) => return RunSummary::failed(e.to_string()),
+        };
+        let e0 = h.error_norm[0];
+        let ek = *h.error_norm.last().unwrap_or(&e0);
+        let trials_to_tol = self
+            .spec
+            .tol
+            .and_then(|tol| h.error_norm.iter().position(|&e| e <= tol))
+            .map_or(-1, |j| j as i64);
+        let theorem_violations = h.theorem_held.iter().filter(|&&held| !held).count();
+        RunSummary {
+            initial_error: e0,
+            final_error: ek,
+            final_relative_error: if e0 > 0.0 { ek / e0 } else { 0.0 },
+            updates: h.ratio.len() as u32,
+            trials_to_tol,
+            max_abs_input: h.final_input.iter().fold(0.0, |m: f64, v| m.max(v.abs())),
+            monotone: theorem_violations == 0,
+            theorem_violations: theorem_violations as u32,
+            lemma_violations: h.lemma_held.as_ref().map_or(-1, |held| held.iter().filter(|&&x| !x).count() as i64),
+            stop: stop_code(h.stop),
+            error: None,
+        }
+    }
+
+    /// Runs rows `rows` (a sub-range of `0..self.rows()`), on `threads` threads (`None`: rayon's
+    /// global pool, which honours `RAYON_NUM_THREADS`).
+    pub fn run(&self, rows: Range<usize>, threads: Option<usize>) -> Result<SweepTable> {
+        if rows.start > rows.end || rows.end > self.rows() {
+            return Err(Error::argument(
+                "rows",
+                format!("{}..{} is not a range within 0..{}", rows.start, rows.end, self.rows()),
+            ));
+        }
+        match threads {
+            None => Ok(self.run_in_pool(rows)),
+            Some(0) => Err(Error::argument("threads", "must be ≥ 1")),
+            Some(t) => {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(t)
+                    .build()
+                    .map_err(|e| Error::Numerical(format!("could not start {t} threads: {e}")))?;
+                Ok(pool.install(|| self.run_in_pool(rows)))
+            }
+        }
+    }
+
+    fn run_in_pool(&self, rows: Range<usize>) -> SweepTable {
+        let spec = &self.spec;
+        let mut table = SweepTable::default();
+        if rows.is_empty() {
+            return table;
+        }
+        // μ once per perturbation touched.
+        let first = self.key(rows.start).0;
+        let last = self.key(rows.end - 1).0;
+        let evaluations = AtomicUsize::new(0);
+        let mu: Vec<(f64, u8)> = match &spec.mu {
+            Some(options) => (first..=last)
+                .into_par_iter()
+                .map(|p| {
+                    evaluations.fetch_add(1, Ordering::Relaxed);
+                    self.mu_of(&spec.perturbations[p], options)
+                })
+                .collect(),
+            None => vec![(f64::NAN, MU_NOT_REQUESTED); last - first + 1],
+        };
+        let summaries: Vec<RunSummary> = rows
+            .clone()
+            .into_par_iter()
+            .map(|row| {
+                let (p, l, s) = self.key(row);
+                self.run_one(&spec.perturbations[p], &spec.laws[l], spec.seeds[s])
+            })
+            .collect();
+
+        let count = rows.len();
+        let t = &mut table;
+        t.mu_evaluations = evaluations.into_inner();
+        macro_rules! reserve {
+            ($($c:ident),*) => { $( t.$c.reserve_exact(count); )* };
+        }
+        reserve!(row, perturbation, law, seed, delta_a, delta_b, delta_c, continuous, mu, mu_status, initial_error,
+            final_error, final_relative_error, updates, trials_to_tol, max_abs_input, monotone, theorem_violations,
+            lemma_violations, stop);
+        for (row, summary) in rows.zip(summaries) {
+            let (p, l, s) = self.key(row);
+            let perturbation = &spec.perturbations[p];
+            let (mu_value, mu_status) = mu[p - first];
+            t.row.push(row as u64);
+            t.perturbation.push(p as u64);
+            t.law.push(l as u32);
+            t.seed.push(spec.seeds[s]);
+            t.delta_a.push(perturbation.delta.delta_a);
+            t.delta_b.push(perturbation.delta.delta_b);
+            t.delta_c.push(perturbation.delta.delta_c);
+            t.continuous.push(matches!(perturbation.domain, PerturbationDomain::Continuous { .. }));
+            t.mu.push(mu_value);
+            t.mu_status.push(mu_status);
+            t.initial_error.push(summary.initial_error);
+            t.final_error.push(summary.final_error);
+            t.final_relative_error.push(summary.final_relative_error);
+            t.updates.push(summary.updates);
+            t.trials_to_tol.push(summary.trials_to_tol);
+            t.max_abs_input.push(summary.max_abs_input);
+            t.monotone.push(summary.monotone);
+            t.theorem_violations.push(summary.theorem_violations);
+            t.lemma_violations.push(summary.lemma_violations);
+            t.stop.push(summary.stop);
+            if let Some(message) = summary.error {
+                t.errors.push((row as u64, message));
+            }
+        }
+        table
+    }
+}
+
+/// The continuous model must exist and discretise (ZOH at the perturbations' dt, which must be
+/// the model's) to the nominal model.
+fn check_continuous(spec: &SweepSpec) -> Result<()> {
+    let continuous = spec.continuous.as_ref().ok_or_else(|| {
+        Error::argument("continuous", "a perturbation is in the continuous domain, but no continuous-time model was given")
+    })?;
+    let dt = spec.model.dt().ok_or_else(|| {
+        Error::argument("model", "has no sampling time dt, needed to discretise continuous-domain perturbations")
+    })?;
+    for (i, p) in spec.perturbations.iter().enumerate() {
+        if let PerturbationDomain::Continuous { dt: pdt } = p.domain {
+            if pdt != dt {
+                return Err(Error::argument(
+                    "perturbations",
+                    format!("entry {i} discretises at dt = {pdt}, the model's dt is {dt}"),
+                ));
+            }
+        }
+    }
+    if continuous.order() != spec.model.order() {
+        return Err(Error::argument("continuous", "has a different order than the model"));
+    }
+    let (a, b, c, d) = continuous.matrices();
+    let n = continuous.order();
+    let rows = |m: &nalgebra::DMatrix<f64>| -> Vec<f64> {
+        (0..m.nrows()).flat_map(|i| (0..m.ncols()).map(move |j| (i, j))).map(|ij| m[ij]).collect()
+    };
+    let zoh = StateSpace::from_continuous(&rows(a), b.as_slice(), c.as_slice(), d[(0, 0)], dt)?;
+    let (za, zb, zc, zd) = zoh.matrices();
+    let (ma, mb, mc, md) = spec.model.matrices();
+    let close = |x: &nalgebra::DMatrix<f64>, y: &nalgebra::DMatrix<f64>| {
+        let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(f64::MIN_POSITIVE);
+        x.iter().zip(y.iter()).all(|(p, q)| (p - q).abs() <= CONTINUOUS_MATCH_RTOL * scale)
+    };
+    if !(close(za, ma) && close(zb, mb) && close(zc, mc) && close(zd, md)) {
+        return Err(Error::argument(
+            "continuous",
+            format!("its zero-order hold at dt = {dt} is not the model (checked to {CONTINUOUS_MATCH_RTOL:e} relative); n = {n}"),
+        ));
+    }
+    Ok(())
+}
+
+/// Relative agreement required between the ZOH of the continuous model and the nominal model.
+pub const CONTINUOUS_MATCH_RTOL: f64 = 1e-10;
+
+// ---------------------------------------------------------------------------------------------
+// Generators of perturbation sets over the box |δ_a| ≤ δ̄_a, |δ_b| ≤ δ̄_b, |δ_c| ≤ δ̄_c (eq. 65).
+
+fn check_bounds(bounds: [f64; 3]) -> Result<()> {
+    ensure_finite("bounds", &bounds)?;
+    if let Some(b) = bounds.iter().find(|&&b| b < 0.0) {
+        return Err(Error::argument("bounds", format!("must be ≥ 0 (they bound |δ|), got {b}")));
+    }
+    Ok(())
+}
+
+/// The values of one axis of the grid: `points` equally spaced values from −δ̄ to δ̄,
+/// δ̄ (2i − (points−1)) / (points−1), exact at the ends and 0 at the centre; a single 0 when
+/// δ̄ = 0 or points = 1.
+fn axis(bound: f64, points: usize) -> Vec<f64> {
+    if bound == 0.0 || points == 1 {
+        return vec![0.0];
+    }
+    let m = (points - 1) as f64;
+    (0..points).map(|i| bound * (2.0 * i as f64 - m) / m).collect()
+}
+
+/// Every (δ_a, δ_b, δ_c) of three axes, δ_a outermost, δ_c innermost.
+fn product(a: &[f64], b: &[f64], c: &[f64]) -> Vec<RelativePerturbation> {
+    let mut out = Vec::with_capacity(a.len() * b.len() * c.len());
+    for &delta_a in a {
+        for &delta_b in b {
+            for &delta_c in c {
+                out.push(RelativePerturbation { delta_a, delta_b, delta_c });
+            }
+        }
+    }
+    out
+}
+
+/// The full grid over the box, `points` values an axis (a single 0 on an axis whose bound is 0),
+/// δ_a outermost, δ_c innermost.
+pub fn grid(bounds: [f64; 3], points: usize) -> Result<Vec<RelativePerturbation>> {
+    check_bounds(bounds)?;
+    if points == 0 {
+        return Err(Error::argument("points", "must be ≥ 1"));
+    }
+    let (a, b, c) = (axis(bounds[0], points), axis(bounds[1], points), axis(bounds[2], points));
+    if a.len().saturating_mul(b.len()).saturating_mul(c.len()) > MAX_ROWS {
+        return Err(Error::TooLarge(format!("a grid of {points}³ points exceeds {MAX_ROWS}")));
+    }
+    Ok(product(&a, &b, &c))
+}
+
+/// The vertices (±δ̄_a, ±δ̄_b, ±δ̄_c) of the box, + before −, δ_a outermost (the order of
+/// `poilc_rs.hssv.sign_vertices`); an axis with δ̄ = 0 contributes the single value 0.
+pub fn box_vertices(bounds: [f64; 3]) -> Result<Vec<RelativePerturbation>> {
+    check_bounds(bounds)?;
+    let values = |b: f64| if b == 0.0 { vec![0.0] } else { vec![b, -b] };
+    let (a, b, c) = (values(bounds[0]), values(bounds[1]), values(bounds[2]));
+    Ok(product(&a, &b, &c))
+}
+
+/// `count` points uniform in the box from a counter-based generator (SplitMix64, as the noise):
+///
+/// ```text
+/// key = h(seed);   u_{i,k} = (h(key ^ (3i + k)) >> 11) · 2⁻⁵³ ∈ [0, 1);   δ_{i,k} = δ̄_k (2 u_{i,k} − 1)
+/// ```
+///
+/// (k = 0, 1, 2 for a, b, c; h the SplitMix64 output, arithmetic mod 2⁶⁴). Sample i depends on
+/// (seed, i) only: the same on any machine and for any count.
+pub fn random_box(bounds: [f64; 3], count: usize, seed: u64) -> Result<Vec<RelativePerturbation>> {
+    check_bounds(bounds)?;
+    if count == 0 {
+        return Err(Error::argument("count", "must be ≥ 1"));
+    }
+    if count > MAX_ROWS {
+        return Err(Error::TooLarge(format!("count {count} exceeds {MAX_ROWS}")));
+    }
+    const SCALE: f64 = 1.0 / (1u64 << 53) as f64;
+    let key = splitmix64(seed);
+    let draw = |i: usize, k: usize| -> f64 {
+        let counter = (i as u64).wrapping_mul(3).wrapping_add(k as u64);
+        let u = (splitmix64(key ^ counter) >> 11) as f64 * SCALE;
+        bounds[k] * (2.0 * u - 1.0)
+    };
+    Ok((0..count)
+        .map(|i| RelativePerturbation { delta_a: draw(i, 0), delta_b: draw(i, 1), delta_c: draw(i, 2) })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::laws::{FSign, InitialF, LawKind, PlantConstants, Psi};
+
+    const DT: f64 = 0.01;
+
+    fn continuous() -> StateSpace {
+        StateSpace::new(&[-1.0, 1.0, -10.0, -2.0], &[0.5, 5.0], &[0.0, 1.0], 0.0, None).unwrap()
+    }
+
+    fn model() -> StateSpace {
+        let c = continuous();
+        let (a, b, cc, d) = c.matrices();
+        let a_rows: Vec<f64> = (0..2).flat_map(|i| (0..2).map(move |j| (i, j))).map(|ij| a[ij]).collect();
+        StateSpace::from_continuous(&a_rows, b.as_slice(), cc.as_slice(), d[(0, 0)], DT).unwrap()
+    }
+
+    fn laws(model: &StateSpace, n: usize) -> Vec<Law> {
+        let op = LiftedOperator::from_plant(model, n).unwrap();
+        let b = crate::spectral::spectral_bounds(&op, &SpectralOptions::default()).unwrap();
+        let constants = PlantConstants::new(b.s2.estimate, b.lambda_max.estimate, b.lambda_min.estimate).unwrap();
+        vec![
+            Law::new(LawKind::OwensFeng { w: 0.1 }, None).unwrap(),
+            Law::new(
+                LawKind::Adaptive { w: 1.0, psi: Psi::Norm, f0: InitialF::MinusLambdaMax, f_sign: FSign::Printed, constants },
+                None,
+            )
+            .unwrap(),
+            Law::new(LawKind::NormOptimal { w: 1.0, input_weight: 0.0 }, Some(5.0)).unwrap(),
+        ]
+    }
+
+    fn spec(n: usize, perturbations: Vec<Perturbation>, seeds: Vec<u64>) -> SweepSpec {
+        let model = model();
+        let reference: Vec<f64> = (0..n).map(|i| (i as f64 * 0.05).sin()).collect();
+        SweepSpec {
+            laws: laws(&model, n),
+            model,
+            continuous: Some(continuous()),
+            reference,
+            x0: Some(vec![0.0, 0.1]),
+            perturbations,
+            noise: MeasurementNoise::Gaussian { variance: 1e-4, seed: 0, same_every_trial: false },
+            seeds,
+            trials: 25,
+            tol: Some(0.5),
+            mu: Some(SpectralOptions::default()),
+        }
+    }
+
+    fn mixed(bounds: [f64; 3]) -> Vec<Perturbation> {
+        let mut out: Vec<Perturbation> = box_vertices(bounds)
+            .unwrap()
+            .into_iter()
+            .map(|delta| Perturbation { delta, domain: PerturbationDomain::Continuous { dt: DT } })
+            .collect();
+        out.extend(random_box(bounds, 3, 7).unwrap().into_iter().map(|delta| Perturbation { delta, domain: PerturbationDomain::Discrete }));
+        out
+    }
+
+    #[test]
+    fn rows_equal_run_trials_one_by_one() {
+        let n = 120;
+        let sweep = Sweep::new(spec(n, mixed([0.2, 0.1, 0.1]), vec![3, 11])).unwrap();
+        let table = sweep.run(0..sweep.rows(), Some(2)).unwrap();
+        assert_eq!(table.row.len(), 11 * 3 * 2);
+        assert_eq!(table.mu_evaluations, 11);
+        let s = sweep.spec();
+        for k in 0..table.row.len() {
+            let (p, l, si) = sweep.key(k);
+            assert_eq!((table.perturbation[k], table.law[k] as usize, table.seed[k]), (p as u64, l, s.seeds[si]));
+            let pert = &s.perturbations[p];
+            let base = if matches!(pert.domain, PerturbationDomain::Continuous { .. }) { s.continuous.as_ref().unwrap() } else { &s.model };
+            let plant = perturb_plant(base, &pert.delta, pert.domain).unwrap();
+            let op = LiftedOperator::from_plant(&plant, n).unwrap();
+            let d = plant.free_response(&[0.0, 0.1], n).unwrap();
+            let noise = MeasurementNoise::Gaussian { variance: 1e-4, seed: s.seeds[si], same_every_trial: false };
+            let opts = TrialOptions { trials: 25, tol: Some(0.5), record_outputs: false };
+            let h = run_trials(&LiftedOperator::from_plant(&s.model, n).unwrap(), &Plant { operator: &op, free_response: &d }, &s.reference, &s.laws[l], None, &noise, &opts).unwrap();
+            assert_eq!(table.initial_error[k], h.error_norm[0]);
+            assert_eq!(table.final_error[k], *h.error_norm.last().unwrap());
+            assert_eq!(table.updates[k] as usize, h.ratio.len());
+            assert_eq!(table.stop[k], stop_code(h.stop));
+            assert_eq!(table.monotone[k], h.theorem_held.iter().all(|&t| t));
+            assert_eq!(table.max_abs_input[k], h.final_input.iter().fold(0.0, |m: f64, v| m.max(v.abs())));
+            let ttt = h.error_norm.iter().position(|&e| e <= 0.5).map_or(-1, |j| j as i64);
+            assert_eq!(table.trials_to_tol[k], ttt);
+            assert_eq!(table.lemma_violations[k], h.lemma_held.as_ref().map_or(-1, |v| v.iter().filter(|&&x| !x).count() as i64));
+            let column = uncertainty_column_from_plants(&s.model, &plant, n).unwrap();
+            let (mu, _) = uncertainty_measure(&column, &SpectralOptions::default()).unwrap();
+            assert_eq!(table.mu[k], mu.estimate);
+            assert_eq!(table.mu_status[k], MU_COMPUTED);
+        }
+        assert!(table.errors.is_empty());
+    }
+
+    #[test]
+    fn same_table_for_any_thread_count_and_split() {
+        let sweep = Sweep::new(spec(80, mixed([0.2, 0.1, 0.0]), vec![1, 2])).unwrap();
+        let rows = sweep.rows();
+        let one = sweep.run(0..rows, Some(1)).unwrap();
+        let three = sweep.run(0..rows, Some(3)).unwrap();
+        assert_eq!(one, three);
+        // Split into ranges that cut perturbations in the middle, then glued.
+        let mut glued = SweepTable::default();
+        for range in [0..5, 5..6, 6..17, 17..rows] {
+            let part = sweep.run(range, Some(2)).unwrap();
+            glued.row.extend(part.row);
+            glued.final_error.extend(part.final_error);
+            glued.mu.extend(part.mu);
+            glued.stop.extend(part.stop);
+        }
+        assert_eq!(glued.row, one.row);
+        assert_eq!(glued.final_error, one.final_error);
+        assert_eq!(glued.stop, one.stop);
+        assert!(glued.mu.iter().zip(&one.mu).all(|(a, b)| a == b));
+        assert!(sweep.run(3..3, None).unwrap().row.is_empty());
+    }
+
+    #[test]
+    fn bad_input_is_refused_before_any_run() {
+        let ok = || spec(40, mixed([0.1, 0.1, 0.1]), vec![0]);
+        let argument = |s: SweepSpec, name: &str| match Sweep::new(s) {
+            Err(Error::Argument { argument, .. }) => assert_eq!(argument, name),
+            Err(other) => panic!("{name}: {other:?}"),
+            Ok(_) => panic!("{name}: accepted"),
+        };
+        argument(SweepSpec { perturbations: vec![], ..ok() }, "perturbations");
+        argument(SweepSpec { laws: vec![], ..ok() }, "laws");
+        argument(SweepSpec { seeds: vec![], ..ok() }, "seeds");
+        argument(SweepSpec { noise: MeasurementNoise::None, seeds: vec![1, 2], ..ok() }, "seeds");
+        argument(SweepSpec { reference: vec![], ..ok() }, "reference");
+        argument(SweepSpec { reference: vec![f64::NAN; 40], ..ok() }, "reference");
+        argument(SweepSpec { x0: Some(vec![0.0; 3]), ..ok() }, "x0");
+        argument(SweepSpec { tol: Some(-1.0), ..ok() }, "tol");
+        argument(SweepSpec { continuous: None, ..ok() }, "continuous");
+        argument(SweepSpec { noise: MeasurementNoise::Fixed(vec![0.0; 3]), ..ok() }, "noise");
+        let wrong_continuous = StateSpace::new(&[-2.0, 1.0, -10.0, -2.0], &[0.5, 5.0], &[0.0, 1.0], 0.0, None).unwrap();
+        argument(SweepSpec { continuous: Some(wrong_continuous), ..ok() }, "continuous");
+        // The last perturbation is bad: still refused before any run.
+        let mut bad = ok();
+        let last = Perturbation { delta: RelativePerturbation { delta_a: 0.0, delta_b: -1.0, delta_c: 0.0 }, domain: PerturbationDomain::Discrete };
+        bad.perturbations.push(last);
+        argument(bad, "perturbations");
+        let mut bad = ok();
+        bad.perturbations[0].domain = PerturbationDomain::Continuous { dt: 0.02 };
+        argument(bad, "perturbations");
+        let mut bad = ok();
+        bad.perturbations[1].delta.delta_a = f64::INFINITY;
+        argument(bad, "perturbations");
+        let sweep = Sweep::new(ok()).unwrap();
+        assert!(matches!(sweep.run(0..sweep.rows() + 1, None), Err(Error::Argument { .. })));
+        assert!(matches!(sweep.run(0..1, Some(0)), Err(Error::Argument { .. })));
+    }
+
+    #[test]
+    fn generators() {
+        let g = grid([0.2, 0.1, 0.0], 3).unwrap();
+        assert_eq!(g.len(), 9);
+        assert_eq!((g[0].delta_a, g[0].delta_b, g[0].delta_c), (-0.2, -0.1, 0.0));
+        assert_eq!((g[8].delta_a, g[8].delta_b), (0.2, 0.1));
+        assert_eq!(g[4].delta_a, 0.0);
+        let v = box_vertices([0.21, 0.13, 0.11]).unwrap();
+        assert_eq!(v.len(), 8);
+        assert_eq!((v[0].delta_a, v[0].delta_b, v[0].delta_c), (0.21, 0.13, 0.11));
+        assert_eq!((v[1].delta_a, v[1].delta_b, v[1].delta_c), (0.21, 0.13, -0.11));
+        assert_eq!(box_vertices([0.2, 0.0, 0.0]).unwrap().len(), 2);
+        let r = random_box([0.21, 0.13, 0.11], 1000, 42).unwrap();
+        assert!(r.iter().all(|p| p.delta_a.abs() <= 0.21 && p.delta_b.abs() <= 0.13 && p.delta_c.abs() <= 0.11));
+        let mean = r.iter().map(|p| p.delta_a).sum::<f64>() / 1000.0;
+        assert!(mean.abs() < 0.03, "{mean}");
+        // Sample i does not depend on the count; pinned first draw (the documented formula).
+        assert_eq!(random_box([0.21, 0.13, 0.11], 3, 42).unwrap()[..], r[..3]);
+        let u = (splitmix64(splitmix64(42)) >> 11) as f64 / (1u64 << 53) as f64;
+        assert_eq!(r[0].delta_a, 0.21 * (2.0 * u - 1.0));
+        for bad in [[-0.1, 0.0, 0.0], [f64::NAN, 0.0, 0.0]] {
+            assert!(matches!(grid(bad, 3), Err(Error::Argument { .. })));
+            assert!(matches!(box_vertices(bad), Err(Error::Argument { .. })));
+            assert!(matches!(random_box(bad, 3, 0), Err(Error::Argument { .. })));
+        }
+        assert!(matches!(grid([0.1; 3], 0), Err(Error::Argument { .. })));
+        assert!(matches!(random_box([0.1; 3], 0, 0), Err(Error::Argument { .. })));
+    }
+
+    #[test]
+    fn a_run_that_overflows_is_recorded_not_fatal() {
+        // A perturbed A with spectral radius > 1 over a long horizon: the first output overflows.
+        let mut s = spec(40, vec![], vec![0]);
+        s.model = StateSpace::new(&[0.9], &[1.0], &[1.0], 0.0, Some(DT)).unwrap();
+        s.continuous = None;
+        s.x0 = Some(vec![1.0]);
+        s.reference = vec![0.0; 5000];
+        s.laws = vec![Law::new(LawKind::OwensFeng { w: 1.0 }, None).unwrap()];
+        s.perturbations = vec![
+            Perturbation { delta: RelativePerturbation { delta_a: 0.0, delta_b: 0.0, delta_c: 0.0 }, domain: PerturbationDomain::Discrete },
+            Perturbation { delta: RelativePerturbation { delta_a: 1.5, delta_b: 0.0, delta_c: 0.0 }, domain: PerturbationDomain::Discrete },
+        ];
+        s.mu = Some(SpectralOptions::default());
+        let sweep = Sweep::new(s).unwrap();
+        let t = sweep.run(0..2, None).unwrap();
+        assert_ne!(t.stop[0], STOP_ERROR);
+        assert_eq!(t.stop[1], STOP_ERROR);
+        assert!(t.final_error[1].is_nan());
+        assert_eq!(t.errors.len(), 1);
+        assert_eq!(t.errors[0].0, 1);
+        assert_eq!(t.mu_status[1], MU_FAILED);
+        assert!(t.mu[1].is_nan());
+    }
+}
