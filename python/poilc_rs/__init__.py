@@ -23,6 +23,7 @@ from .spectral import (
     uncertainty_measure,
 )
 from .trials import Learner, TrialHistory, run_trials
+from .sweeps import Perturbations, SweepResult, box_vertices, grid, random_box, sweep
 
 from . import hssv  # noqa: E402  (the section-5 vehicle model; needs StateSpace)
 
@@ -34,6 +35,8 @@ __all__ = [
     "GaussianNoise",
     "GradientPOILC",
     "Learner",
+    "Perturbations",
+    "SweepResult",
     "LiftedOperator",
     "NormOptimalILC",
     "OwensFengPOILC",
@@ -46,11 +49,15 @@ __all__ = [
     "UncertaintyMeasure",
     "__version__",
     "adaptive_f",
+    "box_vertices",
+    "grid",
     "hssv",
     "perturb_plant",
+    "random_box",
     "reference",
     "run_trials",
     "spectral_bounds",
+    "sweep",
     "toeplitz_inertia",
     "uncertainty_column",
     "uncertainty_measure",

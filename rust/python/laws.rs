@@ -15,7 +15,7 @@ use crate::trials::{run_trials, Learner, Plant, TrialOptions};
 /// A validated learning law. Built by the law classes of `poilc_rs.laws`.
 #[pyclass(module = "poilc_rs._core", name = "Law", frozen)]
 pub struct PyLaw {
-    inner: Law,
+    pub(crate) inner: Law,
 }
 
 #[pymethods]
@@ -70,7 +70,7 @@ impl PyLaw {
     }
 }
 
-fn noise_from(kind: &str, params: Option<&Bound<'_, PyDict>>) -> PyResult<MeasurementNoise> {
+pub(super) fn noise_from(kind: &str, params: Option<&Bound<'_, PyDict>>) -> PyResult<MeasurementNoise> {
     let get = |name: &str| -> PyResult<Bound<'_, PyAny>> {
         params
             .ok_or_else(|| PyValueError::new_err("noise: parameters missing"))?

@@ -18,6 +18,7 @@ mod lifted;
 mod norm_optimal;
 mod plant;
 mod spectral;
+mod sweep;
 
 /// Maps a core error to the Python exception the public API documents.
 pub(crate) fn to_py_err(error: Error) -> PyErr {
@@ -58,5 +59,6 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     spectral::register(m)?;
     norm_optimal::register(m)?;
     laws::register(m)?;
+    sweep::register(m)?;
     Ok(())
 }

@@ -1,0 +1,179 @@
+//! Binding of [`crate::sweep`]: a validated `Sweep` whose row ranges run with the GIL released,
+//! returning a dict of columns; and the perturbation-set generators.
+
+use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use super::laws::{noise_from, PyLaw};
+use super::plant::PyPlant;
+use super::{to_py, to_py_err, to_vec};
+use crate::spectral::{SpectralMethod, SpectralOptions};
+use crate::sweep::{box_vertices, grid, random_box, Perturbation, Sweep, SweepSpec, MU_COMPUTED, MU_FAILED, MU_NOT_REQUESTED, STOP_NAMES};
+use crate::uncertainty::{PerturbationDomain, RelativePerturbation};
+
+/// A validated sweep (see `rust/sweep.rs`). Built by `poilc_rs.sweep`.
+#[pyclass(module = "poilc_rs._core", name = "Sweep", frozen)]
+pub struct PySweep {
+    inner: Sweep,
+}
+
+fn perturbations(deltas: &[f64], continuous: &[bool], dt: Option<f64>) -> PyResult<Vec<Perturbation>> {
+    if deltas.len() != 3 * continuous.len() {
+        return Err(PyValueError::new_err(format!(
+            "perturbations: {} deltas for {} domains (expected 3 a perturbation)",
+            deltas.len(),
+            continuous.len()
+        )));
+    }
+    Ok(deltas
+        .chunks_exact(3)
+        .zip(continuous)
+        .map(|(d, &c)| Perturbation {
+            delta: RelativePerturbation { delta_a: d[0], delta_b: d[1], delta_c: d[2] },
+            // A continuous entry without a model dt is refused by Sweep::new (dt NaN ≠ any dt).
+            domain: if c { PerturbationDomain::Continuous { dt: dt.unwrap_or(f64::NAN) } } else { PerturbationDomain::Discrete },
+        })
+        .collect())
+}
+
+#[pymethods]
+impl PySweep {
+    /// Sweep(model, continuous, reference, x0, laws, deltas (flat, 3 a perturbation),
+    /// continuous_domain, noise_kind, noise, seeds, trials, tol, mu, mu_method, mu_tol,
+    /// mu_max_iterations): validates everything (every perturbed plant) without running.
+    #[new]
+    #[pyo3(signature = (model, continuous, reference, x0, laws, deltas, continuous_domain, noise_kind, noise, seeds, trials, tol=None, mu=false, mu_method="auto", mu_tol=crate::spectral::DEFAULT_TOL, mu_max_iterations=crate::spectral::DEFAULT_MAX_ITERATIONS))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        model: &PyPlant,
+        continuous: Option<&PyPlant>,
+        reference: PyReadonlyArray1<'_, f64>,
+        x0: Option<PyReadonlyArray1<'_, f64>>,
+        laws: &Bound<'_, PyList>,
+        deltas: PyReadonlyArray1<'_, f64>,
+        continuous_domain: PyReadonlyArray1<'_, bool>,
+        noise_kind: &str,
+        noise: Option<&Bound<'_, PyDict>>,
+        seeds: Vec<u64>,
+        trials: usize,
+        tol: Option<f64>,
+        mu: bool,
+        mu_method: &str,
+        mu_tol: f64,
+        mu_max_iterations: usize,
+    ) -> PyResult<Self> {
+        let laws = laws
+            .iter()
+            .enumerate()
+            .map(|(i, law)| {
+                law.cast::<PyLaw>()
+                    .map(|l| l.get().inner.clone())
+                    .map_err(|_| PyTypeError::new_err(format!("laws: entry {i} is not a poilc_rs._core.Law")))
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        let deltas = to_vec(&deltas, "perturbations")?;
+        let domains = continuous_domain
+            .as_slice()
+            .map(|s| s.to_vec())
+            .map_err(|_| PyTypeError::new_err("continuous_domain: must be a contiguous bool array"))?;
+        let perturbations = perturbations(&deltas, &domains, model.inner.dt())?;
+        let mu = if mu {
+            let method = SpectralMethod::parse(mu_method).map_err(to_py_err)?;
+            Some(SpectralOptions { method, tol: mu_tol, max_iterations: mu_max_iterations, ..Default::default() })
+        } else {
+            None
+        };
+        let spec = SweepSpec {
+            model: model.inner.clone(),
+            continuous: continuous.map(|c| c.inner.clone()),
+            reference: to_vec(&reference, "reference")?,
+            x0: x0.map(|x| to_vec(&x, "x0")).transpose()?,
+            laws,
+            perturbations,
+            noise: noise_from(noise_kind, noise)?,
+            seeds,
+            trials,
+            tol,
+            mu,
+        };
+        let inner = py.detach(|| Sweep::new(spec)).map_err(to_py_err)?;
+        Ok(PySweep { inner })
+    }
+
+    /// P·L·S.
+    #[getter]
+    fn rows(&self) -> usize {
+        self.inner.rows()
+    }
+
+    /// Runs rows start..stop (GIL released) on `threads` threads (None: rayon's global pool);
+    /// returns a dict of 1-D arrays, plus "errors" [(row, message)] and "mu_evaluations".
+    #[pyo3(signature = (start, stop, threads=None))]
+    fn run<'py>(&self, py: Python<'py>, start: usize, stop: usize, threads: Option<usize>) -> PyResult<Bound<'py, PyDict>> {
+        let t = py.detach(|| self.inner.run(start..stop, threads)).map_err(to_py_err)?;
+        let out = PyDict::new(py);
+        out.set_item("row", t.row.into_pyarray(py))?;
+        out.set_item("perturbation", t.perturbation.into_pyarray(py))?;
+        out.set_item("law", t.law.into_pyarray(py))?;
+        out.set_item("seed", t.seed.into_pyarray(py))?;
+        out.set_item("delta_a", to_py(py, t.delta_a))?;
+        out.set_item("delta_b", to_py(py, t.delta_b))?;
+        out.set_item("delta_c", to_py(py, t.delta_c))?;
+        out.set_item("continuous", t.continuous.into_pyarray(py))?;
+        out.set_item("mu", to_py(py, t.mu))?;
+        out.set_item("mu_status", t.mu_status.into_pyarray(py))?;
+        out.set_item("initial_error", to_py(py, t.initial_error))?;
+        out.set_item("final_error", to_py(py, t.final_error))?;
+        out.set_item("final_relative_error", to_py(py, t.final_relative_error))?;
+        out.set_item("updates", t.updates.into_pyarray(py))?;
+        out.set_item("trials_to_tol", t.trials_to_tol.into_pyarray(py))?;
+        out.set_item("max_abs_input", to_py(py, t.max_abs_input))?;
+        out.set_item("monotone", t.monotone.into_pyarray(py))?;
+        out.set_item("theorem_violations", t.theorem_violations.into_pyarray(py))?;
+        out.set_item("lemma_violations", t.lemma_violations.into_pyarray(py))?;
+        out.set_item("stop", t.stop.into_pyarray(py))?;
+        out.set_item("errors", t.errors)?;
+        out.set_item("mu_evaluations", t.mu_evaluations)?;
+        Ok(out)
+    }
+}
+
+fn flat(perturbations: Vec<RelativePerturbation>) -> Vec<f64> {
+    perturbations.into_iter().flat_map(|p| [p.delta_a, p.delta_b, p.delta_c]).collect()
+}
+
+/// The grid over the eq. 65 box, flattened (δ_a, δ_b, δ_c) per point.
+#[pyfunction]
+fn sweep_grid(py: Python<'_>, bounds: (f64, f64, f64), points: usize) -> PyResult<Bound<'_, PyArray1<f64>>> {
+    let p = grid([bounds.0, bounds.1, bounds.2], points).map_err(to_py_err)?;
+    Ok(to_py(py, flat(p)))
+}
+
+/// The vertices of the eq. 65 box, flattened.
+#[pyfunction]
+fn sweep_box_vertices(py: Python<'_>, bounds: (f64, f64, f64)) -> PyResult<Bound<'_, PyArray1<f64>>> {
+    let p = box_vertices([bounds.0, bounds.1, bounds.2]).map_err(to_py_err)?;
+    Ok(to_py(py, flat(p)))
+}
+
+/// Counter-based uniform samples of the eq. 65 box, flattened.
+#[pyfunction]
+fn sweep_random_box(py: Python<'_>, bounds: (f64, f64, f64), count: usize, seed: u64) -> PyResult<Bound<'_, PyArray1<f64>>> {
+    let p = py.detach(|| random_box([bounds.0, bounds.1, bounds.2], count, seed)).map_err(to_py_err)?;
+    Ok(to_py(py, flat(p)))
+}
+
+pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PySweep>()?;
+    m.add_function(wrap_pyfunction!(sweep_grid, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_box_vertices, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_random_box, m)?)?;
+    m.add("SWEEP_STOP_NAMES", STOP_NAMES.to_vec())?;
+    m.add("MU_COMPUTED", MU_COMPUTED)?;
+    m.add("MU_NOT_REQUESTED", MU_NOT_REQUESTED)?;
+    m.add("MU_FAILED", MU_FAILED)?;
+    Ok(())
+}
