@@ -11,6 +11,7 @@ from .norm_optimal import norm_optimal_update
 from .plant import StateSpace, expm, lower_toeplitz
 from .spectral import spectral_bounds, symbol_bounds, toeplitz_inertia
 from .trials import run_trials
+from .sweeps import box_vertices, grid, random_box, sweep
 from .uncertainty import perturb_plant, uncertainty_column, uncertainty_measure
 
 __all__ = [
@@ -22,13 +23,17 @@ __all__ = [
     "PTypeILC",
     "StateSpace",
     "adaptive_f",
+    "box_vertices",
     "expm",
+    "grid",
     "lower_toeplitz",
     "norm_optimal_update",
     "perturb_plant",
+    "random_box",
     "run_trials",
     "spectral_bounds",
     "symbol_bounds",
+    "sweep",
     "toeplitz_inertia",
     "uncertainty_column",
     "uncertainty_measure",
