@@ -154,17 +154,16 @@ class SweepSpec:
     def core(self) -> Any:
         """The validated Rust sweep (``_core.Sweep``); raises before any run on bad input."""
         A, B, C, D, dt = self.model
-        model = _core.Plant(np.ascontiguousarray(A).ravel(), np.ascontiguousarray(B).ravel(),
-                            np.ascontiguousarray(C).ravel(), float(D), dt)
+        model = _core.Plant(_fresh(A), _fresh(B), _fresh(C), float(D), dt)
         continuous = None
         if self.continuous_model is not None:
             cA, cB, cC, cD = self.continuous_model
-            continuous = _core.Plant(np.ascontiguousarray(cA).ravel(), cB, cC, float(cD), None)
+            continuous = _core.Plant(_fresh(cA), _fresh(cB), _fresh(cC), float(cD), None)
         laws = [_core.Law(*law._spec(constants), law.u_max) for law, constants in zip(self.laws, self.constants)]
         kind, params = core_noise(self.noise, 0)
         return _core.Sweep(
-            model, continuous, self.reference, self.x0, laws,
-            np.ascontiguousarray(self.perturbations.deltas).ravel(), self.perturbations.continuous,
+            model, continuous, _fresh(self.reference), None if self.x0 is None else _fresh(self.x0), laws,
+            _fresh(self.perturbations.deltas), np.array(self.perturbations.continuous, dtype=np.bool_),
             kind, params, list(self.seeds), self.trials, self.tol, self.mu, self.mu_method, self.mu_tol,
             self.mu_max_iterations,
         )
@@ -186,6 +185,12 @@ class SweepSpec:
         p0, p1 = start // per, -(-stop // per)
         sub = replace(self, perturbations=self.perturbations[p0:p1])
         return sub, start - p0 * per, stop - p0 * per, p0
+
+
+def _fresh(array: Any) -> FloatArray:
+    """A C-ordered, aligned float64 copy, flattened (arrays unpickled on a Dask worker may be
+    read-only views of a message buffer)."""
+    return np.array(array, dtype=np.float64, order="C").ravel()
 
 
 def default_chunk_size(rows: int, rows_per_perturbation: int) -> int:
