@@ -3,6 +3,8 @@
 Subcommands:
     reproduce   rerun the paper's section 5 and write results.json, REPORT.md and figures
                 (see :mod:`poilc_rs.reproduce`).
+    sweep       a robustness sweep of the vehicle over the eq. 65 box: table, summary, figure
+                (see :mod:`poilc_rs.sweep_command`).
 """
 
 from __future__ import annotations
@@ -10,7 +12,7 @@ from __future__ import annotations
 import argparse
 from typing import Optional, Sequence
 
-from poilc_rs import reproduce
+from poilc_rs import reproduce, sweep_command
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -25,6 +27,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     reproduce.add_arguments(reproduce_parser)
     reproduce_parser.set_defaults(handler=reproduce.command, subparser=reproduce_parser)
+    sweep_parser = subcommands.add_parser(
+        "sweep", help="robustness sweep of the vehicle over the uncertainty box of eq. 65",
+        description=(sweep_command.__doc__ or "").strip().splitlines()[0],
+    )
+    sweep_command.add_arguments(sweep_parser)
+    sweep_parser.set_defaults(handler=sweep_command.command, subparser=sweep_parser)
     return parser
 
 

@@ -41,6 +41,14 @@ __all__ = [
     "adaptive_f_core",
     "DIVERGENCE_FACTOR",
     "CERTIFICATE_RTOL",
+    "Sweep",
+    "sweep_grid",
+    "sweep_box_vertices",
+    "sweep_random_box",
+    "SWEEP_STOP_NAMES",
+    "MU_COMPUTED",
+    "MU_NOT_REQUESTED",
+    "MU_FAILED",
 ]
 
 # rust/python/mod.rs
@@ -182,3 +190,41 @@ class Learner:
     def f_current(self) -> float: ...
     def update(self, measured_output: _F) -> _StepRecord: ...
     def restore(self, trial: int, input: _F, f_current: float) -> None: ...
+
+# rust/python/sweep.rs
+SWEEP_STOP_NAMES: List[str]
+MU_COMPUTED: int
+MU_NOT_REQUESTED: int
+MU_FAILED: int
+
+@final
+class Sweep:
+    """A validated sweep (rust/sweep.rs); ``deltas`` flat, 3 a perturbation."""
+
+    def __new__(
+        cls,
+        model: Plant,
+        continuous: Optional[Plant],
+        reference: _F,
+        x0: Optional[_F],
+        laws: List[Law],
+        deltas: _F,
+        continuous_domain: NDArray[np.bool_],
+        noise_kind: str,
+        noise: Optional[Dict[str, Any]],
+        seeds: List[int],
+        trials: int,
+        tol: Optional[float] = None,
+        mu: bool = False,
+        mu_method: str = "auto",
+        mu_tol: float = ...,
+        mu_max_iterations: int = ...,
+    ) -> "Sweep": ...
+    @property
+    def rows(self) -> int: ...
+    def run(self, start: int, stop: int, threads: Optional[int] = None) -> Dict[str, Any]:
+        """Columns of rows start..stop, plus "errors" and "mu_evaluations"."""
+
+def sweep_grid(bounds: Tuple[float, float, float], points: int) -> _F: ...
+def sweep_box_vertices(bounds: Tuple[float, float, float]) -> _F: ...
+def sweep_random_box(bounds: Tuple[float, float, float], count: int, seed: int) -> _F: ...
