@@ -201,6 +201,8 @@ def draw(result: SweepResult, law_names: Sequence[str], bounds: Sequence[float],
                        c=np.where(result.trials_to_tol[ok] >= 0, "tab:green", "tab:red"))
             ax.set_xscale("log")
             ax.set_yscale("log")
+        else:
+            ax.text(0.5, 0.5, "μ not computed", transform=ax.transAxes, ha="center")
         ax.axvline(MU_LIMIT, color="k", linestyle="--", label="μ = ¼ (Theorem 2)")
         ax.set(xlabel="μ = ‖ΔG G⁻¹‖² (eq. 55)", ylabel="‖E_K‖/‖E_0‖", title=f"{name}: μ vs final error")
         ax.legend(loc="best", fontsize="small")
