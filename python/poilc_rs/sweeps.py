@@ -194,10 +194,12 @@ def _fresh(array: Any) -> FloatArray:
 
 
 def default_chunk_size(rows: int, rows_per_perturbation: int) -> int:
-    """About rows/100 (a progress bar of 100 steps), but at least 2 perturbations per core so
-    that each chunk keeps every core busy (μ is parallel over perturbations, runs over rows)."""
+    """About rows/100 (a progress bar of about 100 steps), rounded up to a multiple of
+    (cores × one perturbation's rows) and at least twice that, so that each chunk keeps every
+    core busy (μ is parallel over perturbations, the runs over rows)."""
     cores = os.cpu_count() or 1
-    return max(rows_per_perturbation * 2 * cores, -(-rows // 100))
+    unit = rows_per_perturbation * cores  # whole perturbations, a multiple of the cores
+    return max(2 * unit, -(-(-(-rows // 100)) // unit) * unit)
 
 
 def _result(spec: SweepSpec, out: dict, row_offset: int = 0, perturbation_offset: int = 0) -> SweepResult:
