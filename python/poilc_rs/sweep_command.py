@@ -239,7 +239,10 @@ def command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
                        chunk_size=args.chunk_size, progress=not args.no_progress, client=client)
     finally:
         if client is not None:
+            cluster = client.cluster if args.dask == "local" else None
             client.close()
+            if cluster is not None:
+                cluster.close()
     elapsed = time.perf_counter() - started
     fmt = None if args.format == "auto" else args.format
     table = result.save(args.out / "sweep", format=fmt)
