@@ -239,3 +239,44 @@ def test_hssv_sweep_runs_on_both_domains():
     assert len(result) == 32 and result.errors == ()
     assert np.all(result.mu_status == 0) and np.all(result.mu > 0)
     assert list(result.continuous[:16]) == [True] * 16 and not result.continuous[16:].any()
+
+
+def test_rayon_num_threads_does_not_change_the_table(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import numpy as np, poilc_rs\n"
+        "m = poilc_rs.StateSpace([[0.9, 0.1], [-0.2, 0.7]], [[0.5], [1.0]], [[1.0, 0.3]], 0.0, dt=0.01)\n"
+        "box = poilc_rs.random_box((0.2, 0.1, 0.1), 12, seed=4)\n"
+        "t = poilc_rs.sweep(m, np.sin(0.1 * np.arange(80)), [poilc_rs.OwensFengPOILC(), poilc_rs.NormOptimalILC()],\n"
+        "                   box, 15, noise=poilc_rs.GaussianNoise(1e-3), seeds=(0, 1), chunk_size=7)\n"
+        "t.save(__import__('sys').argv[1], format='npz')\n"
+    )
+    tables = []
+    for threads in ("1", "2"):
+        env = dict(os.environ, RAYON_NUM_THREADS=threads)
+        subprocess.run([sys.executable, "-c", script, str(tmp_path / threads)], check=True, env=env, timeout=120)
+        tables.append(poilc_rs.SweepResult.load(tmp_path / f"{threads}.npz"))
+    assert len(tables[0]) == 48 and tables[0].equals(tables[1])
+
+
+def test_a_sweep_releases_the_gil():
+    import threading
+
+    n = 2000
+    done = threading.Event()
+
+    def work():
+        poilc_rs.sweep(nominal(), reference_signal(n), LAWS[2], poilc_rs.random_box((0.1, 0.1, 0.1), 8), 100,
+                       mu=False, threads=1)
+        done.set()
+
+    thread = threading.Thread(target=work)
+    ticks = 0
+    thread.start()
+    while not done.is_set():
+        ticks += 1
+    thread.join()
+    assert ticks > 10_000  # held, the loop could advance only at the 5 ms switch interval
