@@ -252,7 +252,7 @@ class SweepResult:
                     b"poilc_rs.errors": repr(list(self.errors)).encode()}
             pq.write_table(table.replace_schema_metadata(meta), target)
         else:
-            np.savez(target, **self.columns, stop_names=np.asarray(STOP_NAMES),
+            np.savez(target, **self.columns, stop_names=np.asarray(STOP_NAMES),  # type: ignore[arg-type]
                      error_rows=np.asarray([r for r, _ in self.errors], dtype=np.uint64),
                      error_messages=np.asarray([m for _, m in self.errors], dtype=str))
         return target

@@ -27,10 +27,9 @@ Splitting: :class:`SweepSpec` is the validated, picklable description of a sweep
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass, replace
-from typing import Any, Callable, Iterable, List, Optional, Sequence, Tuple
+from typing import Any, Iterable, List, Optional, Tuple
 
 import numpy as np
 
@@ -50,7 +49,7 @@ from ._validation import FloatArray, as_choice, as_count, as_real, as_vector
 from .laws import AdaptiveWeightPOILC, check_law
 from .lifted import LiftedOperator
 from .noise import GaussianNoise, as_noise, as_seed, check_noise, core_noise
-from .plant import StateSpace, as_state_space
+from .plant import as_state_space
 from .spectral import DEFAULT_MAX_ITERATIONS, DEFAULT_TOL
 from ._spectral_types import check_method
 
@@ -159,7 +158,10 @@ class SweepSpec:
         if self.continuous_model is not None:
             cA, cB, cC, cD = self.continuous_model
             continuous = _core.Plant(_fresh(cA), _fresh(cB), _fresh(cC), float(cD), None)
-        laws = [_core.Law(*law._spec(constants), law.u_max) for law, constants in zip(self.laws, self.constants)]
+        laws = []
+        for law, constants in zip(self.laws, self.constants):
+            kind, params = law._spec(constants)
+            laws.append(_core.Law(kind, params, law.u_max))
         kind, params = core_noise(self.noise, 0)
         return _core.Sweep(
             model, continuous, _fresh(self.reference), None if self.x0 is None else _fresh(self.x0), laws,
