@@ -229,14 +229,10 @@ impl Sweep {
                 format!("has {} seeds, but only Gaussian noise uses a seed (the runs would repeat)", spec.seeds.len()),
             ));
         }
-        let rows = spec
-            .perturbations
-            .len()
-            .checked_mul(spec.laws.len())
-            .and_then(|r| r.checked_mul(spec.seeds.len()))
-            .filter(|&r| r <= MAX_ROWS)
-            .ok_or_else(|| Error::TooLarge(format!("a sweep is limited to {MAX_ROWS} rows (perturbations × laws × seeds)")))?;
-        debug_assert!(rows > 0);
+        let rows = spec.perturbations.len().checked_mul(spec.laws.len()).and_then(|r| r.checked_mul(spec.seeds.len()));
+        if !rows.is_some_and(|r| r <= MAX_ROWS) {
+            return Err(Error::TooLarge(format!("a sweep is limited to {MAX_ROWS} rows (perturbations × laws × seeds)")));
+        }
         if let Some(tol) = spec.tol {
             if !(tol.is_finite() && tol >= 0.0) {
                 return Err(Error::argument("tol", format!("must be finite and ≥ 0, got {tol}")));
