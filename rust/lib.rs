@@ -12,7 +12,8 @@
 //! * [`laws`]: the learning laws (eqs. 8, 10, 23, 26–30, 48 and the baselines);
 //! * [`norm_optimal`]: the exact O(N)-per-trial norm-optimal ILC update (Riccati sweeps);
 //! * [`noise`]: the measurement noise of §4.2 (situations 1–3), counter-based and seeded;
-//! * [`trials`]: the trial loop with its per-trial certificate (eqs. 31, 37) and the learner.
+//! * [`trials`]: the trial loop with its per-trial certificate (eqs. 31, 37) and the learner;
+//! * [`sweep`]: batches of runs over perturbed plants (eq. 65), laws and noise seeds, on all cores.
 //!
 //! The Python binding lives in `python/` and is compiled only with the `python` feature.
 
@@ -24,6 +25,7 @@ pub mod noise;
 pub mod norm_optimal;
 pub mod plant;
 pub mod spectral;
+pub mod sweep;
 pub mod trials;
 pub mod uncertainty;
 
