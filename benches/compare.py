@@ -1,10 +1,20 @@
 """Side-by-side timings in one run: poilc_rs, the NumPy reference and SciPy's best pipeline.
 
     python benches/compare.py [--sizes 1000 5000 20000] [--json out.json] [--repeat 7]
+                              [--rows operators spectral trials paper memory]
 
 Every row is the same work done three ways; the table prints medians and the ratios
 (reference / poilc_rs, scipy / poilc_rs). These machines are noisy: compare ratios within one
 run, not absolute times across runs. Rows that would not fit (dense at large N) are skipped.
+
+Rows:
+* ``operators``: G u (recursion) against the dense reference, ``lfilter`` and ``matmul_toeplitz``.
+* ``spectral``: the bounds (S², λ_min, λ_max of G + Gᵀ) against dense ``numpy.linalg`` and
+  ARPACK ``eigsh`` on ``LinearOperator``s whose products are ``lfilter`` passes.
+* ``trials``: 300 trials of the adaptive-weight law (Ψ = ‖E‖²S², eq. 30) against the dense
+  reference loop and a Python loop of ``lfilter`` trials; and one trial against the bare G u.
+* ``paper``: the whole paper case, bounds + 300 trials of the adaptive law, HSSV (both presets).
+* ``memory``: peak RSS of 300 trials at the largest N in a fresh process, against its inputs.
 """
 
 from __future__ import annotations
@@ -14,7 +24,9 @@ import json
 import platform
 import statistics
 import time
-from typing import Callable, Dict, List, Optional
+import subprocess
+import sys
+from typing import Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -41,14 +53,72 @@ def median_time(fn: Callable[[], object], repeat: int, budget: float = 20.0) -> 
 
 
 def hssv_plant(variant: str = "paper-consistent") -> poilc_rs.StateSpace:
-    """The HSSV (α, q) model of the notes' table, ZOH at 1 ms."""
-    if variant == "paper-consistent":
-        A = [[0.84546, 1.00776], [-195.340, -1.79393]]
-        B = [[1.69092], [603.777]]
-    else:
-        A = [[-0.84546, 0.99224], [-195.340, -1.79393]]
-        B = [[-1.69092], [603.777]]
-    return poilc_rs.StateSpace.from_continuous(A, B, [[0.0, 1.0]], 0.0, dt=1e-3)
+    """The HSSV (α, q) model of the notes (``poilc_rs.hssv``), ZOH at 1 ms."""
+    return poilc_rs.hssv.model(variant)
+
+
+def hssv_case(n: int, variant: str):
+    """(plant, reference r, x0) of the paper's Case 1 over N = n samples."""
+    plant = hssv_plant(variant)
+    times = poilc_rs.hssv.time_grid(n, poilc_rs.hssv.SAMPLING_TIME, int(plant.relative_degree))
+    return plant, poilc_rs.hssv.pitch_rate_command(times), np.asarray(poilc_rs.hssv.INITIAL_STATE)
+
+
+class ScipyLifted:
+    """G and Gᵀ as SciPy's best pipeline does them: ``lfilter`` on the transfer function (Gᵀ by
+    filtering the reversed signal), O(N) each, and the free response by ``dlsim``."""
+
+    def __init__(self, plant: poilc_rs.StateSpace, n: int):
+        self.num, self.den = scipy.signal.ss2tf(plant.A, plant.B, plant.C, plant.D)
+        self.l = int(plant.relative_degree)
+        self.n = n
+        self.plant = plant
+
+    def apply(self, u: np.ndarray) -> np.ndarray:
+        l = self.l
+        return scipy.signal.lfilter(self.num[0], self.den, np.r_[u, np.zeros(l)])[l:]
+
+    def apply_transpose(self, v: np.ndarray) -> np.ndarray:
+        return self.apply(v[::-1])[::-1]
+
+    def free_response(self, x0: np.ndarray) -> np.ndarray:
+        sys = (self.plant.A, self.plant.B, self.plant.C, self.plant.D, self.plant.dt or 1.0)
+        _, y, _ = scipy.signal.dlsim(sys, np.zeros(self.n + self.l), x0=x0)
+        return y[self.l:, 0]
+
+
+def scipy_bounds(S: ScipyLifted, tol: float = 1e-10) -> Tuple[float, float, float]:
+    """S², λ_max, λ_min of G + Gᵀ by ARPACK ``eigsh`` (Lanczos with implicit restarts) on
+    ``LinearOperator``s; λ_min(G+Gᵀ) may stall in a cluster, which is then part of the time."""
+    from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigsh
+
+    n = S.n
+    sym = LinearOperator((n, n), matvec=lambda x: S.apply(x) + S.apply_transpose(x), dtype=float)
+    gram = LinearOperator((n, n), matvec=lambda x: S.apply_transpose(S.apply(x)), dtype=float)
+    s2 = float(eigsh(gram, k=1, which="LA", tol=tol, return_eigenvectors=False)[0])
+    lmax = float(eigsh(sym, k=1, which="LA", tol=tol, return_eigenvectors=False)[0])
+    try:
+        lmin = float(eigsh(sym, k=1, which="SA", tol=tol, maxiter=20 * n, return_eigenvectors=False)[0])
+    except ArpackNoConvergence as exc:
+        lmin = float(exc.eigenvalues[0]) if len(exc.eigenvalues) else float("nan")
+    return s2, lmax, lmin
+
+
+def scipy_adaptive_trials(S: ScipyLifted, r: np.ndarray, d: np.ndarray, constants, trials: int, w: float = 1.0) -> np.ndarray:
+    """The adaptive-weight law (eqs. 8, 26–30, Ψ = ‖E‖²S², F_0 = −λ_max, printed sign) as a
+    Python loop over ``lfilter`` trials — what a SciPy user would write."""
+    s2, lmax, lmin = constants
+    u = np.zeros_like(r)
+    f = -lmax
+    e = r - (S.apply(u) + d)
+    for _ in range(trials):
+        e2 = float(e @ e)
+        phi = e2 * f
+        beta = -phi / (2.0 * (w + e2 * s2))
+        f = -lmin if -np.sign(phi) > 0 else -lmax
+        u = u + beta * e
+        e = r - (S.apply(u) + d)
+    return e
 
 
 def rows_operators(n: int, repeat: int) -> List[Dict[str, object]]:
@@ -73,8 +143,102 @@ def rows_operators(n: int, repeat: int) -> List[Dict[str, object]]:
     return rows
 
 
+LAW = poilc_rs.AdaptiveWeightPOILC(w=1.0, psi="norm", f0="-lambda_max", f_sign="printed")
+TRIALS = 300
+
+
+def rows_spectral(n: int, repeat: int, variant: str = "physical") -> List[Dict[str, object]]:
+    plant = hssv_plant(variant)
+    G = poilc_rs.LiftedOperator.from_plant(plant, n)
+    row: Dict[str, object] = {"work": f"spectral bounds ({variant})", "N": n}
+    row["poilc_rs"] = median_time(lambda: poilc_rs.spectral_bounds(G, method="matrix-free"), repeat)
+    if n <= 5000:
+        Gref = reference.LiftedOperator.from_markov(plant.markov_parameters(n))
+        row["reference"] = median_time(lambda: reference.spectral_bounds(Gref, method="dense"), 1)
+    if scipy is not None and n <= 100_000:
+        S = ScipyLifted(plant, n)
+        row["scipy (eigsh)"] = median_time(lambda: scipy_bounds(S), 1, budget=120.0)
+    return [row]
+
+
+def rows_trials(n: int, repeat: int, variant: str = "physical") -> List[Dict[str, object]]:
+    """300 adaptive-law trials with the model's constants given (bounds are the spectral rows)."""
+    plant, r, x0 = hssv_case(n, variant)
+    G = poilc_rs.LiftedOperator.from_plant(plant, n)
+    bounds = poilc_rs.spectral_bounds(G, method="matrix-free")
+    constants = (bounds.s2.estimate, bounds.lambda_max.estimate, bounds.lambda_min.estimate)
+    run = lambda: poilc_rs.run_trials(G, r, LAW, TRIALS, plant=plant, x0=x0, bounds=constants)  # noqa: E731
+    row: Dict[str, object] = {"work": f"300 trials, adaptive law ({variant})", "N": n, "poilc_rs": median_time(run, repeat)}
+    if n <= 5000:
+        model = reference.StateSpace(plant)
+        row["reference"] = median_time(lambda: reference.run_trials(model, r, LAW, TRIALS, x0=x0, bounds=constants), 1)
+    if scipy is not None:
+        S = ScipyLifted(plant, n)
+        d = S.free_response(x0)
+        row["scipy (lfilter loop)"] = median_time(lambda: scipy_adaptive_trials(S, r, d, constants, TRIALS), 1, budget=60.0)
+    u = np.sin(np.arange(n) * 1e-3)
+    bare = median_time(lambda: G @ u, repeat)
+    per_trial = row["poilc_rs"] / (TRIALS + 1)  # type: ignore[operator]
+    return [row, {"work": "one trial / bare G u (ratio)", "N": n, "poilc_rs": per_trial, "bare G u": bare}]
+
+
+def rows_paper(n: int, repeat: int) -> List[Dict[str, object]]:
+    """The whole paper case: the model's bounds and 300 trials of the adaptive law (Case 1)."""
+    rows = []
+    for variant in ("physical", "paper-consistent"):
+        plant, r, x0 = hssv_case(n, variant)
+
+        def fast() -> None:
+            G = poilc_rs.LiftedOperator.from_plant(plant, n)
+            poilc_rs.run_trials(G, r, LAW, TRIALS, plant=plant, x0=x0, bounds=poilc_rs.spectral_bounds(G))
+
+        row: Dict[str, object] = {"work": f"paper case: bounds + 300 trials ({variant})", "N": n, "poilc_rs": median_time(fast, repeat)}
+        if n <= 5000:
+            def slow() -> None:
+                Gref = reference.LiftedOperator.from_markov(plant.markov_parameters(n))
+                b = reference.spectral_bounds(Gref, method="dense")
+                reference.run_trials(reference.StateSpace(plant), r, LAW, TRIALS, x0=x0, bounds=b)
+
+            row["reference"] = median_time(slow, 1)
+        if scipy is not None and n <= 100_000:
+            def pipeline() -> None:
+                S = ScipyLifted(plant, n)
+                scipy_adaptive_trials(S, r, S.free_response(x0), scipy_bounds(S), TRIALS)
+
+            row["scipy (eigsh + lfilter)"] = median_time(pipeline, 1, budget=120.0)
+        rows.append(row)
+    return rows
+
+
+MEMORY_PROBE = """
+import resource, sys, time, numpy as np, poilc_rs
+n = int(sys.argv[1])
+plant = poilc_rs.hssv.model("physical")
+G = poilc_rs.LiftedOperator.from_plant(plant, n)
+r = poilc_rs.hssv.pitch_rate_command(poilc_rs.hssv.time_grid(n, 1e-3, 1))
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+start = time.perf_counter()
+h = poilc_rs.run_trials(G, r, poilc_rs.AdaptiveWeightPOILC(w=1.0), 300, plant=plant, x0=[0.0, 0.1], bounds=(52847.6, 458.8, 0.6036))
+elapsed = time.perf_counter() - start
+after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(before, after, elapsed, h.updates)
+"""
+
+
+def rows_memory(n: int) -> List[Dict[str, object]]:
+    """Peak RSS growth of 300 trials at N = n in a fresh process (ru_maxrss, KiB), in units of
+    one N-vector of float64: O(N) means a small constant, whatever the number of trials."""
+    out = subprocess.run([sys.executable, "-c", MEMORY_PROBE, str(n)], capture_output=True, text=True, check=True)
+    before, after, elapsed, updates = out.stdout.split()
+    growth = (int(after) - int(before)) * 1024
+    vectors = growth / (8 * n)
+    print(f"memory: 300 trials at N = {n}: {float(elapsed):.2f} s, peak RSS +{growth / 2**20:.1f} MiB "
+          f"= {vectors:.1f} N-vectors ({updates} updates)")
+    return [{"work": "300 trials, peak RSS growth (N-vectors)", "N": n, "poilc_rs": float(elapsed), "n_vectors": vectors}]
+
+
 def print_table(rows: List[Dict[str, object]]) -> None:
-    columns = sorted({k for r in rows for k in r} - {"work", "N"}, key=lambda c: (c != "poilc_rs", c))
+    columns = sorted({k for r in rows for k in r} - {"work", "N", "n_vectors"}, key=lambda c: (c != "poilc_rs", c))
     header = f"{'work':<34}{'N':>9}" + "".join(f"{c:>26}" for c in columns)
     print(header)
     for r in rows:
@@ -86,6 +250,8 @@ def print_table(rows: List[Dict[str, object]]) -> None:
                 cells.append(f"{'—':>26}")
             elif c == "poilc_rs" or not base:
                 cells.append(f"{t * 1e3:>23.3f} ms")
+            elif c == "bare G u":  # the ratio asked of a trial: its cost in bare products
+                cells.append(f"{t * 1e3:>9.3f} ms (trial {base / t:>4.2f}×)")
             else:
                 cells.append(f"{t * 1e3:>14.3f} ms ({t / base:>6.1f}×)")
         print(f"{r['work']:<34}{r['N']:>9}" + "".join(cells))
@@ -96,10 +262,23 @@ def main(argv: Optional[List[str]] = None) -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[1000, 5000, 20000, 100_000, 1_000_000])
     parser.add_argument("--repeat", type=int, default=7)
     parser.add_argument("--json", help="write the rows and the machine to this file")
+    parser.add_argument("--rows", nargs="+", default=["operators", "spectral", "trials", "paper", "memory"],
+                        choices=["operators", "spectral", "trials", "paper", "memory"])
+    parser.add_argument("--paper-sizes", type=int, nargs="+", default=[5000, 1_000_000])
     args = parser.parse_args(argv)
     rows: List[Dict[str, object]] = []
     for n in args.sizes:
-        rows += rows_operators(n, args.repeat)
+        if "operators" in args.rows:
+            rows += rows_operators(n, args.repeat)
+        if "spectral" in args.rows:
+            rows += rows_spectral(n, args.repeat)
+        if "trials" in args.rows:
+            rows += rows_trials(n, args.repeat)
+    if "paper" in args.rows:
+        for n in args.paper_sizes:
+            rows += rows_paper(n, args.repeat)
+    if "memory" in args.rows:
+        rows += rows_memory(max(args.sizes))
     print(f"machine: {platform.machine()} {platform.processor() or ''}, python {platform.python_version()}, numpy {np.__version__}")
     print_table(rows)
     if args.json:

@@ -23,7 +23,7 @@ fn hssv(paper_consistent: bool) -> StateSpace {
 fn bench(c: &mut Criterion) {
     for (name, pc) in [("physical", false), ("paper-consistent", true)] {
         let plant = hssv(pc);
-        for n in [5000usize, 1_000_000] {
+        for n in [1000usize, 5000, 20_000, 100_000, 1_000_000] {
             let op = LiftedOperator::from_plant(&plant, n).unwrap();
             let options = SpectralOptions { method: SpectralMethod::MatrixFree, ..Default::default() };
             let t = Instant::now();
