@@ -52,3 +52,26 @@ def relative_error(actual: np.ndarray, expected: np.ndarray) -> float:
 @pytest.fixture
 def rng():
     return np.random.default_rng(20140428)
+
+
+def ticks_while_running(work) -> int:
+    """Runs ``work`` in a thread and counts how often this thread's loop advances meanwhile.
+    With the GIL held by ``work`` for its whole computation, the loop could advance only at
+    the interpreter's switch interval (5 ms); released, it spins freely (millions of ticks)."""
+    import threading
+
+    done = threading.Event()
+
+    def run():
+        try:
+            work()
+        finally:
+            done.set()
+
+    thread = threading.Thread(target=run)
+    ticks = 0
+    thread.start()
+    while not done.is_set():
+        ticks += 1
+    thread.join()
+    return ticks

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import threading
 
 import numpy as np
 import pytest
-from conftest import horizons, relative_error, stable_systems
+from conftest import horizons, relative_error, stable_systems, ticks_while_running
 from hypothesis import given, settings
 
 import poilc_rs
@@ -83,20 +82,10 @@ def test_long_products_release_the_gil():
     n = 3_000_000
     G = poilc_rs.LiftedOperator.from_plant(plant, n)
     u = np.ones(n)
-    done = threading.Event()
 
     def work():
         for _ in range(3):
             G @ u
             G.T @ u
-        done.set()
 
-    thread = threading.Thread(target=work)
-    ticks = 0
-    thread.start()
-    while not done.is_set():
-        ticks += 1
-    thread.join()
-    # With the GIL held for the whole product the loop above could advance only at the
-    # interpreter's switch interval (5 ms); released, it spins freely.
-    assert ticks > 10_000
+    assert ticks_while_running(work) > 10_000

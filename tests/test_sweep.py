@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import poilc_rs
+from conftest import ticks_while_running
 from poilc_rs import _core, hssv, reference
 from poilc_rs._sweep_types import COLUMNS, STOP_NAMES
 
@@ -263,20 +264,10 @@ def test_rayon_num_threads_does_not_change_the_table(tmp_path):
 
 
 def test_a_sweep_releases_the_gil():
-    import threading
-
     n = 2000
-    done = threading.Event()
 
     def work():
         poilc_rs.sweep(nominal(), reference_signal(n), LAWS[2], poilc_rs.random_box((0.1, 0.1, 0.1), 8), 100,
                        mu=False, threads=1)
-        done.set()
 
-    thread = threading.Thread(target=work)
-    ticks = 0
-    thread.start()
-    while not done.is_set():
-        ticks += 1
-    thread.join()
-    assert ticks > 10_000  # held, the loop could advance only at the 5 ms switch interval
+    assert ticks_while_running(work) > 10_000
