@@ -39,7 +39,9 @@ def as_float_array(value: Any, name: str, ndim: Optional[int] = None) -> FloatAr
     if array.size == 0:
         raise ValueError(f"{name}: is empty")
     array = np.ascontiguousarray(array, dtype=np.float64)
-    if not np.all(np.isfinite(array)):
+    # min and max propagate NaN and reach ±inf: two allocation-free reductions decide
+    # finiteness exactly (np.isfinite would allocate an N-element mask on every call).
+    if not (np.isfinite(array.min()) and np.isfinite(array.max())):
         bad = np.flatnonzero(~np.isfinite(array.ravel()))[0]
         raise ValueError(
             f"{name}: entry {np.unravel_index(bad, array.shape)} is "
