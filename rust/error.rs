@@ -48,3 +48,47 @@ pub fn ensure_len(argument: &str, values: &[f64], expected: usize) -> Result<()>
         ))
     }
 }
+
+/// A zero-filled vector of `len` values whose size comes from the caller (a horizon, a grid, a
+/// number of trials): allocated fallibly, so that an absurd size is [`Error::TooLarge`] naming
+/// `argument` instead of an abort of the whole process.
+pub fn try_zeros(argument: &str, len: usize) -> Result<Vec<f64>> {
+    let mut v = try_with_capacity(argument, len)?;
+    v.resize(len, 0.0);
+    Ok(v)
+}
+
+/// An empty vector with room for `len` values, allocated fallibly (see [`try_zeros`]).
+pub fn try_with_capacity<T>(argument: &str, len: usize) -> Result<Vec<T>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(len).map_err(|_| too_large(argument, len, std::mem::size_of::<T>()))?;
+    Ok(v)
+}
+
+/// Checks that `len` values of `size` bytes each could be allocated now, without keeping them
+/// (for sizes handed to code that allocates infallibly, such as an FFT planner).
+pub fn ensure_allocatable(argument: &str, len: usize, size: usize) -> Result<()> {
+    let bytes = len.checked_mul(size).ok_or_else(|| too_large(argument, len, size))?;
+    Vec::<u8>::new().try_reserve_exact(bytes).map_err(|_| too_large(argument, len, size))
+}
+
+fn too_large(argument: &str, len: usize, size: usize) -> Error {
+    Error::TooLarge(format!(
+        "{argument}: {len} values ({:.3e} bytes) cannot be allocated on this machine",
+        len as f64 * size as f64
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn absurd_sizes_are_errors_not_aborts() {
+        assert!(matches!(try_zeros("n", usize::MAX / 8), Err(Error::TooLarge(m)) if m.starts_with("n:")));
+        assert!(matches!(try_with_capacity::<f64>("trials", 1 << 60), Err(Error::TooLarge(_))));
+        assert!(ensure_allocatable("symbol_grid", usize::MAX, 24).is_err());
+        assert_eq!(try_zeros("n", 3).unwrap(), vec![0.0; 3]);
+        assert!(ensure_allocatable("n", 1000, 8).is_ok());
+    }
+}

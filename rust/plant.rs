@@ -11,7 +11,7 @@
 
 use nalgebra::DMatrix;
 
-use crate::error::{ensure_finite, Error, Result};
+use crate::error::{ensure_finite, try_with_capacity, try_zeros, Error, Result};
 
 /// A Markov parameter `C A^(s-1) B` counts as zero in [`StateSpace::relative_degree`] when
 /// `|C A^(s-1) B| <= RELATIVE_DEGREE_RTOL * ‖C‖ ‖A^(s-1) B‖`, i.e. when the cosine of the angle
@@ -349,9 +349,10 @@ impl LiftedRealization {
 
     /// g_l … g_(l+count-1).
     pub fn markov_parameters(&self, count: usize) -> Result<Vec<f64>> {
-        let mut impulse = vec![0.0; count];
+        positive("n", count)?;
+        let mut impulse = try_zeros("n", count)?;
         impulse[0] = 1.0;
-        let mut g = vec![0.0; count];
+        let mut g = try_zeros("n", count)?;
         self.apply(&impulse, &mut g);
         if g.iter().all(|v| v.is_finite()) {
             Ok(g)
@@ -375,7 +376,7 @@ impl LiftedRealization {
         let n = self.n;
         let mut s = x0.to_vec();
         let mut next = vec![0.0; n];
-        let mut d = Vec::with_capacity(count);
+        let mut d = try_with_capacity("n", count)?;
         for _ in 0..count {
             d.push(dot(&self.c_l, &s));
             for (r, nr) in next.iter_mut().enumerate() {
