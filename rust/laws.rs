@@ -249,6 +249,9 @@ pub enum Step {
     Updated(StepRecord),
     /// The adaptive law's F_j is 0 (the paper's F_j ≠ 0 condition fails); nothing was written.
     FZero,
+    /// A quantity of the update (EᵀGE, ‖GE‖², β, …) overflowed or is undefined (w + Ψ_j = 0 in
+    /// eq. 29); the message says which. `u_next` must not be used.
+    NonFinite(&'static str),
 }
 
 /// A law with its state (F_j) and scratch buffers for a fixed N.
@@ -276,6 +279,14 @@ impl LawRunner {
             _ => 0.0,
         };
         let needs_scratch = !matches!(law.kind, LawKind::PType { .. });
+        if needs_scratch && model.markov_parameters().iter().all(|&g| g == 0.0) {
+            // Every law but P-type learns through G: with G = 0 it would never change U.
+            return Err(Error::argument(
+                "model",
+                "G is zero (all Markov parameters are 0): the law learns through G and would never \
+                 change the input",
+            ));
+        }
         let needs_two = matches!(law.kind, LawKind::Gradient { .. });
         let noilc = match law.kind {
             LawKind::NormOptimal { w, input_weight } => {
@@ -334,7 +345,14 @@ impl LawRunner {
             LawKind::OwensFeng { w } => {
                 let ge = &mut self.scratch;
                 model.apply(e, ge);
-                let beta = owens_feng_beta(w, dot(e, ge), dot(ge, ge));
+                let (e_g_e, ge_norm2) = (dot(e, ge), dot(ge, ge));
+                if !(e_g_e.is_finite() && ge_norm2.is_finite()) {
+                    return Step::NonFinite("E_jᵀ G E_j or ‖G E_j‖² of eq. 23 overflowed");
+                }
+                let beta = owens_feng_beta(w, e_g_e, ge_norm2);
+                if !beta.is_finite() {
+                    return Step::NonFinite("β_{j+1} of eq. 23 overflowed (w + ‖G E_j‖² underflows)");
+                }
                 axpy_into(u, beta, e, u_next);
                 StepRecord { beta: Some(beta), ..Default::default() }
             }
@@ -343,7 +361,14 @@ impl LawRunner {
                 model.apply_transpose(e, gte);
                 let ggte = &mut self.scratch2;
                 model.apply(gte, ggte);
-                let beta = gradient_beta(w, dot(gte, gte), dot(ggte, ggte));
+                let (gte_norm2, ggte_norm2) = (dot(gte, gte), dot(ggte, ggte));
+                if !(gte_norm2.is_finite() && ggte_norm2.is_finite()) {
+                    return Step::NonFinite("‖Gᵀ E_j‖² or ‖G Gᵀ E_j‖² of the gradient step overflowed");
+                }
+                let beta = gradient_beta(w, gte_norm2, ggte_norm2);
+                if !beta.is_finite() {
+                    return Step::NonFinite("β of the gradient step overflowed (w + ‖G Gᵀ E_j‖² underflows)");
+                }
                 axpy_into(u, beta, gte, u_next);
                 StepRecord { beta: Some(beta), ..Default::default() }
             }
@@ -364,6 +389,11 @@ impl LawRunner {
                 let beta = -phi / (2.0 * (w + psi_value)); // eq. 29
                 let rho_squared = 1.0 + constants.s2 * beta * beta + f * beta; // eq. 27
                 let cost = rho_squared * e_norm2 + w * beta * beta; // eq. 26
+                if !(phi.is_finite() && psi_value.is_finite() && beta.is_finite() && rho_squared.is_finite() && cost.is_finite()) {
+                    return Step::NonFinite(
+                        "Φ_j, Ψ_j, β_{j+1}, ρ²_{j+1} or J of eqs. 26–30 is not finite (overflow, or w + Ψ_j = 0 in eq. 29)",
+                    );
+                }
                 let s = match f_sign {
                     FSign::Printed => -phi.signum(),
                     FSign::Flipped => phi.signum(),

@@ -80,7 +80,22 @@ impl MeasurementNoise {
                 ensure_finite("noise", values)
             }
             MeasurementNoise::Sinusoid { amplitude, frequency, phase, phase_step } => {
-                ensure_finite("noise", &[*amplitude, *frequency, *phase, *phase_step])
+                ensure_finite("noise", &[*amplitude, *frequency, *phase, *phase_step])?;
+                // The largest argument of sin in `add_to` must be finite too, or every sample is NaN.
+                let widest = (std::f64::consts::TAU * frequency * dim as f64).abs()
+                    + phase.abs()
+                    + (trials as f64 * phase_step).abs();
+                if !widest.is_finite() {
+                    return Err(Error::argument(
+                        "noise",
+                        format!(
+                            "the sinusoid's phase 2π·frequency·i + phase + j·phase_step overflows \
+                             over N = {dim} samples and {trials} trials (frequency {frequency:e}, \
+                             phase_step {phase_step:e})"
+                        ),
+                    ));
+                }
+                Ok(())
             }
             MeasurementNoise::Gaussian { variance, .. } => {
                 if !(variance.is_finite() && *variance >= 0.0) {

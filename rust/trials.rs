@@ -21,7 +21,7 @@
 //! model products and a few O(N) passes, with no copies (inputs, outputs and errors are
 //! double-buffered and swapped).
 
-use crate::error::{ensure_finite, ensure_len, Error, Result};
+use crate::error::{ensure_finite, ensure_len, try_with_capacity, Error, Result};
 use crate::laws::{Law, LawRunner, Step};
 use crate::lifted::{LiftedOperator, LinearOperator};
 use crate::noise::MeasurementNoise;
@@ -144,11 +144,12 @@ pub fn run_trials(
     let mut runner = LawRunner::new(law, model)?;
     let record_outputs = options.record_outputs;
     if record_outputs {
-        let total = (options.trials + 1).checked_mul(n);
+        let total = options.trials.checked_add(1).and_then(|t| t.checked_mul(n));
         if total.map_or(true, |t| t > 1usize << 31) {
             return Err(Error::TooLarge(format!(
-                "recording every output needs (trials + 1)·N = {}·{n} values; ask for fewer",
-                options.trials + 1
+                "record_outputs: recording every output needs (trials + 1)·N = {}·{n} values; ask \
+                 for fewer",
+                options.trials.saturating_add(1)
             )));
         }
     }
@@ -158,21 +159,25 @@ pub fn run_trials(
     let mut e = [vec![0.0; n], vec![0.0; n]];
     let mut outputs = record_outputs.then(|| Vec::with_capacity((options.trials + 1) * n));
     let k = options.trials;
-    let mut rec = Recorder {
-        error_norm: Vec::with_capacity(k + 1),
-        beta: Vec::with_capacity(k),
-        rho_squared: Vec::with_capacity(k),
-        cost: Vec::with_capacity(k),
-        f: Vec::with_capacity(k),
-        psi: Vec::with_capacity(k),
-        phi: Vec::with_capacity(k),
-        ratio: Vec::with_capacity(k),
-        lemma: Vec::with_capacity(k),
-        theorem: Vec::with_capacity(k),
-    };
     let w = law.cost_weight().unwrap_or(0.0);
     let cost_after = law.cost_after_next_trial();
     let has_rho = law.has_rho();
+    let has_beta = law.has_beta();
+    // The whole history is reserved up front, fallibly: an absurd `trials` is an error here,
+    // not an abort halfway through the run.
+    let history = |defined: bool| try_with_capacity::<f64>("trials", if defined { k } else { 0 });
+    let mut rec = Recorder {
+        error_norm: try_with_capacity("trials", k.saturating_add(1))?,
+        beta: history(has_beta)?,
+        rho_squared: history(has_rho)?,
+        cost: history(has_rho || cost_after)?,
+        f: history(has_rho)?,
+        psi: history(has_rho)?,
+        phi: history(has_rho)?,
+        ratio: history(true)?,
+        lemma: try_with_capacity("trials", if has_rho { k } else { 0 })?,
+        theorem: try_with_capacity("trials", k)?,
+    };
 
     // Measures trial j with input u[c] into y[c], e[c]; returns ‖E_j‖² (non-finite on overflow).
     let measure = |j: usize, u: &[f64], y: &mut [f64], e: &mut [f64]| -> f64 {
@@ -191,7 +196,9 @@ pub fn run_trials(
     let mut e2 = measure(0, &u[0], &mut y[0], &mut e[0]);
     if !e2.is_finite() {
         return Err(Error::Numerical(
-            "the first trial's output is not finite: the plant overflows over this horizon".into(),
+            "the first trial's ‖r − y‖² is not finite: the reference, the noise or the plant's \
+             output (from x0 and u0) is too large for double precision; rescale the problem"
+                .into(),
         ));
     }
     rec.error_norm.push(e2.sqrt());
@@ -226,15 +233,37 @@ pub fn run_trials(
                 stop = StopReason::FZero;
                 break;
             }
+            // An overflow in the first update is a scale problem of the input, not a run that
+            // diverged; later it ends the run like a non-finite output.
+            Step::NonFinite(what) if j == 0 => {
+                return Err(Error::Numerical(format!(
+                    "the first update is not finite: {what} (‖E_0‖ = {:e}); the reference, the \
+                     noise or the plant's gain (unstable over this horizon?) is too large for \
+                     double precision; rescale the problem",
+                    e2.sqrt()
+                )))
+            }
+            Step::NonFinite(_) => {
+                stop = StopReason::Diverged;
+                break;
+            }
             Step::Updated(r) => r,
         };
         let (y_n, e_n) = (&mut y[nxt], &mut e[nxt]);
         let e2_next = measure(j + 1, &u[nxt], y_n, e_n);
-        if !e2_next.is_finite() {
+        let next_norm = e2_next.sqrt();
+        let ratio = next_norm / norm;
+        let cost = match record.cost {
+            Some(c) => Some(c),
+            None if cost_after => Some(e2_next + w * record.beta.unwrap_or(0.0).powi(2)), // eq. 10
+            None => None,
+        };
+        // An overflow in this trial (its output, ‖E_{j+1}‖/‖E_j‖ or w β² of eq. 10 — the last
+        // two found by fuzzing) ends the run unrecorded: the history stays finite.
+        if !(e2_next.is_finite() && ratio.is_finite() && cost.map_or(true, f64::is_finite)) {
             stop = StopReason::Diverged;
             break;
         }
-        let next_norm = e2_next.sqrt();
         rec.error_norm.push(next_norm);
         if let Some(o) = outputs.as_mut() {
             o.extend_from_slice(&y[nxt]);
@@ -246,10 +275,8 @@ pub fn run_trials(
             rec.rho_squared.push(r2);
             rec.lemma.push(e2_next <= r2 * e2 * (1.0 + CERTIFICATE_RTOL)); // eq. 31
         }
-        if let Some(c) = record.cost {
+        if let Some(c) = cost {
             rec.cost.push(c);
-        } else if cost_after {
-            rec.cost.push(e2_next + w * record.beta.unwrap_or(0.0).powi(2)); // eq. 10
         }
         if let Some(f) = record.f {
             rec.f.push(f);
@@ -260,7 +287,7 @@ pub fn run_trials(
         if let Some(p) = record.phi {
             rec.phi.push(p);
         }
-        rec.ratio.push(next_norm / norm);
+        rec.ratio.push(ratio);
         rec.theorem.push(next_norm < norm); // eq. 37
         e2 = e2_next;
         cur = nxt;
@@ -268,7 +295,6 @@ pub fn run_trials(
     }
 
     let some = |v: Vec<f64>, defined: bool| defined.then_some(v);
-    let has_beta = law.has_beta();
     let is_adaptive = has_rho;
     let [u_a, u_b] = u;
     let [y_a, y_b] = y;
@@ -382,11 +408,30 @@ impl Learner {
             *ei = ri - yi;
             e2 += *ei * *ei;
         }
+        if !e2.is_finite() {
+            return Err(Error::Numerical(
+                "measured_output: ‖r − y‖² is not finite (the output or the reference is too large)".into(),
+            ));
+        }
         if e2 == 0.0 {
             return Ok((0.0, Step::Updated(Default::default())));
         }
         let step = self.runner.step(model, &self.input, &self.error, e2, &mut self.next);
+        if let Step::NonFinite(what) = step {
+            return Err(Error::Numerical(format!(
+                "measured_output: the update from this output is not finite: {what} (‖E_j‖ = {:e})",
+                e2.sqrt()
+            )));
+        }
         if let Step::Updated(_) = step {
+            if !self.next.iter().all(|v| v.is_finite()) {
+                // Never hand a non-finite input to hardware.
+                return Err(Error::Numerical(format!(
+                    "measured_output: the next input overflowed (‖E_j‖ = {:e}); the law's gain is \
+                     too large for this error",
+                    e2.sqrt()
+                )));
+            }
             std::mem::swap(&mut self.input, &mut self.next);
             self.trial += 1;
         }

@@ -173,6 +173,7 @@ fn record_dict<'py>(py: Python<'py>, norm: f64, step: Step) -> PyResult<Bound<'p
     let (record, f_zero) = match step {
         Step::Updated(r) => (r, false),
         Step::FZero => (StepRecord::default(), true),
+        Step::NonFinite(_) => unreachable!("Learner::update turns a non-finite step into an error"),
     };
     out.set_item("f_zero", f_zero)?;
     out.set_item("beta", record.beta)?;
