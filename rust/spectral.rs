@@ -241,6 +241,8 @@ pub fn symbol_bounds(g: &[f64], grid: usize) -> Result<SymbolBounds> {
             format!("must be even and at least N = {n}, got {grid}"),
         ));
     }
+    // The plan, the buffer and the spectrum take about 3·M values; refuse an absurd M cleanly.
+    crate::error::ensure_allocatable("symbol_grid", grid, 3 * std::mem::size_of::<f64>())?;
     let mut planner = RealFftPlanner::<f64>::new();
     let fft = planner.plan_fft_forward(grid);
     let mut buf = vec![0.0; grid];
@@ -897,7 +899,19 @@ pub fn spectral_bounds_of(op: &dyn LinearOperator, g: &[f64], options: &Spectral
 
 /// Spectral bounds of the lifted operator G (eq. 14): S² of eq. 28 and λ_min, λ_max of G + Gᵀ.
 pub fn spectral_bounds(g: &LiftedOperator, options: &SpectralOptions) -> Result<SpectralBounds> {
-    spectral_bounds_of(g, g.markov_parameters(), options)
+    let bounds = spectral_bounds_of(g, g.markov_parameters(), options)?;
+    ensure_finite_brackets(&[bounds.s2, bounds.lambda_max, bounds.lambda_min])?;
+    Ok(bounds)
+}
+
+/// An overflow (S² = σ_max² beyond 1.8e308, found by fuzzing with g = [−1.2e190]) is an error,
+/// never an infinite bracket.
+pub(crate) fn ensure_finite_brackets(brackets: &[Bracket]) -> Result<()> {
+    if brackets.iter().all(|b| b.estimate.is_finite() && b.lower.is_finite() && b.upper.is_finite()) {
+        Ok(())
+    } else {
+        Err(Error::Numerical("a bound overflowed: the Markov parameters are too large (S² = ‖G‖² > 1.8e308)".into()))
+    }
 }
 
 #[cfg(test)]

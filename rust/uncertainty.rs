@@ -148,7 +148,9 @@ pub fn uncertainty_measure(p: &[f64], options: &SpectralOptions) -> Result<(Brac
         return Ok((zero, 0));
     }
     let op = ToeplitzFft::new(p);
-    norm_squared_bounds(&op, p, options)
+    let (mu, applications) = norm_squared_bounds(&op, p, options)?;
+    crate::spectral::ensure_finite_brackets(&[mu])?;
+    Ok((mu, applications))
 }
 
 #[cfg(test)]
