@@ -255,12 +255,26 @@ pub fn run_trials(
         let ratio = next_norm / norm;
         let cost = match record.cost {
             Some(c) => Some(c),
-            None if cost_after => Some(e2_next + w * record.beta.unwrap_or(0.0).powi(2)), // eq. 10
+            // eq. 10 (w = 0 contributes nothing, even when β² overflows)
+            None if cost_after => Some(e2_next + if w == 0.0 { 0.0 } else { w * record.beta.unwrap_or(0.0).powi(2) }),
             None => None,
         };
-        // An overflow in this trial (its output, ‖E_{j+1}‖/‖E_j‖ or w β² of eq. 10 — the last
-        // two found by fuzzing) ends the run unrecorded: the history stays finite.
-        if !(e2_next.is_finite() && ratio.is_finite() && cost.map_or(true, f64::is_finite)) {
+        // An error that grew beyond double precision (‖E_{j+1}‖², or ‖E_{j+1}‖/‖E_j‖ — found
+        // by fuzzing) ends the run as diverged, unrecorded: the history stays finite.
+        if !(e2_next.is_finite() && ratio.is_finite()) {
+            stop = StopReason::Diverged;
+            break;
+        }
+        // J of eq. 10 overflowing through w β² (found by fuzzing: β ≈ 1e200 on a plant with
+        // g ≈ 1e-200) is a scale problem like an overflowing update.
+        if cost.is_some_and(|c| !c.is_finite()) {
+            if j == 0 {
+                return Err(Error::Numerical(format!(
+                    "J = ‖E_1‖² + w β_1² of eq. 10 overflows (β_1 = {:e}): the reference or the \
+                     plant's gain is too large or too small for double precision; rescale the problem",
+                    record.beta.unwrap_or(0.0)
+                )));
+            }
             stop = StopReason::Diverged;
             break;
         }
