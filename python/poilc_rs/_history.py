@@ -77,6 +77,9 @@ def check_trials(trials: Any) -> int:
         raise TypeError(f"trials: expected a non-negative integer, got {type(trials).__name__}")
     if int(trials) < 0:
         raise ValueError(f"trials: must be >= 0, got {int(trials)}")
+    from ._validation import check_storable
+
+    check_storable(int(trials), "trials")
     return int(trials)
 
 

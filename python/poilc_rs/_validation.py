@@ -9,6 +9,7 @@ to float64, complex ones refused, non-contiguous ones copied.
 from __future__ import annotations
 
 import numbers
+import sys
 from typing import Any, Optional
 
 import numpy as np
@@ -63,7 +64,15 @@ def as_count(value: Any, name: str) -> int:
     value = int(value)
     if value <= 0:
         raise ValueError(f"{name}: must be a positive integer, got {value}")
+    check_storable(value, name)
     return value
+
+
+def check_storable(value: int, name: str) -> None:
+    """``MemoryError`` naming the argument when a count cannot even index memory (the core
+    refuses smaller but still impossible sizes itself, by a fallible allocation)."""
+    if value > sys.maxsize:
+        raise MemoryError(f"{name}: {value} is too large to be stored (the limit is {sys.maxsize})")
 
 
 def as_real(value: Any, name: str, minimum: Optional[float] = None, strict: bool = False) -> float:

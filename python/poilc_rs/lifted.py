@@ -58,7 +58,10 @@ class LiftedOperator(LiftedOperatorBase):
         return self._core.markov_parameters()
 
     def _apply(self, x: FloatArray, transpose: bool) -> FloatArray:
-        return self._core.rmatvec(x) if transpose else self._core.matvec(x)
+        try:
+            return self._core.rmatvec(x) if transpose else self._core.matvec(x)
+        except FloatingPointError as exc:  # name the operand whose product overflowed
+            raise FloatingPointError(f"v: {exc}") from None
 
     def to_dense(self) -> FloatArray:
         """The N×N matrix; ``MemoryError`` beyond ``DENSE_MAX_DIM``."""

@@ -51,6 +51,17 @@ def _as_operator(G: Any) -> LiftedOperator:
     )
 
 
+def _symbol_grid(symbol_grid: Any, n: int) -> Optional[int]:
+    """The symbol grid M, checked whatever the method (even, ≥ N), so that a bad value is never
+    silently ignored."""
+    if symbol_grid is None:
+        return None
+    grid = as_count(symbol_grid, "symbol_grid")
+    if grid < n or grid % 2:
+        raise ValueError(f"symbol_grid: must be even and at least N = {n}, got {grid}")
+    return grid
+
+
 def _bracket(t: Tuple[float, float, float]) -> Bracket:
     return Bracket(float(t[0]), float(t[1]), float(t[2]))
 
@@ -82,9 +93,11 @@ def spectral_bounds(
     tol = check_tol(tol)
     max_iterations = as_count(max_iterations, "max_iterations")
     inertia_max_dim = as_count(inertia_max_dim, "inertia_max_dim")
-    if symbol_grid is not None:
-        symbol_grid = as_count(symbol_grid, "symbol_grid")
-    r = _core.spectral_bounds(op._core, method, tol, max_iterations, inertia_max_dim, symbol_grid)
+    symbol_grid = _symbol_grid(symbol_grid, op.dim)
+    try:
+        r = _core.spectral_bounds(op._core, method, tol, max_iterations, inertia_max_dim, symbol_grid)
+    except FloatingPointError as exc:  # name the argument whose values overflowed
+        raise FloatingPointError(f"G: {exc}") from None
     return SpectralBounds(
         s2=_bracket(r[0]),
         lambda_max=_bracket(r[1]),
@@ -185,8 +198,7 @@ def uncertainty_measure_of_column(
     method = check_method(method)
     tol = check_tol(tol)
     max_iterations = as_count(max_iterations, "max_iterations")
-    if symbol_grid is not None:
-        symbol_grid = as_count(symbol_grid, "symbol_grid")
+    symbol_grid = _symbol_grid(symbol_grid, p.shape[0])
     mu, applications = _core.uncertainty_measure(p, method, tol, max_iterations, symbol_grid)
     used = "dense" if method == "dense" or (method == "auto" and p.shape[0] <= AUTO_DENSE_MAX_DIM) else "matrix-free"
     return UncertaintyMeasure(mu=_bracket(mu), p=p, method=used, operator_applications=int(applications))

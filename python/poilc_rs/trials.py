@@ -196,39 +196,93 @@ class Learner:
     @classmethod
     def load(cls, path: Union[str, os.PathLike], model: Any) -> "Learner":
         """Restores a learner saved by :meth:`save` for the same ``model`` (checked by its
-        Markov parameters). Raises ``ValueError`` for a corrupt or foreign file."""
+        Markov parameters). Raises ``ValueError`` naming ``state`` (and the field) for a corrupt,
+        truncated, foreign or wrong-version file, and ``OSError`` (``FileNotFoundError``, …)
+        when the file cannot be opened at all."""
         try:
             with np.load(path, allow_pickle=False) as data:
                 fields = {k: data[k] for k in data.files}
+        except (FileNotFoundError, IsADirectoryError, PermissionError):
+            raise
         except Exception as exc:
             raise ValueError(f"state: could not read {os.fspath(path)!r} as a saved Learner ({exc})") from None
+        if not isinstance(fields, dict) or not fields:
+            raise ValueError(f"state: {os.fspath(path)!r} is not a saved Learner (no fields)")
         required = ("format", "version", "law", "constants", "reference", "markov", "trial", "input", "f_current")
         missing = [k for k in required if k not in fields]
         if missing:
             raise ValueError(f"state: not a saved Learner (missing {', '.join(missing)})")
-        if str(fields["format"]) != LEARNER_FORMAT:
-            raise ValueError(f"state: not a saved Learner (format {str(fields['format'])!r})")
-        if int(fields["version"]) != LEARNER_VERSION:
-            raise ValueError(f"state: format version {int(fields['version'])} is not supported (expected {LEARNER_VERSION})")
+        if _saved_text(fields, "format") != LEARNER_FORMAT:
+            raise ValueError(f"state: not a saved Learner (format {_saved_text(fields, 'format')!r})")
+        version = _saved_int(fields, "version")
+        if version != LEARNER_VERSION:
+            raise ValueError(f"state: format version {version} is not supported (expected {LEARNER_VERSION})")
         try:
-            spec = json.loads(str(fields["law"]))
+            spec = json.loads(_saved_text(fields, "law"))
             law_type = {t.__name__: t for t in LAW_TYPES}[spec["class"]]
             law = law_type(**spec["fields"])
         except Exception as exc:
             raise ValueError(f"state: the saved law is corrupt ({exc})") from None
-        constants = fields["constants"]
+        constants = _saved_floats(fields, "constants", ndim=1)
+        if constants.size not in (0, 3):
+            raise ValueError(f"state.constants: expected 0 or 3 values, got {constants.size}")
         bounds = tuple(float(c) for c in constants) if constants.size == 3 else None
-        reference = fields["reference"]
-        learner = cls(model, reference, law, bounds=bounds if isinstance(law, AdaptiveWeightPOILC) else None)
-        markov = fields["markov"]
-        if markov.shape != learner._model.markov_parameters.shape or not np.array_equal(markov, learner._model.markov_parameters):
-            raise ValueError("state: was saved for a different model (Markov parameters differ)")
-        trial = int(fields["trial"])
+        if isinstance(law, AdaptiveWeightPOILC) and bounds is None:
+            raise ValueError("state.constants: the saved adaptive law has no plant constants")
+        reference = _saved_floats(fields, "reference", ndim=1)
+        markov = _saved_floats(fields, "markov", ndim=1)
+        trial = _saved_int(fields, "trial")
         if trial < 0:
-            raise ValueError(f"state: trial index {trial} is negative")
-        u = as_vector(fields["input"], "state.input", reference.shape[0])
-        learner._core.restore(trial, u, float(fields["f_current"]))
+            raise ValueError(f"state.trial: trial index {trial} is negative")
+        u = _saved_floats(fields, "input", ndim=1)
+        if u.shape != reference.shape:
+            raise ValueError(f"state.input: has length {u.shape[0]}, expected {reference.shape[0]}")
+        f_current = _saved_floats(fields, "f_current", ndim=0)
+        try:
+            op = _operator(model, reference.shape[0], "model")
+        except ValueError as exc:
+            raise ValueError(f"state: was saved for a different model ({exc})") from None
+        if markov.shape != op.markov_parameters.shape or not np.array_equal(markov, op.markov_parameters):
+            raise ValueError("state: was saved for a different model (Markov parameters differ)")
+        try:
+            learner = cls(op, reference, law, bounds=bounds if isinstance(law, AdaptiveWeightPOILC) else None)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"state: the saved values are inconsistent ({exc})") from None
+        learner._core.restore(trial, u, float(f_current))
         return learner
+
+
+def _saved_field(fields: Dict[str, np.ndarray], key: str, kinds: str, what: str) -> np.ndarray:
+    value = fields[key]
+    if not isinstance(value, np.ndarray) or value.dtype.kind not in kinds:
+        raise ValueError(f"state.{key}: expected {what}, got dtype {getattr(value, 'dtype', type(value).__name__)}")
+    return value
+
+
+def _saved_text(fields: Dict[str, np.ndarray], key: str) -> str:
+    value = _saved_field(fields, key, "U", "a string")
+    if value.shape != ():
+        raise ValueError(f"state.{key}: expected one string, got shape {value.shape}")
+    return str(value)
+
+
+def _saved_int(fields: Dict[str, np.ndarray], key: str) -> int:
+    value = _saved_field(fields, key, "iu", "an integer")
+    if value.shape != ():
+        raise ValueError(f"state.{key}: expected one integer, got shape {value.shape}")
+    return int(value)
+
+
+def _saved_floats(fields: Dict[str, np.ndarray], key: str, ndim: int) -> FloatArray:
+    value = _saved_field(fields, key, "fiu", "real numbers")
+    if value.ndim != ndim:
+        raise ValueError(f"state.{key}: expected a {ndim}-D array, got shape {value.shape}")
+    value = np.asarray(value, dtype=np.float64)
+    if not np.all(np.isfinite(value)):
+        raise ValueError(f"state.{key}: holds a non-finite value")
+    if ndim == 1 and key in ("reference", "input", "markov") and value.size == 0:
+        raise ValueError(f"state.{key}: is empty")
+    return value
 
 
 __all__ = ["CERTIFICATE_RTOL", "DIVERGENCE_FACTOR", "Learner", "TrialHistory", "run_trials"]
