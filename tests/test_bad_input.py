@@ -1,0 +1,432 @@
+"""Every row of docs/bad-input.md, as one parametrised test.
+
+Each case is (id, call, expected): the call is made on the public API with one bad input, and
+the expected outcome is either an exception type plus a pattern that the message must match
+(the argument it names, normally as the leading ``name:``), or — for inputs that are legal but
+degenerate — a check of the result (a documented stop reason, no NaN). The last test checks
+that the table in the docs lists exactly these ids with the same outcome type, so the two
+cannot drift apart.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Optional
+
+import numpy as np
+import pytest
+
+import poilc_rs
+from poilc_rs import hssv
+
+DOC = Path(__file__).resolve().parent.parent / "docs" / "bad-input.md"
+
+A = np.array([[0.9, 0.1], [-0.2, 0.8]])
+B = np.array([[0.0], [1.0]])
+C = np.array([[1.0, 0.5]])
+N = 10
+
+
+def plant() -> poilc_rs.StateSpace:
+    return poilc_rs.StateSpace([[0.5]], [[1.0]], [[1.0]], [[0.0]])
+
+
+def unstable(pole: float = 1.5) -> poilc_rs.StateSpace:
+    return poilc_rs.StateSpace([[pole]], [[1.0]], [[1.0]], [[0.0]])
+
+
+def op(n: int = N) -> poilc_rs.LiftedOperator:
+    return poilc_rs.LiftedOperator.from_plant(plant(), n)
+
+
+def ss(**kw: Any) -> poilc_rs.StateSpace:
+    args = dict(A=A, B=B, C=C, D=0.0, dt=None)
+    args.update(kw)
+    return poilc_rs.StateSpace(**args)
+
+
+def run(**kw: Any) -> poilc_rs.TrialHistory:
+    args: dict = dict(model=plant(), reference=np.ones(N), law=poilc_rs.OwensFengPOILC(w=1.0), trials=5)
+    args.update(kw)
+    return poilc_rs.run_trials(**args)
+
+
+def bounds_run(bounds: Any) -> poilc_rs.TrialHistory:
+    return run(law=poilc_rs.AdaptiveWeightPOILC(w=1.0), bounds=bounds)
+
+
+class Duck:
+    """A duck-typed system (scipy/python-control style)."""
+
+    def __init__(self, dt: Any):
+        self.A, self.B, self.C, self.D, self.dt = A, B, C, np.zeros((1, 1)), dt
+
+
+# ---------------------------------------------------------------- saved learner files
+
+
+def saved(tmp: Path, edit: Optional[Callable[[dict], None]] = None, name: str = "state.npz") -> Path:
+    """A learner saved after 2 updates, then edited field by field."""
+    learner = poilc_rs.Learner(plant(), np.ones(N), poilc_rs.OwensFengPOILC(w=1.0))
+    for _ in range(2):
+        learner.update(plant().simulate(learner.next_input()))
+    path = tmp / "ok.npz"
+    learner.save(path)
+    if edit is None:
+        return path
+    with np.load(path) as data:
+        fields = {k: data[k] for k in data.files}
+    edit(fields)
+    out = tmp / name
+    np.savez(out, **fields)
+    return out
+
+
+def load(tmp: Path, edit: Optional[Callable[[dict], None]] = None, model: Any = None) -> Any:
+    return poilc_rs.Learner.load(saved(tmp, edit), plant() if model is None else model)
+
+
+def truncated(tmp: Path) -> Path:
+    path = saved(tmp)
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 2])
+    return path
+
+
+def set_field(key: str, value: Any) -> Callable[[dict], None]:
+    def edit(fields: dict) -> None:
+        fields[key] = value
+
+    return edit
+
+
+def drop_field(key: str) -> Callable[[dict], None]:
+    return lambda fields: fields.pop(key)
+
+
+def corrupt_law(fields: dict) -> None:
+    fields["law"] = np.array(json.dumps({"class": "OwensFengPOILC", "fields": {"w": -1.0}}))
+
+
+def pickled(tmp: Path) -> Path:
+    path = tmp / "pickled.npz"
+    np.savez(path, format=np.array([object()], dtype=object))
+    return path
+
+
+# ---------------------------------------------------------------- result checks (legal inputs)
+
+
+def zero_error_at_once(h: poilc_rs.TrialHistory) -> None:
+    assert h.stop_reason == "zero_error" and h.updates == 0 and h.error_norm.tolist() == [0.0]
+
+
+def ends_diverged_and_finite(h: poilc_rs.TrialHistory) -> None:
+    assert h.stop_reason == "diverged"
+    assert all(np.all(np.isfinite(x)) for x in (h.error_norm, h.beta, h.ratio, h.final_input, h.final_error))
+
+
+def stops_on_f_zero(h: poilc_rs.TrialHistory) -> None:
+    # F_0 = −λ_max = −1, then eq. 28 gives F_1 = −λ_min = 0: the run stops before using it
+    assert h.stop_reason == "f_zero" and h.updates == 1 and np.all(h.f != 0.0)
+    assert np.all(np.isfinite(h.error_norm)) and np.all(np.isfinite(h.final_input))
+
+
+def finite_beta_without_progress(h: poilc_rs.TrialHistory) -> None:
+    assert h.stop_reason == "trials" and np.all(h.beta == 0.0) and np.all(np.isfinite(h.error_norm))
+
+
+def long_relative_degree(g: np.ndarray) -> None:
+    # l = 8 ≥ N = 3: G's diagonal is g_l = 1 ≠ 0 (the lifting shifts the output by l)
+    assert g.tolist() == [1.0, 0.0, 0.0]
+
+
+def same_as_contiguous(pair: tuple) -> None:
+    np.testing.assert_array_equal(pair[0], pair[1])
+
+
+def delay_chain(order: int = 8) -> poilc_rs.StateSpace:
+    a = np.diag(np.ones(order - 1), -1)
+    return poilc_rs.StateSpace(a, np.eye(order)[:, :1], np.eye(order)[-1:], 0.0)
+
+
+def noncontiguous() -> tuple:
+    v = np.arange(2.0 * N)[::2]
+    return op() @ v, op() @ np.ascontiguousarray(v)
+
+
+# ---------------------------------------------------------------- the cases
+
+
+@dataclass(frozen=True)
+class Case:
+    id: str
+    call: Callable[[Path], Any]
+    error: Optional[type]  # None: the call returns and ``check`` judges the result
+    argument: str = ""  # what the message names (the table's "naming" column)
+    names: str = ""  # regex the message must match; default "^<argument>:"
+    check: Optional[Callable[[Any], None]] = None
+
+
+def E(id: str, error: type, argument: str, call: Callable[[Path], Any], names: Optional[str] = None) -> Case:
+    return Case(id, call, error, argument, names if names is not None else "^" + re.escape(argument) + ":")
+
+
+def R(id: str, call: Callable[[Path], Any], check: Callable[[Any], None]) -> Case:
+    return Case(id, call, None, check=check)
+
+
+PS = poilc_rs.StateSpace
+LO = poilc_rs.LiftedOperator
+huge = 10**12  # a count whose O(N) vectors (8 TB) cannot be allocated
+
+CASES = [
+    # StateSpace
+    E("ss-complex", TypeError, "A", lambda t: ss(A=A + 0j)),
+    E("ss-strings", TypeError, "A", lambda t: ss(A=np.array([["a", "b"], ["c", "d"]]))),
+    E("ss-object-dtype", TypeError, "A", lambda t: ss(A=np.array([[None, 1], [2, 3]], dtype=object))),
+    E("ss-bool-dtype", TypeError, "A", lambda t: ss(A=np.eye(2, dtype=bool))),
+    E("ss-ragged", ValueError, "A", lambda t: ss(A=[[1.0, 2.0], [3.0]])),
+    E("ss-3d", ValueError, "A", lambda t: ss(A=np.ones((2, 2, 2)))),
+    E("ss-not-square", ValueError, "A", lambda t: ss(A=np.ones((2, 3)))),
+    E("ss-empty", ValueError, "A", lambda t: ss(A=np.empty((0, 0)))),
+    E("ss-B-shape", ValueError, "B", lambda t: ss(B=np.ones((3, 1)))),
+    E("ss-C-shape", ValueError, "C", lambda t: ss(C=np.ones((1, 3)))),
+    E("ss-D-shape", ValueError, "D", lambda t: ss(D=np.ones((1, 2)))),
+    E("ss-nan", ValueError, "A", lambda t: ss(A=np.array([[np.nan, 0], [0, 0]]))),
+    E("ss-inf", ValueError, "B", lambda t: ss(B=np.array([[np.inf], [0]]))),
+    E("ss-D-nan", ValueError, "D", lambda t: ss(D=np.nan)),
+    E("ss-mimo", ValueError, "B, C", lambda t: ss(B=np.ones((2, 2)), D=np.zeros((1, 2)))),
+    E("ss-dt-zero", ValueError, "dt", lambda t: ss(dt=0.0)),
+    E("ss-dt-negative", ValueError, "dt", lambda t: ss(dt=-1e-3)),
+    E("ss-dt-nan", ValueError, "dt", lambda t: ss(dt=np.nan)),
+    E("ss-dt-string", TypeError, "dt", lambda t: ss(dt="fast")),
+    E("ss-missing-matrices", TypeError, "A, B, C", lambda t: PS(A)),
+    E("ss-continuous-object", ValueError, "system", lambda t: PS(Duck(dt=None))),
+    E("ss-unspecified-dt", ValueError, "dt", lambda t: PS(Duck(dt=True))),
+    E("zoh-missing-dt", TypeError, "dt", lambda t: PS.from_continuous(A, B, C, 0.0)),
+    E("zoh-huge-Adt", ValueError, "dt", lambda t: PS.from_continuous([[1e300]], [1.0], [1.0], 0.0, dt=1.0)),
+    E("zoh-overflow", FloatingPointError, "A·dt", lambda t: PS.from_continuous([[800.0]], [1.0], [1.0], 0.0, dt=1.0),
+      names="A·dt"),
+    E("ss-zero-transfer-function", ValueError, "plant", lambda t: PS([[0.5]], [0.0], [1.0], 0.0).relative_degree),
+    R("ss-relative-degree-beyond-horizon", lambda t: LO.from_plant(delay_chain(8), 3).markov_parameters,
+      long_relative_degree),
+    E("n-zero", ValueError, "n", lambda t: plant().markov_parameters(0)),
+    E("n-negative", ValueError, "n", lambda t: LO.from_plant(plant(), -3)),
+    E("n-float", TypeError, "n", lambda t: plant().free_response(None, 2.5)),
+    E("n-bool", TypeError, "n", lambda t: plant().markov_parameters(True)),
+    E("n-unallocatable", MemoryError, "n", lambda t: LO.from_plant(plant(), huge)),
+    E("n-beyond-int64", MemoryError, "n", lambda t: plant().markov_parameters(2**70)),
+    E("unstable-markov-overflow", FloatingPointError, "plant", lambda t: unstable(2.0).markov_parameters(2000),
+      names="unstable"),
+    E("x0-wrong-size", ValueError, "x0", lambda t: plant().free_response([1.0, 2.0], 5)),
+    E("x0-nan", ValueError, "x0", lambda t: plant().simulate(np.ones(5), x0=[np.nan])),
+    E("u-empty", ValueError, "u", lambda t: plant().simulate(np.array([]))),
+    E("u-2d", ValueError, "u", lambda t: plant().simulate(np.ones((2, 2)))),
+    E("u-complex", TypeError, "u", lambda t: plant().simulate(np.ones(4) * 1j)),
+    E("u-inf", ValueError, "u", lambda t: plant().simulate([1.0, np.inf])),
+    E("simulate-overflow", FloatingPointError, "plant", lambda t: unstable(1.9).simulate(np.ones(2000)),
+      names="unstable"),
+    # LiftedOperator
+    E("G-not-a-plant", TypeError, "plant", lambda t: LO.from_plant("not a plant", 4)),
+    E("G-direct-construction", TypeError, "LiftedOperator", lambda t: LO(None)),
+    E("g-empty", ValueError, "g", lambda t: LO.from_markov(np.array([]))),
+    E("g-nan", ValueError, "g", lambda t: LO.from_markov([1.0, np.nan])),
+    E("g-unknown-method", ValueError, "method", lambda t: LO.from_markov(np.ones(4), method="magic")),
+    E("g-dense-too-large", MemoryError, "dense", lambda t: LO.from_markov(np.ones(poilc_rs.DENSE_MAX_DIM + 1), "dense"),
+      names="dense"),
+    E("to-dense-too-large", MemoryError, "dense", lambda t: op(poilc_rs.DENSE_MAX_DIM + 1).to_dense(), names="dense"),
+    E("v-wrong-length", ValueError, "v", lambda t: op() @ np.ones(N - 1)),
+    E("v-wrong-shape", ValueError, "v", lambda t: op().T @ np.ones((N - 1, 2))),
+    E("v-nan", ValueError, "v", lambda t: op() @ np.full(N, np.nan)),
+    E("v-complex", TypeError, "v", lambda t: op() @ (np.ones(N) + 1j)),
+    E("v-product-overflow", FloatingPointError, "v", lambda t: LO.from_markov(np.full(4, 1e308)) @ np.ones(4)),
+    R("v-non-contiguous", lambda t: noncontiguous(), same_as_contiguous),
+    # spectral bounds and the uncertainty measure
+    E("bounds-zero-operator", ValueError, "G", lambda t: poilc_rs.spectral_bounds(np.zeros(N))),
+    E("bounds-empty", ValueError, "G", lambda t: poilc_rs.spectral_bounds(np.zeros(0))),
+    E("bounds-nan", ValueError, "G", lambda t: poilc_rs.spectral_bounds(np.array([1.0, np.nan]))),
+    E("bounds-not-an-operator", TypeError, "G", lambda t: poilc_rs.spectral_bounds("G")),
+    E("bounds-unknown-method", ValueError, "method", lambda t: poilc_rs.spectral_bounds(op(), method="arpack")),
+    E("bounds-tol-zero", ValueError, "tol", lambda t: poilc_rs.spectral_bounds(op(), tol=0.0)),
+    E("bounds-tol-one", ValueError, "tol", lambda t: poilc_rs.spectral_bounds(op(), tol=1.5)),
+    E("bounds-max-iterations-zero", ValueError, "max_iterations",
+      lambda t: poilc_rs.spectral_bounds(op(), max_iterations=0)),
+    E("bounds-symbol-grid-odd", ValueError, "symbol_grid", lambda t: poilc_rs.spectral_bounds(op(), symbol_grid=21)),
+    E("bounds-symbol-grid-unallocatable", MemoryError, "symbol_grid",
+      lambda t: poilc_rs.spectral_bounds(op(300), method="matrix-free", symbol_grid=huge)),
+    E("bounds-dense-too-large", MemoryError, "dense",
+      lambda t: poilc_rs.spectral_bounds(np.ones(poilc_rs.DENSE_MAX_DIM + 1), method="dense"), names="dense"),
+    E("bounds-overflow", FloatingPointError, "G", lambda t: poilc_rs.spectral_bounds(np.array([1e308, 1e308]))),
+    E("bounds-s2-overflow", FloatingPointError, "G", lambda t: poilc_rs.spectral_bounds(np.array([-1.2e190]))),
+    E("mu-singular-nominal", ValueError, "g", lambda t: poilc_rs.spectral.uncertainty_column_from_markov([0.0, 1.0], [1.0, 1.0]),
+      names="singular"),
+    E("mu-relative-degree-differs", ValueError, "perturbed",
+      lambda t: poilc_rs.uncertainty_column(plant(), poilc_rs.perturb_plant(plant(), 0.0, 0.0, -1.0, domain="discrete"), 5),
+      names="relative degree"),
+    E("mu-inverse-overflow", FloatingPointError, "G⁻¹",
+      lambda t: poilc_rs.uncertainty_measure(PS([[0.5]], [[1.0]], [[-2.0]], [[1.0]]), PS([[0.5]], [[1.1]], [[-2.0]], [[1.0]]), 2000),
+      names="G⁻¹"),
+    E("mu-n-zero", ValueError, "n", lambda t: poilc_rs.uncertainty_measure(plant(), plant(), 0)),
+    E("perturb-no-domain", TypeError, "domain", lambda t: poilc_rs.perturb_plant(plant(), 0.1, 0.1, 0.1), names="'domain'"),
+    E("perturb-unknown-domain", ValueError, "domain",
+      lambda t: poilc_rs.perturb_plant(plant(), 0.1, 0.1, 0.1, domain="both")),
+    E("perturb-continuous-no-dt", TypeError, "dt",
+      lambda t: poilc_rs.perturb_plant(plant(), 0.1, 0.1, 0.1, domain="continuous")),
+    E("perturb-delta-inf", ValueError, "delta_a",
+      lambda t: poilc_rs.perturb_plant(plant(), np.inf, 0.1, 0.1, domain="discrete")),
+    E("inertia-sigma-nan", ValueError, "sigma", lambda t: poilc_rs.toeplitz_inertia([1.0, 0.5], np.nan)),
+    E("inertia-empty", ValueError, "t", lambda t: poilc_rs.toeplitz_inertia([], 0.0)),
+    # laws
+    E("w-negative", ValueError, "w", lambda t: poilc_rs.OwensFengPOILC(w=-1.0)),
+    E("w-nan", ValueError, "w", lambda t: poilc_rs.GradientPOILC(w=np.nan)),
+    E("w-inf", ValueError, "w", lambda t: poilc_rs.AdaptiveWeightPOILC(w=np.inf)),
+    E("w-string", TypeError, "w", lambda t: poilc_rs.OwensFengPOILC(w="1")),
+    E("w-complex", TypeError, "w", lambda t: poilc_rs.NormOptimalILC(w=1j)),
+    E("w-array", TypeError, "w", lambda t: poilc_rs.OwensFengPOILC(w=np.array([1.0]))),
+    E("gain-string", TypeError, "gain", lambda t: poilc_rs.PTypeILC(gain="0.3")),
+    E("u-max-zero", ValueError, "u_max", lambda t: poilc_rs.PTypeILC(gain=0.3, u_max=0.0)),
+    E("u-max-inf", ValueError, "u_max", lambda t: poilc_rs.OwensFengPOILC(u_max=np.inf)),
+    E("psi-unknown", ValueError, "psi", lambda t: poilc_rs.AdaptiveWeightPOILC(psi="nrom")),
+    E("f-sign-unknown", ValueError, "f_sign", lambda t: poilc_rs.AdaptiveWeightPOILC(f_sign="upside-down")),
+    E("f0-unknown-rule", ValueError, "f0", lambda t: poilc_rs.AdaptiveWeightPOILC(f0="-lambda_mid")),
+    E("f0-zero", ValueError, "f0", lambda t: poilc_rs.AdaptiveWeightPOILC(f0=0.0)),
+    E("input-weight-negative", ValueError, "input_weight", lambda t: poilc_rs.NormOptimalILC(input_weight=-0.1)),
+    E("noilc-both-weights-zero", ValueError, "w", lambda t: poilc_rs.NormOptimalILC(w=0.0, input_weight=0.0)),
+    E("law-unknown-option", TypeError, "foo", lambda t: poilc_rs.OwensFengPOILC(w=1.0, foo=2), names="'foo'"),
+    E("adaptive-f-phi-zero", ValueError, "phi", lambda t: poilc_rs.adaptive_f((1.0, 3.0, -2.0), 0.0)),
+    E("adaptive-f-phi-nan", ValueError, "phi_sign", lambda t: poilc_rs.adaptive_f((1.0, 3.0, -2.0), np.nan)),
+    E("adaptive-f-zero", FloatingPointError, "F_j", lambda t: poilc_rs.adaptive_f((1.0, 3.0, 0.0), -1.0), names="F_j ≠ 0"),
+    E("bounds-arg-wrong-length", ValueError, "bounds", lambda t: bounds_run((1.0, 2.0))),
+    E("bounds-arg-min-above-max", ValueError, "bounds", lambda t: bounds_run((1.0, -1.0, 2.0))),
+    E("bounds-arg-s2-not-positive", ValueError, "bounds", lambda t: bounds_run((0.0, 1.0, 0.5))),
+    E("bounds-arg-nan", ValueError, "bounds", lambda t: bounds_run((np.nan, 1.0, 0.5))),
+    E("bounds-arg-wrong-type", TypeError, "bounds", lambda t: bounds_run("bounds")),
+    # run_trials
+    E("law-not-a-law", TypeError, "law", lambda t: run(law="owens-feng")),
+    E("reference-wrong-length", ValueError, "reference", lambda t: run(model=op(), reference=np.ones(N - 1))),
+    E("reference-nan", ValueError, "reference", lambda t: run(reference=np.r_[np.nan, np.ones(N - 1)])),
+    E("reference-inf", ValueError, "reference", lambda t: run(reference=np.r_[np.inf, np.ones(N - 1)])),
+    E("reference-2d", ValueError, "reference", lambda t: run(reference=np.ones((2, N)))),
+    E("reference-empty", ValueError, "reference", lambda t: run(reference=np.ones(0))),
+    E("reference-complex", TypeError, "reference", lambda t: run(reference=np.ones(N) + 0j)),
+    E("reference-none", TypeError, "reference", lambda t: run(reference=None)),
+    E("reference-overflows-norm", FloatingPointError, "reference", lambda t: run(reference=np.full(N, 1e200)),
+      names="reference"),
+    E("reference-overflows-update", FloatingPointError, "reference",
+      lambda t: run(model=PS([[0.5]], [[1e10]], [[1.0]], 0.0), reference=np.full(N, 1e150)), names="reference"),
+    E("reference-overflows-cost", FloatingPointError, "reference",
+      lambda t: run(model=LO.from_markov([1e-200]), reference=[1e100], law=poilc_rs.OwensFengPOILC(w=1e-300)),
+      names="reference"),
+    E("unstable-plant-overflows-update", FloatingPointError, "plant",
+      lambda t: run(model=unstable(1.5), reference=np.ones(1000)), names="plant's gain"),
+    E("model-wrong-type", TypeError, "model", lambda t: run(model=None)),
+    E("plant-wrong-type", TypeError, "plant", lambda t: run(plant="x")),
+    E("plant-other-horizon", ValueError, "reference", lambda t: run(model=op(), plant=op(N + 1))),
+    E("model-zero", ValueError, "model", lambda t: run(model=LO.from_markov(np.zeros(N)))),
+    E("noilc-needs-state-space", ValueError, "model",
+      lambda t: run(model=LO.from_markov(np.ones(N)), law=poilc_rs.NormOptimalILC())),
+    E("run-x0-wrong-size", ValueError, "x0", lambda t: run(x0=[1.0, 2.0])),
+    E("run-x0-nan", ValueError, "x0", lambda t: run(x0=[np.nan])),
+    E("run-x0-without-state", ValueError, "x0", lambda t: run(model=op(), x0=[1.0])),
+    E("u0-wrong-size", ValueError, "u0", lambda t: run(u0=np.ones(3))),
+    E("u0-nan", ValueError, "u0", lambda t: run(u0=np.r_[np.nan, np.ones(N - 1)])),
+    E("trials-negative", ValueError, "trials", lambda t: run(trials=-1)),
+    E("trials-float", TypeError, "trials", lambda t: run(trials=1.5)),
+    E("trials-bool", TypeError, "trials", lambda t: run(trials=True)),
+    E("trials-unallocatable", MemoryError, "trials", lambda t: run(trials=huge, tol=1e300)),
+    E("trials-beyond-int64", MemoryError, "trials", lambda t: run(trials=2**64)),
+    E("tol-negative", ValueError, "tol", lambda t: run(tol=-1.0)),
+    E("tol-nan", ValueError, "tol", lambda t: run(tol=np.nan)),
+    E("seed-negative", ValueError, "seed", lambda t: run(seed=-1)),
+    E("seed-too-large", ValueError, "seed", lambda t: run(seed=2**64)),
+    E("seed-float", TypeError, "seed", lambda t: run(seed=1.5)),
+    E("seed-string", TypeError, "seed", lambda t: run(seed="0")),
+    E("noise-wrong-length", ValueError, "noise", lambda t: run(noise=np.ones(N - 1))),
+    E("noise-too-few-rows", ValueError, "noise", lambda t: run(noise=np.ones((3, N)))),
+    E("noise-wrong-columns", ValueError, "noise", lambda t: run(noise=np.ones((6, N - 1)))),
+    E("noise-nan", ValueError, "noise", lambda t: run(noise=np.r_[np.nan, np.ones(N - 1)])),
+    E("noise-3d", TypeError, "noise", lambda t: run(noise=np.ones((2, 2, 2)))),
+    E("noise-string", TypeError, "noise", lambda t: run(noise="white")),
+    E("noise-variance-negative", ValueError, "noise.variance", lambda t: poilc_rs.GaussianNoise(-1.0)),
+    E("noise-variance-nan", ValueError, "noise.variance", lambda t: poilc_rs.GaussianNoise(np.nan)),
+    E("noise-flag-not-bool", TypeError, "noise.same_every_trial", lambda t: poilc_rs.GaussianNoise(1.0, "yes")),
+    E("noise-amplitude-nan", ValueError, "noise.amplitude", lambda t: poilc_rs.SinusoidNoise(np.nan, 0.1)),
+    E("noise-phase-overflow", ValueError, "noise", lambda t: run(noise=poilc_rs.SinusoidNoise(1.0, 1e308))),
+    E("noise-variance-overflows-norm", FloatingPointError, "noise", lambda t: run(noise=poilc_rs.GaussianNoise(1e308)),
+      names="noise"),
+    E("record-outputs-too-large", MemoryError, "record_outputs", lambda t: run(trials=10**9, record_outputs=True)),
+    R("w-zero-error-zero", lambda t: run(reference=np.zeros(N), law=poilc_rs.OwensFengPOILC(w=0.0)), zero_error_at_once),
+    R("g-l-zero-w-zero", lambda t: run(model=LO.from_markov([0.0, 1.0, 0.0]), reference=np.array([0.0, 0.0, 1.0]),
+                                       law=poilc_rs.OwensFengPOILC(w=0.0)), finite_beta_without_progress),
+    R("diverging-run", lambda t: run(model=LO.from_markov([1.0, 0.5]), reference=np.ones(2),
+                                     law=poilc_rs.PTypeILC(gain=5.0), trials=100_000), ends_diverged_and_finite),
+    R("f-zero", lambda t: bounds_run((1.0, 1.0, 0.0)), stops_on_f_zero),
+    # Learner
+    E("learner-law-not-a-law", TypeError, "law", lambda t: poilc_rs.Learner(plant(), np.ones(N), "law")),
+    E("learner-output-wrong-length", ValueError, "measured_output",
+      lambda t: poilc_rs.Learner(plant(), np.ones(N), poilc_rs.OwensFengPOILC()).update(np.ones(3))),
+    E("learner-output-nan", ValueError, "measured_output",
+      lambda t: poilc_rs.Learner(plant(), np.ones(N), poilc_rs.OwensFengPOILC()).update(np.full(N, np.nan))),
+    E("learner-output-overflows", FloatingPointError, "measured_output",
+      lambda t: poilc_rs.Learner(plant(), np.ones(N), poilc_rs.OwensFengPOILC()).update(np.full(N, 1e200))),
+    E("learner-gain-overflows-input", FloatingPointError, "measured_output",
+      lambda t: poilc_rs.Learner(plant(), np.ones(N), poilc_rs.PTypeILC(gain=1e308)).update(np.full(N, -10.0))),
+    E("state-missing-file", FileNotFoundError, "state", lambda t: poilc_rs.Learner.load(t / "none.npz", plant()),
+      names="none.npz"),
+    E("state-not-a-zip", ValueError, "state", lambda t: (t / "bad.npz").write_bytes(b"not a zip")
+      and poilc_rs.Learner.load(t / "bad.npz", plant())),
+    E("state-truncated", ValueError, "state", lambda t: poilc_rs.Learner.load(truncated(t), plant())),
+    E("state-pickled-object", ValueError, "state", lambda t: poilc_rs.Learner.load(pickled(t), plant())),
+    E("state-foreign-format", ValueError, "state", lambda t: load(t, set_field("format", np.array("other")))),
+    E("state-wrong-version", ValueError, "state", lambda t: load(t, set_field("version", np.array(99))), names="version"),
+    E("state-version-not-int", ValueError, "state.version", lambda t: load(t, set_field("version", np.array("one")))),
+    E("state-missing-field", ValueError, "state", lambda t: load(t, drop_field("input")), names="missing input"),
+    E("state-corrupt-law", ValueError, "state", lambda t: load(t, corrupt_law), names="law is corrupt"),
+    E("state-trial-not-scalar", ValueError, "state.trial", lambda t: load(t, set_field("trial", np.arange(3)))),
+    E("state-trial-negative", ValueError, "state.trial", lambda t: load(t, set_field("trial", np.array(-1)))),
+    E("state-input-wrong-length", ValueError, "state.input", lambda t: load(t, set_field("input", np.ones(3)))),
+    E("state-f-nan", ValueError, "state.f_current", lambda t: load(t, set_field("f_current", np.array(np.nan)))),
+    E("state-other-model", ValueError, "state", lambda t: load(t, model=PS([[0.4]], [[1.0]], [[1.0]], 0.0)),
+      names="different model"),
+    # hssv
+    E("hssv-unknown-preset", ValueError, "variant", lambda t: hssv.model("nope"), names="variant"),
+]
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
+def test_bad_input(case: Case, tmp_path: Path) -> None:
+    if case.error is None:
+        case.check(case.call(tmp_path))
+        return
+    with pytest.raises(case.error) as info:
+        case.call(tmp_path)
+    assert type(info.value) is case.error, type(info.value)
+    assert re.search(case.names, str(info.value)), f"{case.id}: {info.value!s} does not match {case.names!r}"
+
+
+def _doc_rows() -> dict:
+    rows = {}
+    for line in DOC.read_text(encoding="utf-8").splitlines():
+        m = re.match(r"^\| `([A-Za-z0-9-]+)` \|.*\| ([^|]+) \|\s*$", line)
+        if m:
+            assert m.group(1) not in rows, f"duplicate row {m.group(1)}"
+            rows[m.group(1)] = m.group(2).strip()
+    return rows
+
+
+def test_the_table_lists_exactly_these_cases() -> None:
+    rows = _doc_rows()
+    ids = [c.id for c in CASES]
+    assert len(set(ids)) == len(ids), "duplicate case ids"
+    assert set(rows) == set(ids), (sorted(set(ids) - set(rows)), sorted(set(rows) - set(ids)))
+    for case in CASES:
+        outcome = rows[case.id]
+        if case.error is None:
+            assert outcome.startswith("returns"), (case.id, outcome)
+        else:
+            assert outcome.startswith(f"`{case.error.__name__}`"), (case.id, outcome)
+    assert len(ids) >= 40
