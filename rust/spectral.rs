@@ -899,9 +899,28 @@ pub fn spectral_bounds_of(op: &dyn LinearOperator, g: &[f64], options: &Spectral
 
 /// Spectral bounds of the lifted operator G (eq. 14): S² of eq. 28 and λ_min, λ_max of G + Gᵀ.
 pub fn spectral_bounds(g: &LiftedOperator, options: &SpectralOptions) -> Result<SpectralBounds> {
+    ensure_squarable("G", g.markov_parameters())?;
     let bounds = spectral_bounds_of(g, g.markov_parameters(), options)?;
     ensure_finite_brackets(&[bounds.s2, bounds.lambda_max, bounds.lambda_min])?;
     Ok(bounds)
+}
+
+/// Refuses a first column so small that S² = ‖G‖² would be subnormal (max |g| < √(smallest
+/// normal) ≈ 1.5e-154): there the bracket margins underflow and a bracket could come out with
+/// lower > upper or S² = 0 (found by fuzzing with g = [1e-311]). A zero column is left to the
+/// callers' own "zero operator" checks.
+pub(crate) fn ensure_squarable(argument: &str, g: &[f64]) -> Result<()> {
+    let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if scale > 0.0 && scale < f64::MIN_POSITIVE.sqrt() {
+        return Err(Error::argument(
+            argument,
+            format!(
+                "the largest Markov parameter is {scale:e}: its square underflows double precision; \
+                 rescale (every bound scales with G, S² with its square)"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// An overflow (S² = σ_max² beyond 1.8e308, found by fuzzing with g = [−1.2e190]) is an error,

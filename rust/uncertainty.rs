@@ -147,6 +147,7 @@ pub fn uncertainty_measure(p: &[f64], options: &SpectralOptions) -> Result<(Brac
         let zero = Bracket { estimate: 0.0, lower: 0.0, upper: 0.0 };
         return Ok((zero, 0));
     }
+    crate::spectral::ensure_squarable("p", p)?;
     let op = ToeplitzFft::new(p);
     let (mu, applications) = norm_squared_bounds(&op, p, options)?;
     crate::spectral::ensure_finite_brackets(&[mu])?;

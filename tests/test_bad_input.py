@@ -262,6 +262,7 @@ CASES = [
       lambda t: poilc_rs.spectral_bounds(np.ones(poilc_rs.DENSE_MAX_DIM + 1), method="dense"), names="dense"),
     E("bounds-overflow", FloatingPointError, "G", lambda t: poilc_rs.spectral_bounds(np.array([1e308, 1e308]))),
     E("bounds-s2-overflow", FloatingPointError, "G", lambda t: poilc_rs.spectral_bounds(np.array([-1.2e190]))),
+    E("bounds-underflow", ValueError, "G", lambda t: poilc_rs.spectral_bounds(np.array([1e-311]), method="matrix-free")),
     E("mu-singular-nominal", ValueError, "g", lambda t: poilc_rs.spectral.uncertainty_column_from_markov([0.0, 1.0], [1.0, 1.0]),
       names="singular"),
     E("mu-relative-degree-differs", ValueError, "perturbed",
