@@ -9,19 +9,19 @@ they differ in the paper's uncertainty cases (eqs. 49–52).
 
 from __future__ import annotations
 
-import json
-import os
-from typing import Any, Dict, Optional, Tuple, Union
+from typing import Any, Dict, Optional, Tuple
 
 import numpy as np
 
 from . import _core
 from ._history import CERTIFICATE_RTOL, DIVERGENCE_FACTOR, TrialHistory, check_tol, check_trials
 from ._validation import FloatArray, as_vector
-from .laws import LAW_TYPES, AdaptiveWeightPOILC, as_constants, check_law, dense_constants
+from ._learner_file import LearnerFile
+from .laws import AdaptiveWeightPOILC, as_constants, check_law
 from .lifted import LiftedOperator
 from .noise import as_noise, as_seed, check_noise, core_noise
 from .plant import StateSpace, as_state_space
+from .spectral import spectral_bounds
 
 
 def _operator(system: Any, n: int, name: str) -> LiftedOperator:
@@ -43,18 +43,11 @@ def _free_response(plant: Any, x0: Any, n: int) -> FloatArray:
 
 
 def plant_constants(model: LiftedOperator, bounds: Any) -> Tuple[float, float, float]:
-    """(S², λ_max(G+Gᵀ), λ_min(G+Gᵀ)) of the model: from ``bounds`` when given, else from
-    ``poilc_rs.spectral_bounds`` when available, else by dense ``numpy.linalg`` (small N)."""
+    """(S², λ_max(G+Gᵀ), λ_min(G+Gᵀ)) of the model: from ``bounds`` when given (a
+    :class:`SpectralBounds` or a triple), else from :func:`poilc_rs.spectral_bounds`."""
     if bounds is not None:
         return as_constants(bounds)
-    import poilc_rs
-
-    spectral = getattr(poilc_rs, "spectral_bounds", None)
-    if spectral is not None:  # the spectral helper's module, once merged
-        return as_constants(spectral(model))
-    from .reference.plant import lower_toeplitz
-
-    return dense_constants(lower_toeplitz(model.markov_parameters))
+    return as_constants(spectral_bounds(model))
 
 
 def _core_law(law: Any, model: LiftedOperator, bounds: Any) -> Tuple[Any, Optional[Tuple[float, float, float]]]:
@@ -134,17 +127,13 @@ def run_trials(
     )
 
 
-LEARNER_FORMAT = "poilc_rs.Learner"
-LEARNER_VERSION = 1
-
-
-class Learner:
+class Learner(LearnerFile):
     """Trial-by-trial learning for hardware: apply :meth:`next_input` (U_j) to the real system,
     hand the measured Y_j to :meth:`update`, repeat. The state (trial index, U_j, F_j) can be
-    saved with :meth:`save` and restored with :meth:`load`.
+    saved with :meth:`save` and restored with :meth:`load` (:mod:`poilc_rs._learner_file`).
 
     ``Learner(model, reference, law, bounds=None, u0=None)``; ``model`` a StateSpace or a
-    LiftedOperator, as in :func:`run_trials`.
+    LiftedOperator, as in :func:`run_trials`. Its twin is :class:`poilc_rs.reference.Learner`.
     """
 
     def __init__(self, model: Any, reference: Any, law: Any, bounds: Any = None, u0: Any = None):
@@ -158,10 +147,6 @@ class Learner:
                                    None if u0 is None else as_vector(u0, "u0", n))
 
     @property
-    def law(self) -> Any:
-        return self._law
-
-    @property
     def trial(self) -> int:
         """j, the index of the coming trial."""
         return int(self._core.trial)
@@ -172,117 +157,20 @@ class Learner:
 
     def update(self, measured_output: Any) -> Dict[str, Any]:
         """Takes the measured Y_j, forms E_j = r − Y_j and moves to U_{j+1}. Returns ‖E_j‖ and
-        the law's β_{j+1}, ρ²_{j+1}, J, F_j, Ψ_j, Φ_j (None where undefined) and ``f_zero``
-        (True when F_j = 0 stopped the adaptive law: the input did not change)."""
+        the law's β_{j+1}, ρ²_{j+1}, J (eq. 26, adaptive law only), F_j, Ψ_j, Φ_j (None where
+        undefined) and ``f_zero`` (True when F_j = 0 stopped the adaptive law: the input did
+        not change). At E_j = 0 the input and the trial index stay."""
         y = as_vector(measured_output, "measured_output", self._reference.shape[0])
         return dict(self._core.update(y))
 
-    def save(self, path: Union[str, os.PathLike]) -> None:
-        """Writes the state to an ``.npz`` file (format version 1)."""
-        law = {"class": type(self._law).__name__, "fields": {k: getattr(self._law, k) for k in self._law.__dataclass_fields__}}
-        np.savez(
-            path,
-            format=np.array(LEARNER_FORMAT),
-            version=np.array(LEARNER_VERSION),
-            law=np.array(json.dumps(law)),
-            constants=np.array(self._constants if self._constants is not None else [], dtype=np.float64),
-            reference=self._reference,
-            markov=self._model.markov_parameters,
-            trial=np.array(self.trial),
-            input=self.next_input(),
-            f_current=np.array(float(self._core.f_current)),
-        )
+    def _model_markov(self) -> FloatArray:
+        return self._model.markov_parameters
 
-    @classmethod
-    def load(cls, path: Union[str, os.PathLike], model: Any) -> "Learner":
-        """Restores a learner saved by :meth:`save` for the same ``model`` (checked by its
-        Markov parameters). Raises ``ValueError`` naming ``state`` (and the field) for a corrupt,
-        truncated, foreign or wrong-version file, and ``OSError`` (``FileNotFoundError``, …)
-        when the file cannot be opened at all."""
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                fields = {k: data[k] for k in data.files}
-        except (FileNotFoundError, IsADirectoryError, PermissionError):
-            raise
-        except Exception as exc:
-            raise ValueError(f"state: could not read {os.fspath(path)!r} as a saved Learner ({exc})") from None
-        if not isinstance(fields, dict) or not fields:
-            raise ValueError(f"state: {os.fspath(path)!r} is not a saved Learner (no fields)")
-        required = ("format", "version", "law", "constants", "reference", "markov", "trial", "input", "f_current")
-        missing = [k for k in required if k not in fields]
-        if missing:
-            raise ValueError(f"state: not a saved Learner (missing {', '.join(missing)})")
-        if _saved_text(fields, "format") != LEARNER_FORMAT:
-            raise ValueError(f"state: not a saved Learner (format {_saved_text(fields, 'format')!r})")
-        version = _saved_int(fields, "version")
-        if version != LEARNER_VERSION:
-            raise ValueError(f"state: format version {version} is not supported (expected {LEARNER_VERSION})")
-        try:
-            spec = json.loads(_saved_text(fields, "law"))
-            law_type = {t.__name__: t for t in LAW_TYPES}[spec["class"]]
-            law = law_type(**spec["fields"])
-        except Exception as exc:
-            raise ValueError(f"state: the saved law is corrupt ({exc})") from None
-        constants = _saved_floats(fields, "constants", ndim=1)
-        if constants.size not in (0, 3):
-            raise ValueError(f"state.constants: expected 0 or 3 values, got {constants.size}")
-        bounds = tuple(float(c) for c in constants) if constants.size == 3 else None
-        if isinstance(law, AdaptiveWeightPOILC) and bounds is None:
-            raise ValueError("state.constants: the saved adaptive law has no plant constants")
-        reference = _saved_floats(fields, "reference", ndim=1)
-        markov = _saved_floats(fields, "markov", ndim=1)
-        trial = _saved_int(fields, "trial")
-        if trial < 0:
-            raise ValueError(f"state.trial: trial index {trial} is negative")
-        u = _saved_floats(fields, "input", ndim=1)
-        if u.shape != reference.shape:
-            raise ValueError(f"state.input: has length {u.shape[0]}, expected {reference.shape[0]}")
-        f_current = _saved_floats(fields, "f_current", ndim=0)
-        try:
-            op = _operator(model, reference.shape[0], "model")
-        except ValueError as exc:
-            raise ValueError(f"state: was saved for a different model ({exc})") from None
-        if markov.shape != op.markov_parameters.shape or not np.array_equal(markov, op.markov_parameters):
-            raise ValueError("state: was saved for a different model (Markov parameters differ)")
-        try:
-            learner = cls(op, reference, law, bounds=bounds if isinstance(law, AdaptiveWeightPOILC) else None)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"state: the saved values are inconsistent ({exc})") from None
-        learner._core.restore(trial, u, float(f_current))
-        return learner
+    def _f_current(self) -> float:
+        return float(self._core.f_current)
 
-
-def _saved_field(fields: Dict[str, np.ndarray], key: str, kinds: str, what: str) -> np.ndarray:
-    value = fields[key]
-    if not isinstance(value, np.ndarray) or value.dtype.kind not in kinds:
-        raise ValueError(f"state.{key}: expected {what}, got dtype {getattr(value, 'dtype', type(value).__name__)}")
-    return value
-
-
-def _saved_text(fields: Dict[str, np.ndarray], key: str) -> str:
-    value = _saved_field(fields, key, "U", "a string")
-    if value.shape != ():
-        raise ValueError(f"state.{key}: expected one string, got shape {value.shape}")
-    return str(value)
-
-
-def _saved_int(fields: Dict[str, np.ndarray], key: str) -> int:
-    value = _saved_field(fields, key, "iu", "an integer")
-    if value.shape != ():
-        raise ValueError(f"state.{key}: expected one integer, got shape {value.shape}")
-    return int(value)
-
-
-def _saved_floats(fields: Dict[str, np.ndarray], key: str, ndim: int) -> FloatArray:
-    value = _saved_field(fields, key, "fiu", "real numbers")
-    if value.ndim != ndim:
-        raise ValueError(f"state.{key}: expected a {ndim}-D array, got shape {value.shape}")
-    value = np.asarray(value, dtype=np.float64)
-    if not np.all(np.isfinite(value)):
-        raise ValueError(f"state.{key}: holds a non-finite value")
-    if ndim == 1 and key in ("reference", "input", "markov") and value.size == 0:
-        raise ValueError(f"state.{key}: is empty")
-    return value
+    def _restore(self, trial: int, u: FloatArray, f_current: float) -> None:
+        self._core.restore(trial, u, f_current)
 
 
 __all__ = ["CERTIFICATE_RTOL", "DIVERGENCE_FACTOR", "Learner", "TrialHistory", "run_trials"]
