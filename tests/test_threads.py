@@ -162,7 +162,7 @@ def test_the_gil_is_released_while_the_core_runs():
 
     def work() -> None:
         entered.set()
-        for _ in range(10):
+        for _ in range(30):  # ~0.3 s in the core: ample time for the main thread to wake
             core.matvec(u)
         left.set()
 
