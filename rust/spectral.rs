@@ -246,6 +246,8 @@ pub fn symbol_bounds(g: &[f64], grid: usize) -> Result<SymbolBounds> {
             format!("must be even and at least N = {n}, got {grid}"),
         ));
     }
+    // The plan, the buffer and the spectrum take about 3·M values; refuse an absurd M cleanly.
+    crate::error::ensure_allocatable("symbol_grid", grid, 3 * std::mem::size_of::<f64>())?;
     let mut planner = RealFftPlanner::<f64>::new();
     let fft = planner.plan_fft_forward(grid);
     let mut buf = vec![0.0; grid];
@@ -800,7 +802,38 @@ pub fn spectral_bounds_of(op: &dyn LinearOperator, g: &[f64], options: &Spectral
 
 /// Spectral bounds of the lifted operator G (eq. 14): S² of eq. 28 and λ_min, λ_max of G + Gᵀ.
 pub fn spectral_bounds(g: &LiftedOperator, options: &SpectralOptions) -> Result<SpectralBounds> {
-    spectral_bounds_of(g, g.markov_parameters(), options)
+    ensure_squarable("G", g.markov_parameters())?;
+    let bounds = spectral_bounds_of(g, g.markov_parameters(), options)?;
+    ensure_finite_brackets(&[bounds.s2, bounds.lambda_max, bounds.lambda_min])?;
+    Ok(bounds)
+}
+
+/// Refuses a first column so small that S² = ‖G‖² would be subnormal (max |g| < √(smallest
+/// normal) ≈ 1.5e-154): there the bracket margins underflow and a bracket could come out with
+/// lower > upper or S² = 0 (found by fuzzing with g = [1e-311]). A zero column is left to the
+/// callers' own "zero operator" checks.
+pub(crate) fn ensure_squarable(argument: &str, g: &[f64]) -> Result<()> {
+    let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if scale > 0.0 && scale < f64::MIN_POSITIVE.sqrt() {
+        return Err(Error::argument(
+            argument,
+            format!(
+                "the largest Markov parameter is {scale:e}: its square underflows double precision; \
+                 rescale (every bound scales with G, S² with its square)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// An overflow (S² = σ_max² beyond 1.8e308, found by fuzzing with g = [−1.2e190]) is an error,
+/// never an infinite bracket.
+pub(crate) fn ensure_finite_brackets(brackets: &[Bracket]) -> Result<()> {
+    if brackets.iter().all(|b| b.estimate.is_finite() && b.lower.is_finite() && b.upper.is_finite()) {
+        Ok(())
+    } else {
+        Err(Error::Numerical("a bound overflowed: the Markov parameters are too large (S² = ‖G‖² > 1.8e308)".into()))
+    }
 }
 
 #[cfg(test)]
