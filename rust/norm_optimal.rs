@@ -75,7 +75,7 @@
 //! N samples); the result would not be trustworthy. Use a small w > 0.
 
 use crate::error::{ensure_finite, ensure_len, Error, Result};
-use crate::plant::{dot, positive, LiftedRealization};
+use crate::plant::{dot, flush_tiny, positive, LiftedRealization};
 
 /// The precomputed norm-optimal update for one (plant, N, w, ρ).
 #[derive(Debug, Clone)]
@@ -331,6 +331,7 @@ impl NormOptimalUpdate {
                 let a_row = &self.a[row * n..(row + 1) * n];
                 next.iter_mut().zip(a_row).for_each(|(x, a)| *x += a * pr);
             }
+            next.iter_mut().for_each(|x| *x = flush_tiny(*x)); // no subnormal costates
             std::mem::swap(&mut p, &mut next);
         }
     }
@@ -348,7 +349,7 @@ impl NormOptimalUpdate {
             f[i] = delta;
             out(i, delta);
             for (row, nr) in next.iter_mut().enumerate() {
-                *nr = dot(&self.a[row * n..(row + 1) * n], &s) + self.b[row] * delta;
+                *nr = flush_tiny(dot(&self.a[row * n..(row + 1) * n], &s) + self.b[row] * delta);
             }
             std::mem::swap(&mut s, &mut next);
         }

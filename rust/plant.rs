@@ -299,7 +299,7 @@ impl LiftedRealization {
         let mut s = [0.0; K];
         for (ui, yi) in u.iter().zip(y.iter_mut()) {
             *yi += self.d_l * ui + dot(&c, &s);
-            s = std::array::from_fn(|r| dot(&a[r], &s) + b[r] * ui);
+            s = std::array::from_fn(|r| flush_tiny(dot(&a[r], &s) + b[r] * ui));
         }
     }
 
@@ -313,7 +313,7 @@ impl LiftedRealization {
             for (row, qr) in a.iter().zip(&q) {
                 next.iter_mut().zip(row).for_each(|(x, a)| *x += a * qr);
             }
-            q = next;
+            q = next.map(flush_tiny);
         }
     }
 
@@ -325,7 +325,7 @@ impl LiftedRealization {
         for (ui, yi) in u.iter().zip(y.iter_mut()) {
             *yi += self.d_l * ui + dot(&self.c_l, &s);
             for (r, nr) in next.iter_mut().enumerate() {
-                *nr = dot(&self.a[r * n..(r + 1) * n], &s) + self.b[r] * ui;
+                *nr = flush_tiny(dot(&self.a[r * n..(r + 1) * n], &s) + self.b[r] * ui);
             }
             std::mem::swap(&mut s, &mut next);
         }
@@ -343,6 +343,7 @@ impl LiftedRealization {
                 let row = &self.a[r * n..(r + 1) * n];
                 next.iter_mut().zip(row).for_each(|(x, a)| *x += a * qr);
             }
+            next.iter_mut().for_each(|x| *x = flush_tiny(*x));
             std::mem::swap(&mut q, &mut next);
         }
     }
@@ -380,12 +381,29 @@ impl LiftedRealization {
         for _ in 0..count {
             d.push(dot(&self.c_l, &s));
             for (r, nr) in next.iter_mut().enumerate() {
-                *nr = dot(&self.a[r * n..(r + 1) * n], &s);
+                *nr = flush_tiny(dot(&self.a[r * n..(r + 1) * n], &s));
             }
             std::mem::swap(&mut s, &mut next);
         }
         ensure_output_finite(&d)?;
         Ok(d)
+    }
+}
+
+/// State components below this magnitude are set to zero in the recursions. A decaying state
+/// (a free response, or a zero input after the command ends) would otherwise pass through the
+/// subnormal range, where each flop costs ~100× a normal one: measured, 300 HSSV trials at
+/// N = 10⁶ took 37 s instead of ~2 s. Values this small (2⁻⁹⁶⁰ ≈ 1e−289) are far below any
+/// output the precision of f64 can resolve next to the signals that produced them.
+pub const STATE_FLUSH: f64 = 1.0e-289;
+
+/// `x`, or 0 when |x| < [`STATE_FLUSH`].
+#[inline(always)]
+pub(crate) fn flush_tiny(x: f64) -> f64 {
+    if x.abs() < STATE_FLUSH {
+        0.0
+    } else {
+        x
     }
 }
 
@@ -421,6 +439,24 @@ mod tests {
             let expected = (c * a.pow((k + 1) as u32) * b)[(0, 0)];
             assert!((gk - expected).abs() < 1e-15, "{k}: {gk} vs {expected}");
         }
+    }
+
+    #[test]
+    fn decaying_states_never_turn_subnormal() {
+        // g_k = 0.5^k passes 1e-308 at k ≈ 1023: every sample of the impulse response, the free
+        // response and the adjoint is normal or exactly zero (STATE_FLUSH).
+        let p = StateSpace::new(&[0.5], &[1.0], &[1.0], 0.0, None).unwrap();
+        let n = 5000;
+        let normal_or_zero = |v: &[f64]| v.iter().all(|x| *x == 0.0 || x.is_normal());
+        let g = p.markov_parameters(n).unwrap();
+        assert!(normal_or_zero(&g) && g[2000] == 0.0 && g[100] == 0.5f64.powi(100));
+        assert!(normal_or_zero(&p.free_response(&[1.0], n).unwrap()));
+        let r = p.lifted_realization().unwrap();
+        let mut v = vec![0.0; n];
+        v[n - 1] = 1.0;
+        let mut y = vec![0.0; n];
+        r.apply_transpose(&v, &mut y);
+        assert!(normal_or_zero(&y) && y[0] == 0.0);
     }
 
     #[test]
