@@ -182,3 +182,21 @@ def test_bad_input_is_refused():
         # δ_c = −1 kills C: the perturbed plant has no relative degree.
         poilc_rs.uncertainty_column(plant, poilc_rs.perturb_plant(plant, 0.0, 0.0, -1.0, domain="discrete"), 5)
     assert uncertainty_measure_of_column(np.zeros(4)).mu.estimate == 0.0
+
+
+def test_lambda_min_at_the_bottom_of_a_tight_cluster():
+    """g = (1, 0.4, 0.1): 2 Re ĝ(π + x) = 1.4 + 0.1 x⁴ + …, a quartic-flat minimum, so the
+    smallest eigenvalues of G + Gᵀ crowd within ~1e−10 of each other at N = 1500 (where ARPACK
+    stalls): the matrix-free bracket resolves the smallest one, not just the cluster."""
+    n = 1500
+    g = np.zeros(n)
+    g[:3] = [1.0, 0.4, 0.1]
+    Gd = np.tril(np.array([[g[i - j] if i >= j else 0.0 for j in range(n)] for i in range(n)]))
+    eig = np.linalg.eigvalsh(Gd + Gd.T)
+    gap = eig[1] - eig[0]
+    assert gap < 1e-10 and eig[5] - eig[0] < 1e-8
+    b = poilc_rs.spectral_bounds(poilc_rs.LiftedOperator.from_markov(g, method="fft"), method="matrix-free", tol=1e-12)
+    assert b.lambda_min.lower <= eig[0] <= b.lambda_min.upper
+    assert b.lambda_min.upper - b.lambda_min.lower < 0.5 * gap
+    assert abs(b.lambda_min.estimate - eig[0]) < 0.25 * gap
+    assert b.definiteness == "positive"
