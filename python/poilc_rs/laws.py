@@ -58,7 +58,24 @@ class PTypeILC:
 
 
 @dataclass(frozen=True)
-class OwensFengPOILC:
+class _StepLaw:
+    """The fields and checks shared by the step-size laws (Owens–Feng, gradient): the weight
+    w ≥ 0 of β² in their cost and the optional input limit."""
+
+    w: float = 1.0
+    u_max: Optional[float] = None
+    _kind = ""
+
+    def __post_init__(self) -> None:
+        _set(self, "w", as_real(self.w, "w", 0.0))
+        _set(self, "u_max", _u_max(self.u_max))
+
+    def _spec(self, constants: Optional[Tuple[float, float, float]]) -> Tuple[str, Dict[str, Any]]:
+        return self._kind, {"w": self.w}
+
+
+@dataclass(frozen=True)
+class OwensFengPOILC(_StepLaw):
     """Owens–Feng parameter-optimal ILC: U_{j+1} = U_j + β_{j+1} E_j (eq. 8) with
 
     β_{j+1} = E_jᵀ G E_j / (w + E_jᵀ GᵀG E_j)  (eq. 23),
@@ -67,15 +84,7 @@ class OwensFengPOILC:
     error when G + Gᵀ is sign-definite (eq. 25). The reported J is eq. 10 evaluated with the
     *measured* next error."""
 
-    w: float = 1.0
-    u_max: Optional[float] = None
-
-    def __post_init__(self) -> None:
-        _set(self, "w", as_real(self.w, "w", 0.0))
-        _set(self, "u_max", _u_max(self.u_max))
-
-    def _spec(self, constants: Optional[Tuple[float, float, float]]) -> Tuple[str, Dict[str, Any]]:
-        return "owens_feng", {"w": self.w}
+    _kind = "owens_feng"
 
 
 @dataclass(frozen=True)
@@ -136,7 +145,7 @@ class AdaptiveWeightPOILC:
 
 
 @dataclass(frozen=True)
-class GradientPOILC:
+class GradientPOILC(_StepLaw):
     """Gradient parameter-optimal ILC: U_{j+1} = U_j + β Gᵀ E_j with
 
     β = ‖GᵀE_j‖² / (w + ‖G GᵀE_j‖²),
@@ -144,15 +153,7 @@ class GradientPOILC:
     the minimiser of ‖E_{j+1}‖² + w β² (reported as J, from the measured next error). Monotone
     for any nonsingular G (GᵀE_j ≠ 0 whenever E_j ≠ 0)."""
 
-    w: float = 1.0
-    u_max: Optional[float] = None
-
-    def __post_init__(self) -> None:
-        _set(self, "w", as_real(self.w, "w", 0.0))
-        _set(self, "u_max", _u_max(self.u_max))
-
-    def _spec(self, constants: Optional[Tuple[float, float, float]]) -> Tuple[str, Dict[str, Any]]:
-        return "gradient", {"w": self.w}
+    _kind = "gradient"
 
 
 @dataclass(frozen=True)
