@@ -1,5 +1,6 @@
 //! Exact inertia of a symmetric Toeplitz matrix T − σI by the Levinson–Durbin recursion, and
-//! λ_min(T) refined to any tolerance by Laguerre's method on det(T − σI).
+//! λ_min(T) refined to any tolerance by counts and by Laguerre's method on det(T − σI)
+//! ([`refine_min_eigenvalue`]).
 //!
 //! For G + Gᵀ (first column 2g_l, g_{l+1}, …) this certifies sign-definiteness with one count
 //! and turns a Ritz value into a bracket as tight as asked (`crate::spectral`).
@@ -14,11 +15,14 @@
 //! that grows at its front), so that the update a ← a + κ b, b ← b + κ a and the next step's
 //! sum Σ b'_m t_{m+1} are one aligned, vectorisable pass instead of a reversed one and a dot.
 //!
-//! **Refinement.** Below λ_min every pivot is positive, and the same sweep can carry the first
+//! **Refinement.** While several eigenvalues lie below the upper end of the bracket, counts
+//! split it where the square-root law of eigenvalue counts puts λ_min. Once λ_min is alone:
+//! below λ_min every pivot is positive, and the same sweep can carry the first
 //! two σ-derivatives of every quantity, giving S₁ = Σ 1/(λ_i − σ) = −d/dσ log det(T − σI) and
 //! S₂ = Σ 1/(λ_i − σ)². Laguerre's step σ + N/(S₁ + √((N−1)(N S₂ − S₁²))) from σ < λ_min stays
-//! below λ_min and converges to it cubically (all roots of det(T − σI) are real), also when
-//! λ_min sits in a cluster where Krylov methods stall; and S₁ ≥ 1/(λ_min − σ),
+//! below λ_min (all roots of det(T − σI) are real) and converges to it cubically once σ is
+//! closer to λ_min than λ_min is to the next eigenvalue — with m eigenvalues nearer than that it
+//! is linear, at rate about 1 − 1/√m, which is why the counts isolate λ_min first. S₁ ≥ 1/(λ_min − σ),
 //! S₂ ≤ N/(λ_min − σ)² give the rigorous bracket σ ≤ λ_min ≤ σ + min(N/S₁, √(N/S₂)).
 
 use crate::error::{ensure_finite, Error, Result};
