@@ -204,14 +204,13 @@ struct Jet {
     dd: f64,
 }
 
-/// A refinement sweep at σ below λ_min: S₁, S₂ (module docs) when every pivot is positive;
-/// `Ok(None)` when some pivot is not positive (σ ≥ λ_min up to rounding) or is near zero.
+/// A refinement sweep at σ below λ_min over a [`flushed_column`]: S₁, S₂ (module docs) when
+/// every pivot is positive; `None` when some pivot is not positive (σ ≥ λ_min up to rounding) or is near zero.
 fn derivative_sweep(t: &[f64], sigma: f64, norm: f64, p: &mut [Predictor; 3]) -> Option<(f64, f64)> {
     let n = t.len();
     for q in p.iter_mut() {
         q.a.clear();
     }
-    let t = &flushed_column(t);
     let mut e = Jet { v: t[0] - sigma, d: -1.0, dd: 0.0 };
     if e.v <= 0.0 || near_zero(e.v, 0.0, norm) {
         return None;
@@ -278,6 +277,19 @@ fn derivative_sweep(t: &[f64], sigma: f64, norm: f64, p: &mut [Predictor; 3]) ->
     } else {
         None
     }
+}
+
+/// One count at σ that moves the end of the bracket [lo, hi] it decides (σ has no eigenvalue
+/// below it: lo; it has some: hi); returns the count.
+fn narrow(t: &[f64], sigma: f64, lo: &mut f64, hi: &mut f64, work: &mut usize) -> Result<usize> {
+    *work += 1;
+    let count = toeplitz_inertia(t, sigma)?;
+    if count.negative == 0 {
+        *lo = lo.max(count.shift);
+    } else {
+        *hi = hi.min(count.shift);
+    }
+    Ok(count.negative)
 }
 
 /// λ_min of the symmetric Toeplitz matrix with first column `t`, bracketed to width ≤ `abs_tol`
@@ -366,14 +378,8 @@ pub fn refine_min_eigenvalue(
         if !closing_tried {
             closing_tried = true;
             let closing = hi - 0.999 * abs_tol;
-            if closing > lo {
-                work += 1;
-                let count = toeplitz_inertia(t, closing)?;
-                if count.negative == 0 {
-                    lo = lo.max(count.shift);
-                    continue;
-                }
-                hi = hi.min(count.shift);
+            if closing > lo && narrow(t, closing, &mut lo, &mut hi, &mut work)? == 0 {
+                continue;
             }
         }
         // Laguerre from below.
@@ -388,33 +394,15 @@ pub fn refine_min_eigenvalue(
                 if step < abs_tol && lo + 0.999 * abs_tol < hi {
                     // Laguerre never overshoots: a step below the tolerance means λ_min is
                     // probably within it, and one count just above `lo` closes the bracket.
-                    work += 1;
-                    let count = toeplitz_inertia(t, lo + 0.999 * abs_tol)?;
-                    if count.negative == 0 {
-                        lo = lo.max(count.shift);
-                    } else {
-                        hi = hi.min(count.shift);
-                    }
+                    narrow(t, lo + 0.999 * abs_tol, &mut lo, &mut hi, &mut work)?;
                 }
             }
             None => {
                 // σ within rounding of λ_min (or at/above it): settle with counts on both sides.
-                work += 1;
-                let count = toeplitz_inertia(t, sigma)?;
-                if count.negative == 0 {
-                    lo = lo.max(count.shift);
-                } else {
-                    hi = hi.min(count.shift);
-                }
-                let closing = if count.negative == 0 { lo + 0.999 * abs_tol } else { hi - 0.999 * abs_tol };
+                let negative = narrow(t, sigma, &mut lo, &mut hi, &mut work)?;
+                let closing = if negative == 0 { lo + 0.999 * abs_tol } else { hi - 0.999 * abs_tol };
                 if closing > lo && closing < hi {
-                    work += 1;
-                    let count = toeplitz_inertia(t, closing)?;
-                    if count.negative == 0 {
-                        lo = lo.max(count.shift);
-                    } else {
-                        hi = hi.min(count.shift);
-                    }
+                    narrow(t, closing, &mut lo, &mut hi, &mut work)?;
                 }
                 laguerre_from = 0.5 * (lo + hi);
             }

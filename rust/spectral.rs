@@ -591,7 +591,9 @@ fn certify_min(t: &[f64], ritz: f64, margin: f64, floor: f64, abs_tol: f64, coun
     // Starting at the tolerance costs a few probes when Lanczos had not settled, but the nonzero
     // counts they return are what lets refine_min_eigenvalue's square-root law aim at λ_min.
     let mut delta = abs_tol;
-    let mut hi = (ritz + margin, usize::MAX);
+    let upper = ritz + margin;
+    // The lowest probe with eigenvalues below it, and the one before (σ, count).
+    let mut counted: Option<(f64, usize)> = None;
     let mut above = None;
     loop {
         let below = (ritz - margin - delta).max(floor);
@@ -599,10 +601,10 @@ fn certify_min(t: &[f64], ritz: f64, margin: f64, floor: f64, abs_tol: f64, coun
         *counts += 1;
         if probe.negative == 0 {
             let lower = probe.shift.max(floor);
-            if hi.1 == usize::MAX {
+            let Some(hi) = counted else {
                 // Lanczos had converged: [count, Ritz value] is the bracket.
-                return Ok(Bracket { estimate: ritz.max(lower).min(hi.0), lower, upper: hi.0 });
-            }
+                return Ok(Bracket { estimate: ritz.max(lower).min(upper), lower, upper });
+            };
             let (lo, up, used) = refine_min_eigenvalue(t, lower, hi, above, abs_tol)?;
             *counts += used;
             return Ok(Bracket { estimate: 0.5 * (lo + up), lower: lo, upper: up });
@@ -612,10 +614,8 @@ fn certify_min(t: &[f64], ritz: f64, margin: f64, floor: f64, abs_tol: f64, coun
                 "inertia count contradicts the symbol's lower bound {floor} of λ_min(G + Gᵀ)"
             )));
         }
-        if hi.1 != usize::MAX {
-            above = Some(hi);
-        }
-        hi = (probe.shift, probe.negative);
+        above = counted;
+        counted = Some((probe.shift, probe.negative));
         delta *= PROBE_GROWTH;
     }
 }

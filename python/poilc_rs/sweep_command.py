@@ -106,7 +106,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="noise seeds 0 … S−1 per (law, perturbation); needs --noise-variance > 0 (default: 1)")
     parser.add_argument("--rtol", type=float, default=1e-3,
                         help="success: ‖E_j‖ ≤ rtol·‖E_0‖ (nominal) for some j; runs stop there (default: %(default)s)")
-    parser.add_argument("--no-mu", action="store_true", help="skip μ of eq. 55 (about 0.3 s a perturbation at N = 5000)")
+    parser.add_argument("--no-mu", action="store_true", help="skip μ of eq. 55 (23–36 ms a perturbation at N = 5000, HSSV)")
     parser.add_argument("--threads", type=_positive_int, default=None, help="Rust threads (default: all cores)")
     parser.add_argument("--chunk-size", type=_positive_int, default=None, help="rows per chunk (default: about rows/100)")
     parser.add_argument("--dask", default=None, metavar="ADDRESS",

@@ -257,8 +257,8 @@ def sweep(
       stops at ‖E_j‖ ≤ tol; ``trials_to_tol`` is the first such j). ``seeds``: the noise seeds
       (more than one needs :class:`GaussianNoise`).
     * ``mu``: compute μ = ‖ΔG G⁻¹‖² (eq. 55) once per perturbation (``mu_method``, ``mu_tol``,
-      ``mu_max_iterations`` as in :func:`poilc_rs.uncertainty_measure`). It costs more than a run
-      at long horizons (about 0.3 s at N = 5000); ``mu=False`` skips it.
+      ``mu_max_iterations`` as in :func:`poilc_rs.uncertainty_measure`). It costs a few runs
+      at long horizons (23–36 ms at N = 5000 for the HSSV box); ``mu=False`` skips it.
     * ``bounds``: the nominal (S², λ_max, λ_min) for adaptive laws (computed once when omitted).
     * ``threads``: worker threads (None: rayon's default, ``RAYON_NUM_THREADS`` or all cores).
       ``chunk_size``: rows per Rust call (see :meth:`SweepSpec.chunks`); ``rows``: run only
