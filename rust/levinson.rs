@@ -15,53 +15,23 @@
 //! that grows at its front), so that the update a ← a + κ b, b ← b + κ a and the next step's
 //! sum Σ b'_m t_{m+1} are one aligned, vectorisable pass instead of a reversed one and a dot.
 //!
-//! **Refinement.** While several eigenvalues lie below the upper end of the bracket, counts
-//! split it where the square-root law of eigenvalue counts puts λ_min. Once λ_min is alone:
-//! below λ_min every pivot is positive, and the same sweep can carry the first
-//! two σ-derivatives of every quantity, giving S₁ = Σ 1/(λ_i − σ) = −d/dσ log det(T − σI) and
-//! S₂ = Σ 1/(λ_i − σ)². Laguerre's step σ + N/(S₁ + √((N−1)(N S₂ − S₁²))) from σ < λ_min stays
-//! below λ_min (all roots of det(T − σI) are real) and converges to it cubically once σ is
-//! closer to λ_min than λ_min is to the next eigenvalue — with m eigenvalues nearer than that it
-//! is linear, at rate about 1 − 1/√m, which is why the counts isolate λ_min first. S₁ ≥ 1/(λ_min − σ),
-//! S₂ ≤ N/(λ_min − σ)² give the rigorous bracket σ ≤ λ_min ≤ σ + min(N/S₁, √(N/S₂)).
+//! **Refinement.** [`ToeplitzCount`] implements [`InertiaCount`], so [`crate::inertia`]
+//! certifies and refines λ_min with these counts. Below λ_min every pivot is positive, and the
+//! same sweep can carry the first two σ-derivatives of every quantity, which gives the sums
+//! S₁, S₂ of Laguerre's method ([`InertiaCount::laguerre_sums`]): an O(N²) count is costly, and
+//! Laguerre converges in a few sweeps where bisection would need dozens.
 
 use crate::error::{ensure_finite, Error, Result};
-
-/// A Levinson pivot E_k counts as zero (its sign untrustworthy) when
-/// `|E_k| ≤ PIVOT_ZERO_FACTOR · ε · (1 + ‖a_k‖₁) · ‖T‖₁`, with a_k the predictor of that step.
-pub const PIVOT_ZERO_FACTOR: f64 = 64.0;
-
-/// On a near-zero pivot the shift σ is moved down by `SHIFT_NUDGE · ‖T‖₁ · 4^attempt`
-/// (attempt = 0, 1, …, [`MAX_SHIFT_NUDGES`] − 1) and the count restarted; the shift actually
-/// used is reported in [`Inertia::shift`].
-pub const SHIFT_NUDGE: f64 = 1e-13;
-
-/// Number of shift nudges tried before giving up with [`Error::Numerical`].
-pub const MAX_SHIFT_NUDGES: usize = 8;
-
-/// Cap on refinement sweeps of [`toeplitz_min_eigenvalue`] (Laguerre needs a handful; the cap
-/// only guards against a pathological rounding loop).
-pub const MAX_REFINEMENT_SWEEPS: usize = 200;
-
-/// The result of one inertia count of a symmetric Toeplitz matrix T − σI.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Inertia {
-    /// Number of eigenvalues of T below `shift`.
-    pub negative: usize,
-    /// The σ actually used (the requested one, or nudged down after a near-zero pivot).
-    pub shift: f64,
-    /// The last pivot E_{N−1} = det(T_N − σ)/det(T_{N−1} − σ).
-    pub last_pivot: f64,
-    /// Whether the only negative pivot is the last one (then σ lies between λ_min(T_N) and
-    /// λ_min(T_{N−1})).
-    pub only_last_negative: bool,
-}
+use crate::inertia::{refine_min_eigenvalue, Inertia, InertiaCount, PIVOT_ZERO_FACTOR};
 
 /// ‖T‖₁ of the symmetric Toeplitz matrix with first column `t` (bounds its spectral radius).
 pub fn toeplitz_norm1(t: &[f64]) -> f64 {
     t[0].abs() + 2.0 * t[1..].iter().map(|v| v.abs()).sum::<f64>()
 }
 
+/// A Levinson pivot E_k counts as zero (its sign untrustworthy) when
+/// `|E_k| ≤ PIVOT_ZERO_FACTOR · ε · (1 + ‖a_k‖₁) · (‖T‖₁ + |σ|)`, with a_k the predictor of that
+/// step (see [`PIVOT_ZERO_FACTOR`]).
 fn near_zero(e: f64, a_norm1: f64, norm: f64) -> bool {
     !e.is_finite() || e.abs() <= PIVOT_ZERO_FACTOR * f64::EPSILON * (1.0 + a_norm1) * norm
 }
@@ -124,7 +94,7 @@ fn fused_update(a: &mut [f64], b: &mut [f64], t: &[f64], kappa: f64) -> (f64, f6
 }
 
 /// One Levinson–Durbin sweep over T − σI; `None` on a near-zero pivot.
-fn levinson_sweep(t: &[f64], sigma: f64, norm: f64, p: &mut Predictor) -> Option<Inertia> {
+fn levinson_sweep(t: &[f64], sigma: f64, norm: f64, p: &mut Predictor) -> Option<usize> {
     let n = t.len();
     p.a.clear();
     let mut e = t[0] - sigma;
@@ -132,7 +102,6 @@ fn levinson_sweep(t: &[f64], sigma: f64, norm: f64, p: &mut Predictor) -> Option
         return None;
     }
     let mut negative = usize::from(e < 0.0);
-    let mut last_negative = e < 0.0;
     // acc = t_{k+1} + Σ_{i=1..k} a_i t_{k+1−i} for the coming step k (k = 0: t_1).
     let mut acc = if n > 1 { t[1] } else { 0.0 };
     for k in 0..n - 1 {
@@ -147,38 +116,68 @@ fn levinson_sweep(t: &[f64], sigma: f64, norm: f64, p: &mut Predictor) -> Option
         if near_zero(e, a_norm1 + kappa.abs(), norm) {
             return None;
         }
-        last_negative = e < 0.0;
-        negative += usize::from(last_negative);
+        negative += usize::from(e < 0.0);
         if k + 2 < n {
             acc = t[k + 2] + kappa * t[1] + dot;
         }
     }
-    Some(Inertia { negative, shift: sigma, last_pivot: e, only_last_negative: last_negative && negative == 1 })
+    Some(negative)
+}
+
+/// The Levinson count of a symmetric Toeplitz matrix T (first column `t`, flushed, see
+/// [`FLUSH_TO_ZERO`]) with its scratch, reused across counts.
+pub struct ToeplitzCount {
+    t: Vec<f64>,
+    norm1: f64,
+    predictor: Predictor,
+    jets: Option<[Predictor; 3]>,
+}
+
+impl ToeplitzCount {
+    /// Checks `t` (nonempty, finite) and flushes its negligible entries.
+    pub fn new(t: &[f64]) -> Result<Self> {
+        check_column(t)?;
+        let t = flushed_column(t);
+        let norm1 = toeplitz_norm1(&t);
+        let predictor = Predictor::new(t.len());
+        Ok(ToeplitzCount { t, norm1, predictor, jets: None })
+    }
+}
+
+impl InertiaCount for ToeplitzCount {
+    fn describe(&self) -> &'static str {
+        "the Levinson inertia count of the symmetric Toeplitz T − σI"
+    }
+
+    fn dim(&self) -> usize {
+        self.t.len()
+    }
+
+    fn norm(&self) -> f64 {
+        self.norm1
+    }
+
+    fn sweep(&mut self, sigma: f64) -> Option<usize> {
+        levinson_sweep(&self.t, sigma, self.norm1 + sigma.abs(), &mut self.predictor)
+    }
+
+    fn laguerre_sums(&mut self, sigma: f64) -> Option<(f64, f64)> {
+        let n = self.t.len();
+        let jets = self.jets.get_or_insert_with(|| [Predictor::new(n), Predictor::new(n), Predictor::new(n)]);
+        derivative_sweep(&self.t, sigma, self.norm1 + sigma.abs(), jets)
+    }
+
+    fn has_laguerre(&self) -> bool {
+        true
+    }
 }
 
 /// The number of eigenvalues below σ of the symmetric Toeplitz matrix with first column `t`
 /// (for G + Gᵀ: `2g_l, g_{l+1}, …`), by the Levinson–Durbin recursion and Sylvester's law of
 /// inertia; O(N²) time, O(N) memory. On a near-zero pivot σ is nudged down (see
-/// [`SHIFT_NUDGE`]) and the shift used is reported.
+/// [`crate::inertia::SHIFT_NUDGE`]) and the shift used is reported.
 pub fn toeplitz_inertia(t: &[f64], sigma: f64) -> Result<Inertia> {
-    check_column(t)?;
-    if !sigma.is_finite() {
-        return Err(Error::argument("sigma", format!("must be finite, got {sigma}")));
-    }
-    let t = &flushed_column(t);
-    let norm = toeplitz_norm1(t) + sigma.abs();
-    let mut p = Predictor::new(t.len());
-    let mut shift = sigma;
-    for attempt in 0..MAX_SHIFT_NUDGES {
-        if let Some(inertia) = levinson_sweep(t, shift, norm, &mut p) {
-            return Ok(inertia);
-        }
-        shift = sigma - SHIFT_NUDGE * norm.max(f64::MIN_POSITIVE) * 4f64.powi(attempt as i32);
-    }
-    Err(Error::Numerical(format!(
-        "the Levinson inertia count of G + Gᵀ − σI met a near-zero pivot at σ = {sigma} and at \
-         {MAX_SHIFT_NUDGES} nudged shifts down to {shift}"
-    )))
+    ToeplitzCount::new(t)?.count(sigma)
 }
 
 fn check_column(t: &[f64]) -> Result<()> {
@@ -279,139 +278,25 @@ fn derivative_sweep(t: &[f64], sigma: f64, norm: f64, p: &mut [Predictor; 3]) ->
     }
 }
 
-/// One count at σ that moves the end of the bracket [lo, hi] it decides (σ has no eigenvalue
-/// below it: lo; it has some: hi); returns the count.
-fn narrow(t: &[f64], sigma: f64, lo: &mut f64, hi: &mut f64, work: &mut usize) -> Result<usize> {
-    *work += 1;
-    let count = toeplitz_inertia(t, sigma)?;
-    if count.negative == 0 {
-        *lo = lo.max(count.shift);
-    } else {
-        *hi = hi.min(count.shift);
-    }
-    Ok(count.negative)
-}
-
 /// λ_min of the symmetric Toeplitz matrix with first column `t`, bracketed to width ≤ `abs_tol`
 /// from a starting bracket: `lo` with no eigenvalue below it and `hi` with at least one (both
 /// are counted first). See [`refine_min_eigenvalue`]. Returns the bracket and the number of
 /// counts and sweeps (a refinement sweep costs about three counts).
 pub fn toeplitz_min_eigenvalue(t: &[f64], lo: f64, hi: f64, abs_tol: f64) -> Result<(f64, f64, usize)> {
-    check_column(t)?;
+    let mut counter = ToeplitzCount::new(t)?;
     if !(lo.is_finite() && hi.is_finite() && lo < hi) {
         return Err(Error::argument("lo", format!("the bracket [{lo}, {hi}] is not a finite interval")));
     }
-    let at_lo = toeplitz_inertia(t, lo)?;
+    let at_lo = counter.count(lo)?;
     if at_lo.negative != 0 {
         return Err(Error::Numerical(format!("inertia count contradicts the lower bound {lo}: {} eigenvalues below it", at_lo.negative)));
     }
-    let at_hi = toeplitz_inertia(t, hi)?;
+    let at_hi = counter.count(hi)?;
     if at_hi.negative == 0 {
         return Err(Error::Numerical(format!("no eigenvalue below the upper bound {hi}")));
     }
-    let (lo, hi, used) = refine_min_eigenvalue(t, at_lo.shift, (at_hi.shift, at_hi.negative), None, abs_tol)?;
+    let (lo, hi, used) = refine_min_eigenvalue(&mut counter, at_lo.shift, (at_hi.shift, at_hi.negative), None, abs_tol)?;
     Ok((lo, hi, used + 2))
-}
-
-/// Refines λ_min from a counted bracket: no eigenvalue below `lo`, `hi.1 ≥ 1` below `hi.0`, and
-/// optionally a second counted point `above` (σ > hi.0 with its count).
-///
-/// While more than one eigenvalue lies below `hi`, plain counts split the bracket (one count
-/// each): at the point the square-root law of eigenvalue counts near a quadratic extreme of the
-/// symbol predicts for λ_min from the two lowest nonzero counts (n(σ) ≈ √((σ − λ_min)/c)),
-/// safeguarded to the middle 90 % of the bracket, else at the midpoint. Once λ_min is alone
-/// below `hi`, one count just below `hi` may close the bracket; else Laguerre sweeps from `lo`
-/// (module docs) converge, cubically once λ_min is isolated, each certifying its σ.
-pub fn refine_min_eigenvalue(
-    t: &[f64],
-    lo: f64,
-    hi: (f64, usize),
-    above: Option<(f64, usize)>,
-    abs_tol: f64,
-) -> Result<(f64, f64, usize)> {
-    check_column(t)?;
-    let n = t.len();
-    let t = &flushed_column(t);
-    let (mut lo, (mut hi, mut n_hi)) = (lo, hi);
-    let mut above = above.filter(|&(s, c)| s > hi && c > n_hi);
-    let norm = toeplitz_norm1(t) + lo.abs().max(hi.abs());
-    let abs_tol = abs_tol.max(4.0 * f64::EPSILON * lo.abs().max(hi.abs()));
-    let mut jets = [Predictor::new(n), Predictor::new(n), Predictor::new(n)];
-    let mut work = 0usize;
-    let nf = n as f64;
-    let mut laguerre_from = lo;
-    let mut closing_tried = false;
-    while hi - lo > abs_tol {
-        work += 1;
-        if work > MAX_REFINEMENT_SWEEPS {
-            return Err(Error::Numerical("λ_min refinement did not converge".into()));
-        }
-        let width = hi - lo;
-        if n_hi > 1 {
-            let mid = 0.5 * (lo + hi);
-            let sigma = match above {
-                Some((s2, c2)) => {
-                    // n² ≈ (σ − λ_min)/c through (hi, n_hi) and (s2, c2): λ_min ≈ hi − c n_hi²;
-                    // aim just above it, where the count should drop to one.
-                    let c = (s2 - hi) / ((c2 * c2 - n_hi * n_hi) as f64);
-                    let guess = hi - c * ((n_hi * n_hi) as f64 - 1.0);
-                    if guess.is_finite() {
-                        guess.clamp(lo + 0.05 * width, hi - 0.05 * width)
-                    } else {
-                        mid
-                    }
-                }
-                None => mid,
-            };
-            let count = toeplitz_inertia(t, sigma)?;
-            if count.negative == 0 {
-                lo = lo.max(count.shift);
-                laguerre_from = lo;
-            } else if count.shift < hi {
-                above = Some((hi, n_hi));
-                (hi, n_hi) = (count.shift, count.negative);
-            }
-            continue;
-        }
-        // λ_min alone below hi. The split that isolated it aimed just above it, so first try
-        // to close the bracket from above with one count.
-        if !closing_tried {
-            closing_tried = true;
-            let closing = hi - 0.999 * abs_tol;
-            if closing > lo && narrow(t, closing, &mut lo, &mut hi, &mut work)? == 0 {
-                continue;
-            }
-        }
-        // Laguerre from below.
-        let sigma = if laguerre_from > lo && laguerre_from < hi { laguerre_from } else { lo };
-        match derivative_sweep(t, sigma, norm, &mut jets) {
-            Some((s1, s2)) => {
-                lo = lo.max(sigma);
-                hi = hi.min(sigma + (nf / s1).min((nf / s2).sqrt()));
-                let spread = ((nf - 1.0) * (nf * s2 - s1 * s1)).max(0.0).sqrt();
-                let step = nf / (s1 + spread);
-                laguerre_from = sigma + step;
-                if step < abs_tol && lo + 0.999 * abs_tol < hi {
-                    // Laguerre never overshoots: a step below the tolerance means λ_min is
-                    // probably within it, and one count just above `lo` closes the bracket.
-                    narrow(t, lo + 0.999 * abs_tol, &mut lo, &mut hi, &mut work)?;
-                }
-            }
-            None => {
-                // σ within rounding of λ_min (or at/above it): settle with counts on both sides.
-                let negative = narrow(t, sigma, &mut lo, &mut hi, &mut work)?;
-                let closing = if negative == 0 { lo + 0.999 * abs_tol } else { hi - 0.999 * abs_tol };
-                if closing > lo && closing < hi {
-                    narrow(t, closing, &mut lo, &mut hi, &mut work)?;
-                }
-                laguerre_from = 0.5 * (lo + hi);
-            }
-        }
-        if hi < lo {
-            return Err(Error::Numerical(format!("inertia counts contradict each other near σ = {sigma}")));
-        }
-    }
-    Ok((lo, hi, work))
 }
 
 #[cfg(test)]

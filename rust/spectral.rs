@@ -14,13 +14,20 @@
 //!   Markov parameters in use, every eigenvalue of G + Gᵀ lies in [min 2 Re ĝ, max 2 Re ĝ] and
 //!   σ_max(G) ≤ max |ĝ|. Made rigorous on an FFT grid by bounding the symbol between grid points
 //!   (documented on [`symbol_bounds`]). Cheap at any N, loose on lightly damped plants.
-//! * **Exact inertia by Levinson–Durbin** ([`crate::levinson`]): G + Gᵀ − σI is symmetric
-//!   Toeplitz, its LDLᵀ pivots are the Levinson prediction errors, so by Sylvester's law of
-//!   inertia their number of negative signs is the number of eigenvalues below σ. O(N²) time,
-//!   O(N) memory. It certifies definiteness (one count at σ = 0), turns a Ritz value into a
-//!   bracket as tight as asked (one count just below it), and finds λ_min to any tolerance by
-//!   Laguerre's method on det(G + Gᵀ − σI) ([`toeplitz_min_eigenvalue`]) where Lanczos stalls.
-//!
+//! * **Exact inertia counts** ([`crate::inertia`]): by Sylvester's law of inertia the number
+//!   of negative LDLᵀ pivots of M − σI is the number of eigenvalues of M below σ. A count
+//!   certifies definiteness (one count at σ = 0), turns a Ritz value into a bracket as tight as
+//!   asked (one count just beyond it), and finds an extreme eigenvalue to any tolerance (counts
+//!   split by the square-root law, then Laguerre's method on det(M − σI)) where Lanczos stalls.
+//!   Two kinds ([`InertiaMethod`]):
+//!   - **state space** ([`crate::state_space_inertia`]), for a plant given by (A, B, C, D) with
+//!     n ≤ 8 states: G + Gᵀ and [I G; Gᵀ γ²I] are semiseparable, their pivots come from an
+//!     n×n Riccati-like recursion, O(N n³) a count. It brackets λ_min, λ_max *and* S² at any
+//!     N, so Lanczos only supplies 20-step starting values;
+//!   - **Levinson–Durbin** ([`crate::levinson`]), for Markov parameters alone: G + Gᵀ − σI is
+//!     symmetric Toeplitz, its pivots are the prediction errors; O(N²) a count, so run for
+//!     N ≤ `inertia_max_dim` and for λ(G + Gᵀ) only (S² keeps the symbol's upper side).
+
 //! The dense route (faer `self_adjoint_eigenvalues`, `singular_values`) is kept for checks and
 //! small N.
 
@@ -28,11 +35,12 @@ use faer::{Mat, Side};
 use realfft::RealFftPlanner;
 
 use crate::error::{ensure_finite, Error, Result};
-pub use crate::levinson::{
-    refine_min_eigenvalue, toeplitz_inertia, toeplitz_min_eigenvalue, Inertia, MAX_SHIFT_NUDGES, PIVOT_ZERO_FACTOR,
-    SHIFT_NUDGE,
-};
+pub use crate::inertia::{Inertia, InertiaCount, MAX_SHIFT_NUDGES, PIVOT_ZERO_FACTOR, SHIFT_NUDGE};
+use crate::inertia::{certify_min_eigenvalue, MinBracket};
+pub use crate::levinson::{toeplitz_inertia, toeplitz_min_eigenvalue, ToeplitzCount};
 use crate::lifted::{fast_even_len, lower_toeplitz, LiftedOperator, LinearOperator, DENSE_MAX_DIM};
+use crate::plant::LiftedRealization;
+use crate::state_space_inertia::{has_state_space_count, NegatedGramCount, SymmetricPartCount};
 
 /// `"auto"` uses the dense route up to this N (exact and fast there), matrix-free beyond.
 pub const AUTO_DENSE_MAX_DIM: usize = 256;
@@ -47,6 +55,11 @@ pub const DEFAULT_INERTIA_MAX_DIM: usize = 20_000;
 /// λ_min) would need thousands, and is bracketed by inertia counts instead, or (beyond
 /// `inertia_max_dim`) by the symbol. At N = 10⁶ a step costs about 10 ms.
 pub const DEFAULT_MAX_ITERATIONS: usize = 400;
+
+/// Smallest default symbol grid when state-space counts certify the bounds (the grid is
+/// 2N beyond it): there the symbol only aims Lanczos' start vectors and floors the counts, and
+/// the finer [`default_symbol_grid`] (2¹⁷ points at N = 5000) took a third of the time.
+pub const STATE_SPACE_SYMBOL_GRID_MIN: usize = 1 << 12;
 
 /// Default relative tolerance of the brackets (see [`SpectralOptions::tol`]).
 pub const DEFAULT_TOL: f64 = 1e-10;
@@ -104,8 +117,33 @@ pub enum SpectralMethod {
     Auto,
     /// faer dense eigenvalues of G + Gᵀ and singular values of G; N ≤ `DENSE_MAX_DIM`.
     Dense,
-    /// Lanczos + symbol + (for N ≤ `inertia_max_dim`) Levinson inertia.
+    /// Lanczos + symbol + inertia counts ([`InertiaMethod`]).
     MatrixFree,
+}
+
+/// Which inertia counts certified the matrix-free brackets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InertiaMethod {
+    /// None: the brackets' outer sides are the symbol's (N > `inertia_max_dim` without a
+    /// realisation), or the bounds are dense.
+    None,
+    /// Levinson–Durbin on the Markov parameters, O(N²) a count ([`crate::levinson`]): λ_min and
+    /// λ_max of G + Gᵀ; S² keeps the symbol as its upper side.
+    Levinson,
+    /// The Riccati-like LDLᵀ recursion on the state-space realisation, O(N n³) a count
+    /// ([`crate::state_space_inertia`]): λ_min, λ_max of G + Gᵀ and S², at any N.
+    StateSpace,
+}
+
+impl InertiaMethod {
+    /// The name used by the Python API.
+    pub fn name(self) -> &'static str {
+        match self {
+            InertiaMethod::None => "none",
+            InertiaMethod::Levinson => "levinson",
+            InertiaMethod::StateSpace => "state-space",
+        }
+    }
 }
 
 impl SpectralMethod {
@@ -141,7 +179,9 @@ pub struct SpectralOptions {
     pub tol: f64,
     /// Cap on Lanczos steps per run.
     pub max_iterations: usize,
-    /// Largest N for the O(N²) inertia counts.
+    /// Largest N for the O(N²) Levinson counts (operators without a realisation, or with more
+    /// than [`crate::state_space_inertia::MAX_COUNTED_ORDER`] states). The O(N) state-space
+    /// counts run at any N.
     pub inertia_max_dim: usize,
     /// FFT grid size for the symbol; `None` chooses by [`default_symbol_grid`].
     pub symbol_grid: Option<usize>,
@@ -173,7 +213,9 @@ pub struct SpectralBounds {
     pub method: SpectralMethod,
     /// Applications of G or Gᵀ (Lanczos on G + Gᵀ and on GᵀG: two per step).
     pub operator_applications: usize,
-    /// Levinson inertia counts run.
+    /// Which counts certified the brackets.
+    pub inertia: InertiaMethod,
+    /// Inertia counts run (and Laguerre sweeps, which cost about three Levinson counts).
     pub inertia_counts: usize,
     /// Number of negative eigenvalues of G + Gᵀ when it was counted (at σ = [`Self::zero_shift`]).
     pub negative_eigenvalues: Option<usize>,
@@ -307,18 +349,25 @@ pub struct LanczosExtremes {
     pub converged: bool,
 }
 
-/// Lanczos on GᵀG runs at least min(2N + 10, S2_MIN_STEPS) steps before its stagnation test
-/// may stop it: S² has no inertia certificate, and a near-degenerate top pair of singular values
-/// (gap ~1e−6 relative) could let the Ritz value settle on the second one for a while. It starts
+/// Without state-space counts, Lanczos on GᵀG runs at least min(2N + 10, S2_MIN_STEPS) steps
+/// before its stagnation test may stop it: S² then has no inertia certificate, and a
+/// near-degenerate top pair of singular values (gap ~1e−6 relative) could let the Ritz value
+/// settle on the second one for a while. It starts
 /// on the wave at the frequency of max |ĝ| ([`start_vector`]), where the top singular vectors
 /// live; measured on both HSSV models at N = 5000: 14 digits within 20 steps.
 pub const S2_MIN_STEPS: usize = 100;
 
-/// With inertia counts to follow, Lanczos on G + Gᵀ stops after max(this, N/8) steps (about
+/// With Levinson counts to follow, Lanczos on G + Gᵀ stops after max(this, N/8) steps (about
 /// the cost of three counts) even if unsettled: an extreme eigenvalue at the bottom of a tight
 /// cluster (the physical HSSV's λ_min, at ω = π) would take it thousands of steps, while the
 /// counts bracket it from any Ritz value.
 pub const CERTIFIED_LANCZOS_MIN_CAP: usize = 300;
+
+/// With O(N) state-space counts to follow, each Lanczos run (on G + Gᵀ and on GᵀG) stops
+/// after this many steps: a step (G v and Gᵀ v) costs about as much as a count, and past the
+/// first steps a count narrows a bracket faster than Lanczos does (measured on the HSSV models:
+/// 5–6 ms at N = 5000 with 20 steps, 6–8 ms with 30–70; 2.0 s at N = 10⁶ against 2.6 s with 40).
+pub const STATE_SPACE_LANCZOS_STEPS: usize = 20;
 
 /// Lanczos recomputes its extreme Ritz values every this many steps (the stagnation test
 /// compares values this many steps apart).
@@ -574,54 +623,21 @@ pub fn dense_spectral_bounds(g: &[f64]) -> Result<SpectralBounds> {
         lambda_min,
         method: SpectralMethod::Dense,
         operator_applications: 0,
+        inertia: InertiaMethod::None,
         inertia_counts: 0,
         negative_eigenvalues: Some(negative),
         zero_shift: 0.0,
     })
 }
 
-/// Growth factor of the downward search of [`certify_min`].
-const PROBE_GROWTH: f64 = 16.0;
-
-/// Certifies λ_min of the symmetric Toeplitz T (first column `t`) from a Ritz value `ritz`
-/// (an upper bound up to `margin`) and the symbol's lower bound `floor`: counts at
-/// ritz − margin − δ, δ = abs_tol, 16 abs_tol, 256 abs_tol, … until one finds no eigenvalue
-/// below (one count when Lanczos had converged), then [`refine_min_eigenvalue`] on the last gap.
-fn certify_min(t: &[f64], ritz: f64, margin: f64, floor: f64, abs_tol: f64, counts: &mut usize) -> Result<Bracket> {
-    // Starting at the tolerance costs a few probes when Lanczos had not settled, but the nonzero
-    // counts they return are what lets refine_min_eigenvalue's square-root law aim at λ_min.
-    let mut delta = abs_tol;
-    let upper = ritz + margin;
-    // The lowest probe with eigenvalues below it, and the one before (σ, count).
-    let mut counted: Option<(f64, usize)> = None;
-    let mut above = None;
-    loop {
-        let below = (ritz - margin - delta).max(floor);
-        let probe = toeplitz_inertia(t, below)?;
-        *counts += 1;
-        if probe.negative == 0 {
-            let lower = probe.shift.max(floor);
-            let Some(hi) = counted else {
-                // Lanczos had converged: [count, Ritz value] is the bracket.
-                return Ok(Bracket { estimate: ritz.max(lower).min(upper), lower, upper });
-            };
-            let (lo, up, used) = refine_min_eigenvalue(t, lower, hi, above, abs_tol)?;
-            *counts += used;
-            return Ok(Bracket { estimate: 0.5 * (lo + up), lower: lo, upper: up });
-        }
-        if below <= floor {
-            return Err(Error::Numerical(format!(
-                "inertia count contradicts the symbol's lower bound {floor} of λ_min(G + Gᵀ)"
-            )));
-        }
-        above = counted;
-        counted = Some((probe.shift, probe.negative));
-        delta *= PROBE_GROWTH;
-    }
-}
-
 /// S² = λ_max(GᵀG) by Lanczos on GᵀG (inner bound, the estimate) and the symbol (outer).
-fn s2_from_symbol(op: &dyn LinearOperator, symbol: &SymbolBounds, options: &SpectralOptions) -> Result<(Bracket, usize)> {
+/// `min_steps`: see [`S2_MIN_STEPS`] (0 when counts will certify the result).
+fn s2_from_symbol(
+    op: &dyn LinearOperator,
+    symbol: &SymbolBounds,
+    options: &SpectralOptions,
+    min_steps: usize,
+) -> Result<(Bracket, usize)> {
     let n = op.dim();
     let mut applications = 0usize;
     let mut gx = vec![0.0; n];
@@ -637,7 +653,7 @@ fn s2_from_symbol(op: &dyn LinearOperator, symbol: &SymbolBounds, options: &Spec
         options.max_iterations,
         0.01 * options.tol * upper,
         false,
-        (2 * n + 10).min(S2_MIN_STEPS),
+        (2 * n + 10).min(min_steps),
     )?;
     let ritz = gram.max.max(0.0);
     let margin = RITZ_ROUNDING_FACTOR * f64::EPSILON * (n as f64).sqrt() * ritz;
@@ -674,11 +690,47 @@ pub fn norm_squared_bounds(op: &dyn LinearOperator, g: &[f64], options: &Spectra
     }
     let grid = options.symbol_grid.unwrap_or_else(|| default_symbol_grid(g));
     let symbol = symbol_bounds(g, grid)?;
-    s2_from_symbol(op, &symbol, options)
+    s2_from_symbol(op, &symbol, options, S2_MIN_STEPS)
 }
 
-/// Spectral bounds of G from any operator and its first column `g` (g_l … g_{l+N−1}).
-pub fn spectral_bounds_of(op: &dyn LinearOperator, g: &[f64], options: &SpectralOptions) -> Result<SpectralBounds> {
+/// λ_max as λ_min of the negated matrix: the bracket of −λ.
+fn negated(b: MinBracket) -> Bracket {
+    Bracket { estimate: -b.estimate, lower: -b.upper, upper: -b.lower }
+}
+
+fn from_min(b: MinBracket) -> Bracket {
+    Bracket { estimate: b.estimate, lower: b.lower, upper: b.upper }
+}
+
+/// The counts of G + Gᵀ (below λ_min) and of −(G + Gᵀ) (above λ_max) that certify the brackets.
+enum SymmetricCounts {
+    Levinson(ToeplitzCount, ToeplitzCount),
+    StateSpace(SymmetricPartCount, SymmetricPartCount),
+}
+
+impl SymmetricCounts {
+    fn pair(&mut self) -> (&mut dyn InertiaCount, &mut dyn InertiaCount) {
+        match self {
+            SymmetricCounts::Levinson(lo, hi) => (lo, hi),
+            SymmetricCounts::StateSpace(lo, hi) => (lo, hi),
+        }
+    }
+}
+
+/// Spectral bounds of G from any operator, its first column `g` (g_l … g_{l+N−1}) and, when
+/// it has one, its state-space realisation (for the O(N) counts).
+///
+/// Matrix-free: Lanczos on G + Gᵀ and on GᵀG gives the estimates (inner bounds); the outer
+/// sides come from inertia counts ([`InertiaMethod`]), with the symbol as their floor, or from
+/// the symbol alone. With state-space counts Lanczos on G + Gᵀ watches λ_max only: λ_min at
+/// the bottom of a tight cluster is found by counts (cheap at O(N)) instead of thousands of
+/// Lanczos steps.
+pub fn spectral_bounds_of(
+    op: &dyn LinearOperator,
+    g: &[f64],
+    realization: Option<&LiftedRealization>,
+    options: &SpectralOptions,
+) -> Result<SpectralBounds> {
     check_markov(g)?;
     let n = g.len();
     if op.dim() != n {
@@ -699,22 +751,34 @@ pub fn spectral_bounds_of(op: &dyn LinearOperator, g: &[f64], options: &Spectral
         return dense_spectral_bounds(g);
     }
 
-    let grid = match options.symbol_grid {
-        Some(m) => m,
-        None => default_symbol_grid(g),
+    let realization = realization.filter(|r| has_state_space_count(r));
+    let inertia = if realization.is_some() {
+        InertiaMethod::StateSpace
+    } else if n <= options.inertia_max_dim {
+        InertiaMethod::Levinson
+    } else {
+        InertiaMethod::None
+    };
+    let grid = match (options.symbol_grid, inertia) {
+        (Some(m), _) => m,
+        // Counts bracket every quantity: the symbol only aims the start vectors (a grid step
+        // of π/N resolves the frequencies of the extreme eigenvectors) and floors the probes.
+        (None, InertiaMethod::StateSpace) => fast_even_len((2 * n).max(STATE_SPACE_SYMBOL_GRID_MIN)),
+        (None, _) => default_symbol_grid(g),
     };
     let symbol = symbol_bounds(g, grid)?;
     let stall = |scale: f64| 0.01 * options.tol * scale;
+    let t = symmetric_part_column(g);
+    let norm_sym = crate::levinson::toeplitz_norm1(&t);
 
     // Lanczos on G + Gᵀ.
     let mut applications = 0usize;
     let mut tmp = vec![0.0; n];
     let radius_guess = symbol.lambda_lower.abs().max(symbol.lambda_upper.abs());
-    let certified = n <= options.inertia_max_dim;
-    let sym_steps = if certified {
-        options.max_iterations.min(CERTIFIED_LANCZOS_MIN_CAP.max(n / 8))
-    } else {
-        options.max_iterations
+    let (sym_steps, watch_min) = match inertia {
+        InertiaMethod::StateSpace => (options.max_iterations.min(STATE_SPACE_LANCZOS_STEPS), false),
+        InertiaMethod::Levinson => (options.max_iterations.min(CERTIFIED_LANCZOS_MIN_CAP.max(n / 8)), true),
+        InertiaMethod::None => (options.max_iterations, true),
     };
     let sym = lanczos_extremes(
         n,
@@ -727,23 +791,39 @@ pub fn spectral_bounds_of(op: &dyn LinearOperator, g: &[f64], options: &Spectral
         },
         sym_steps,
         stall(radius_guess),
-        true,
+        watch_min,
         0,
     )?;
     let radius = sym.min.abs().max(sym.max.abs());
     let margin_sym = RITZ_ROUNDING_FACTOR * f64::EPSILON * (n as f64).sqrt() * radius;
-    let (s2, gram_applications) = s2_from_symbol(op, &symbol, options)?;
+    let s2_min_steps = if inertia == InertiaMethod::StateSpace { 0 } else { S2_MIN_STEPS };
+    // With state-space counts to follow, Lanczos on GᵀG gets the same short budget.
+    let gram_options = match inertia {
+        InertiaMethod::StateSpace => SpectralOptions { max_iterations: sym_steps, ..*options },
+        _ => *options,
+    };
+    let (mut s2, gram_applications) = s2_from_symbol(op, &symbol, &gram_options, s2_min_steps)?;
     applications += gram_applications;
     let abs_tol = |v: f64| options.tol * v.abs().max(1e-6 * radius);
 
     let mut counts = 0usize;
+    let mut symmetric = match (inertia, realization) {
+        (InertiaMethod::StateSpace, Some(r)) => Some(SymmetricCounts::StateSpace(
+            SymmetricPartCount::new(r, n, false, norm_sym)?,
+            SymmetricPartCount::new(r, n, true, norm_sym)?,
+        )),
+        (InertiaMethod::Levinson, _) => {
+            let neg_t: Vec<f64> = t.iter().map(|v| -v).collect();
+            Some(SymmetricCounts::Levinson(ToeplitzCount::new(&t)?, ToeplitzCount::new(&neg_t)?))
+        }
+        _ => None,
+    };
     let (lambda_min, lambda_max, negative, zero_shift);
-    if certified {
-        let t = symmetric_part_column(g);
-        let neg_t: Vec<f64> = t.iter().map(|v| -v).collect();
-        lambda_min = certify_min(&t, sym.min, margin_sym, symbol.lambda_lower, abs_tol(sym.min), &mut counts)?;
-        let m = certify_min(&neg_t, -sym.max, margin_sym, -symbol.lambda_upper, abs_tol(sym.max), &mut counts)?;
-        lambda_max = Bracket { estimate: -m.estimate, lower: -m.upper, upper: -m.lower };
+    if let Some(symmetric) = symmetric.as_mut() {
+        let (below, above) = symmetric.pair();
+        let (floor_min, floor_max) = (symbol.lambda_lower, -symbol.lambda_upper);
+        lambda_min = from_min(certify_min_eigenvalue(below, sym.min, margin_sym, floor_min, abs_tol(sym.min), radius, &mut counts)?);
+        lambda_max = negated(certify_min_eigenvalue(above, -sym.max, margin_sym, floor_max, abs_tol(sym.max), radius, &mut counts)?);
         let decided = definiteness_from(&lambda_min, &lambda_max);
         if decided == Definiteness::Positive {
             negative = Some(0);
@@ -752,7 +832,7 @@ pub fn spectral_bounds_of(op: &dyn LinearOperator, g: &[f64], options: &Spectral
             negative = Some(n);
             zero_shift = 0.0;
         } else {
-            let at_zero = toeplitz_inertia(&t, 0.0)?;
+            let at_zero = below.count(0.0)?;
             counts += 1;
             negative = Some(at_zero.negative);
             zero_shift = at_zero.shift;
@@ -770,6 +850,16 @@ pub fn spectral_bounds_of(op: &dyn LinearOperator, g: &[f64], options: &Spectral
         };
         negative = None;
         zero_shift = 0.0;
+    }
+    if let (InertiaMethod::StateSpace, Some(r)) = (inertia, realization) {
+        // S² certified from above: λ_min(−GᵀG) = −S², from the Ritz value −θ.
+        let norm1: f64 = g.iter().map(|v| v.abs()).sum();
+        let mut gram = NegatedGramCount::new(r, n, norm1 * norm1)?;
+        let margin = s2.estimate - s2.lower;
+        let floor = -s2.upper;
+        let (tol, radius) = (options.tol * s2.estimate, s2.estimate);
+        s2 = negated(certify_min_eigenvalue(&mut gram, -s2.estimate, margin, floor, tol, radius, &mut counts)?);
+        s2.lower = s2.lower.max(0.0);
     }
     let mut definiteness = definiteness_from(&lambda_min, &lambda_max);
     if definiteness == Definiteness::Undetermined {
@@ -794,6 +884,7 @@ pub fn spectral_bounds_of(op: &dyn LinearOperator, g: &[f64], options: &Spectral
         definiteness,
         method,
         operator_applications: applications,
+        inertia,
         inertia_counts: counts,
         negative_eigenvalues: negative,
         zero_shift,
@@ -801,11 +892,55 @@ pub fn spectral_bounds_of(op: &dyn LinearOperator, g: &[f64], options: &Spectral
 }
 
 /// Spectral bounds of the lifted operator G (eq. 14): S² of eq. 28 and λ_min, λ_max of G + Gᵀ.
+/// A plant given by its realisation (with at most
+/// [`crate::state_space_inertia::MAX_COUNTED_ORDER`] states) is certified by O(N) state-space
+/// counts, one given by Markov parameters by Levinson counts (N ≤ `inertia_max_dim`).
 pub fn spectral_bounds(g: &LiftedOperator, options: &SpectralOptions) -> Result<SpectralBounds> {
     ensure_squarable("G", g.markov_parameters())?;
-    let bounds = spectral_bounds_of(g, g.markov_parameters(), options)?;
+    let bounds = spectral_bounds_of(g, g.markov_parameters(), g.realization(), options)?;
     ensure_finite_brackets(&[bounds.s2, bounds.lambda_max, bounds.lambda_min])?;
     Ok(bounds)
+}
+
+/// The number of eigenvalues of G + Gᵀ below σ, with the shift used (σ, or σ nudged down
+/// after a near-zero pivot) and the count that produced it: state space when G has a
+/// realisation with at most [`crate::state_space_inertia::MAX_COUNTED_ORDER`] states (O(N)),
+/// else Levinson on its Markov parameters (O(N²)).
+pub fn symmetric_part_inertia(g: &LiftedOperator, sigma: f64) -> Result<(Inertia, InertiaMethod)> {
+    let markov = g.markov_parameters();
+    check_markov(markov)?;
+    let t = symmetric_part_column(markov);
+    match g.realization().filter(|r| has_state_space_count(r)) {
+        Some(r) => {
+            let norm = crate::levinson::toeplitz_norm1(&t);
+            Ok((SymmetricPartCount::new(r, markov.len(), false, norm)?.count(sigma)?, InertiaMethod::StateSpace))
+        }
+        None => Ok((toeplitz_inertia(&t, sigma)?, InertiaMethod::Levinson)),
+    }
+}
+
+/// The number of singular values of G above γ ≥ 0 and the γ used (γ, or nudged up after a
+/// near-zero pivot), by the state-space count of [I G; Gᵀ γ²I] (needs a realisation with at
+/// most [`crate::state_space_inertia::MAX_COUNTED_ORDER`] states).
+pub fn singular_values_above(g: &LiftedOperator, gamma: f64) -> Result<(usize, f64)> {
+    if !(gamma.is_finite() && gamma >= 0.0) {
+        return Err(Error::argument("gamma", format!("must be finite and ≥ 0, got {gamma}")));
+    }
+    let markov = g.markov_parameters();
+    check_markov(markov)?;
+    let Some(r) = g.realization().filter(|r| has_state_space_count(r)) else {
+        return Err(Error::argument(
+            "G",
+            format!(
+                "singular values are counted on a state-space realisation with at most {} states; \
+                 build G with LiftedOperator.from_plant",
+                crate::state_space_inertia::MAX_COUNTED_ORDER
+            ),
+        ));
+    };
+    let norm1: f64 = markov.iter().map(|v| v.abs()).sum();
+    let inertia = NegatedGramCount::new(r, markov.len(), norm1 * norm1)?.count(-gamma * gamma)?;
+    Ok((inertia.negative, (-inertia.shift).max(0.0).sqrt()))
 }
 
 /// Refuses a first column so small that S² = ‖G‖² would be subnormal (max |g| < √(smallest
@@ -905,19 +1040,33 @@ mod tests {
             let order = 1 + (seed as usize % 6);
             let n = [300usize, 500, 800][seed as usize % 3];
             let p = random_stable(order, seed + 100);
-            let op = LiftedOperator::from_plant(&p, n).unwrap();
-            let d = dense_spectral_bounds(op.markov_parameters()).unwrap();
-            let m = spectral_bounds(&op, &matrix_free()).unwrap();
-            let radius = d.lambda_max.estimate.abs().max(d.lambda_min.estimate.abs());
-            for (name, mb, db, scale) in [
-                ("lambda_min", m.lambda_min, d.lambda_min, radius),
-                ("lambda_max", m.lambda_max, d.lambda_max, radius),
-                ("s2", m.s2, d.s2, d.s2.estimate),
-            ] {
-                assert!(mb.contains(db.estimate), "seed {seed} {name}: {mb:?} vs {}", db.estimate);
-                assert!(close(mb.estimate, db.estimate, 1e-8, scale), "seed {seed} {name}: {} vs {}", mb.estimate, db.estimate);
+            let by_plant = LiftedOperator::from_plant(&p, n).unwrap();
+            let d = dense_spectral_bounds(by_plant.markov_parameters()).unwrap();
+            // The realisation gives state-space counts, the Markov parameters Levinson counts.
+            let by_markov = LiftedOperator::from_markov(by_plant.markov_parameters(), Method::Fft).unwrap();
+            for (op, inertia) in [(&by_plant, InertiaMethod::StateSpace), (&by_markov, InertiaMethod::Levinson)] {
+                let m = spectral_bounds(op, &matrix_free()).unwrap();
+                assert_eq!(m.inertia, inertia, "seed {seed}");
+                let radius = d.lambda_max.estimate.abs().max(d.lambda_min.estimate.abs());
+                for (name, mb, db, scale) in [
+                    ("lambda_min", m.lambda_min, d.lambda_min, radius),
+                    ("lambda_max", m.lambda_max, d.lambda_max, radius),
+                    ("s2", m.s2, d.s2, d.s2.estimate),
+                ] {
+                    assert!(mb.contains(db.estimate), "seed {seed} {inertia:?} {name}: {mb:?} vs {}", db.estimate);
+                    assert!(
+                        close(mb.estimate, db.estimate, 1e-8, scale),
+                        "seed {seed} {inertia:?} {name}: {} vs {}",
+                        mb.estimate,
+                        db.estimate
+                    );
+                }
+                // State-space counts certify S² to the tolerance; Levinson leaves it the symbol.
+                if inertia == InertiaMethod::StateSpace {
+                    assert!(m.s2.width() <= 1.01e-10 * m.s2.estimate + 1e-13 * m.s2.estimate, "seed {seed}: {:?}", m.s2);
+                }
+                assert_eq!(m.definiteness, d.definiteness, "seed {seed}");
             }
-            assert_eq!(m.definiteness, d.definiteness, "seed {seed}");
         }
     }
 

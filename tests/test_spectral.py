@@ -66,6 +66,38 @@ def test_inertia_counts_match_reference_and_eigenvalues(system, n, where):
     assert count == ref.toeplitz_inertia(t, sigma)[0]
 
 
+def _away_from(values, x):
+    """Whether x is clear of every value (so that a count without pivot safeguards is exact)."""
+    return np.min(np.abs(values - x)) > 1e-7 * max(1.0, np.max(np.abs(values)))
+
+
+@settings(max_examples=60)
+@given(system=stable_systems(), n=st.integers(1, 120), where=st.floats(-0.2, 1.2))
+def test_state_space_counts_match_reference_levinson_and_eigenvalues(system, n, where):
+    A, B, C, D = system
+    plant = poilc_rs.StateSpace(A, B, C, D)
+    G = poilc_rs.LiftedOperator.from_plant(plant, n)
+    G_ref = ref.LiftedOperator.from_plant(ref.StateSpace(A, B, C, D), n)
+    Gm = G.to_dense()
+    eig = np.linalg.eigvalsh(Gm + Gm.T)
+    sv2 = np.linalg.svd(Gm, compute_uv=False) ** 2
+    sigma = eig[0] + where * (eig[-1] - eig[0])
+    if _away_from(eig, sigma):
+        count, shift, method = poilc_rs.symmetric_part_inertia(G, sigma)
+        assert method == "state-space"
+        assert count == int(np.sum(eig < shift))
+        assert ref.symmetric_part_inertia(G_ref, sigma)[:2] == (count, sigma)
+        # The same count by Levinson on the Markov parameters alone.
+        by_markov = poilc_rs.LiftedOperator.from_markov(G.markov_parameters)
+        assert poilc_rs.symmetric_part_inertia(by_markov, sigma)[::2] == (count, "levinson")
+    gamma2 = sv2[-1] + where * (sv2[0] - sv2[-1])
+    if gamma2 >= 0 and _away_from(sv2, gamma2):
+        gamma = float(np.sqrt(gamma2))
+        above, used = poilc_rs.singular_values_above(G, gamma)
+        assert above == int(np.sum(sv2 > used * used))
+        assert ref.singular_values_above(G_ref, gamma)[0] == above
+
+
 @settings(max_examples=20)
 @given(system=stable_systems(), n=st.integers(1, 200))
 def test_reference_symbol_bounds_bracket_the_spectrum(system, n):
@@ -195,8 +227,18 @@ def test_lambda_min_at_the_bottom_of_a_tight_cluster():
     eig = np.linalg.eigvalsh(Gd + Gd.T)
     gap = eig[1] - eig[0]
     assert gap < 1e-10 and eig[5] - eig[0] < 1e-8
-    b = poilc_rs.spectral_bounds(poilc_rs.LiftedOperator.from_markov(g, method="fft"), method="matrix-free", tol=1e-12)
-    assert b.lambda_min.lower <= eig[0] <= b.lambda_min.upper
-    assert b.lambda_min.upper - b.lambda_min.lower < 0.5 * gap
-    assert abs(b.lambda_min.estimate - eig[0]) < 0.25 * gap
-    assert b.definiteness == "positive"
+    # The same G from its Markov parameters (Levinson counts) and from the FIR realisation
+    # x(i+1) = [[0, 0], [1, 0]] x(i) + e₁ u_i, y_i = [0.4, 0.1] x(i) + u_i (state-space counts).
+    fir = poilc_rs.StateSpace([[0.0, 0.0], [1.0, 0.0]], [[1.0], [0.0]], [[0.4, 0.1]], [[1.0]])
+    operators = {
+        "levinson": poilc_rs.LiftedOperator.from_markov(g, method="fft"),
+        "state-space": poilc_rs.LiftedOperator.from_plant(fir, n),
+    }
+    np.testing.assert_array_equal(operators["state-space"].markov_parameters, g)
+    for inertia, G in operators.items():
+        b = poilc_rs.spectral_bounds(G, method="matrix-free", tol=1e-12)
+        assert b.inertia_method == inertia
+        assert b.lambda_min.lower <= eig[0] <= b.lambda_min.upper, inertia
+        assert b.lambda_min.upper - b.lambda_min.lower < 0.5 * gap, inertia
+        assert abs(b.lambda_min.estimate - eig[0]) < 0.25 * gap, inertia
+        assert b.definiteness == "positive"

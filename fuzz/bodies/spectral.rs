@@ -5,8 +5,12 @@
 //! `fuzz/smoke.rs` that `cargo test` runs.
 
 use arbitrary::Arbitrary;
-use poilc_rs::lifted::{LiftedOperator, Method};
-use poilc_rs::spectral::{spectral_bounds, toeplitz_inertia, Bracket, SpectralMethod, SpectralOptions};
+use poilc_rs::lifted::{LiftedOperator, LinearOperator, Method};
+use poilc_rs::plant::StateSpace;
+use poilc_rs::spectral::{
+    singular_values_above, spectral_bounds, symmetric_part_inertia, toeplitz_inertia, Bracket, SpectralMethod,
+    SpectralOptions,
+};
 use poilc_rs::uncertainty::{uncertainty_column_from_markov, uncertainty_measure};
 
 #[derive(Arbitrary, Debug)]
@@ -47,11 +51,32 @@ pub fn check(input: Input) {
         }
     }
     let _ = toeplitz_inertia(&g, input.sigma);
+    // The state-space counts: a two-state plant from the values of g taken cyclically (A
+    // row-major, B, C, D) over a short horizon (a third of the cases take the dense route, O(N³)).
+    if !g.is_empty() {
+        let v: Vec<f64> = (0..9).map(|k| g[k % g.len()]).collect();
+        state_space_case(&v, 1 + input.max_iterations as usize % 48, &options, input.sigma);
+    }
     let gp: Vec<f64> = input.g_perturbed.iter().copied().take(g.len()).collect();
     if let Ok(p) = uncertainty_column_from_markov(&g, &gp) {
         assert!(p.iter().all(|v| v.is_finite()));
         if let Ok((mu, _)) = uncertainty_measure(&p, &options) {
             assert!(ordered(&mu));
         }
+    }
+}
+
+fn state_space_case(v: &[f64], horizon: usize, options: &SpectralOptions, sigma: f64) {
+    let Ok(p) = StateSpace::new(&v[..4], &v[4..6], &v[6..8], v[8], None) else { return };
+    let Ok(op) = LiftedOperator::from_plant(&p, horizon) else { return };
+    if let Ok(r) = spectral_bounds(&op, options) {
+        assert!(ordered(&r.s2) && ordered(&r.lambda_max) && ordered(&r.lambda_min));
+        assert!(r.s2.lower >= 0.0);
+    }
+    if let Ok((count, _)) = symmetric_part_inertia(&op, sigma) {
+        assert!(count.negative <= op.dim() && count.shift.is_finite());
+    }
+    if let Ok((count, gamma)) = singular_values_above(&op, sigma.abs()) {
+        assert!(count <= op.dim() && gamma.is_finite() && gamma >= 0.0);
     }
 }

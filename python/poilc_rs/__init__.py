@@ -17,7 +17,9 @@ from .spectral import (
     SpectralBounds,
     UncertaintyMeasure,
     perturb_plant,
+    singular_values_above,
     spectral_bounds,
+    symmetric_part_inertia,
     toeplitz_inertia,
     uncertainty_column,
     uncertainty_measure,
@@ -59,6 +61,8 @@ __all__ = [
     "spectral_bounds",
     "sweep",
     "toeplitz_inertia",
+    "symmetric_part_inertia",
+    "singular_values_above",
     "uncertainty_column",
     "uncertainty_measure",
 ]

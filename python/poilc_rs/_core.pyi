@@ -31,6 +31,8 @@ __all__ = [
     "DEFAULT_SPECTRAL_TOL",
     "spectral_bounds",
     "toeplitz_inertia",
+    "symmetric_part_inertia",
+    "singular_values_above",
     "uncertainty_column_from_plants",
     "uncertainty_column_from_markov",
     "uncertainty_measure",
@@ -113,12 +115,17 @@ def spectral_bounds(
     _Definiteness,
     _SpectralMethodUsed,
     int,  # operator_applications
+    str,  # inertia_method
     int,  # inertia_counts
     Optional[int],  # negative_eigenvalues
     float,  # zero_shift
 ]: ...
 def toeplitz_inertia(t: _F, sigma: float) -> Tuple[int, float]:
     """(number of eigenvalues below the shift, the shift used)."""
+def symmetric_part_inertia(op: LiftedOperator, sigma: float) -> Tuple[int, float, str]:
+    """(eigenvalues of G + Gᵀ below the shift, the shift used, "state-space" or "levinson")."""
+def singular_values_above(op: LiftedOperator, gamma: float) -> Tuple[int, float]:
+    """(singular values of G above γ, the γ used)."""
 def uncertainty_column_from_plants(nominal: Plant, perturbed: Plant, n: int) -> _F: ...
 def uncertainty_column_from_markov(g: _F, g_perturbed: _F) -> _F: ...
 def uncertainty_measure(

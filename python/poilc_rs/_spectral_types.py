@@ -39,8 +39,11 @@ class SpectralBounds:
     of G + Gᵀ that decides whether the Owens–Feng POILC reaches zero error (after eq. 25):
     "positive", "negative", "indefinite", or "undetermined" when the brackets straddle zero and
     no exact inertia count was run. ``method`` is the method used ("dense" or "matrix-free"),
-    ``operator_applications`` the applications of G or Gᵀ, ``inertia_counts`` the Levinson
-    inertia counts, ``negative_eigenvalues`` the number of negative eigenvalues of G + Gᵀ when
+    ``operator_applications`` the applications of G or Gᵀ, ``inertia_method`` the exact
+    inertia counts that certified the brackets ("state-space": O(N) counts on the realisation,
+    for λ_min, λ_max and S²; "levinson": O(N²) counts on the Markov parameters, for λ_min and
+    λ_max, S² keeping the symbol as its upper side; "none"), ``inertia_counts`` how many ran,
+    ``negative_eigenvalues`` the number of negative eigenvalues of G + Gᵀ when
     counted (at the shift ``zero_shift``: 0, or nudged below 0 after a near-zero pivot).
     """
 
@@ -50,6 +53,7 @@ class SpectralBounds:
     definiteness: str
     method: str
     operator_applications: int
+    inertia_method: str
     inertia_counts: int
     negative_eigenvalues: Optional[int]
     zero_shift: float = 0.0

@@ -3,14 +3,21 @@ sign-definiteness after eq. 25) and the uncertainty measure of eqs. 53–55 with
 perturbation, backed by the Rust core.
 
 Matrix-free method: Lanczos over the O(N) operator gives the estimates (Ritz values are inner
-bounds); the outer side comes from the Toeplitz symbol ĝ(ω) = Σ g_k e^{−ikω} (min/max of
-2 Re ĝ bracket the eigenvalues of G + Gᵀ, max |ĝ| bounds σ_max(G); made rigorous between FFT
-grid points by a derivative bound) and, for N ≤ ``inertia_max_dim``, from the exact inertia of
-the symmetric Toeplitz G + Gᵀ − σI by the Levinson–Durbin recursion (O(N²) time, O(N)
-memory), which certifies definiteness and brackets λ_min, λ_max to ``tol``. S² is bracketed
-by Lanczos (below) and the symbol (above) only. Dense method: faer eigenvalues/singular
-values, N ≤ ``DENSE_MAX_DIM``. ``method="auto"``: dense for N ≤ ``AUTO_DENSE_MAX_DIM`` (256),
-matrix-free beyond.
+bounds); the outer side comes from exact inertia counts (Sylvester's law: the negative LDLᵀ
+pivots of M − σI count the eigenvalues below σ), which certify definiteness and bracket each
+quantity to ``tol``:
+
+* G built from a plant (at most 8 states): ``inertia_method="state-space"``. G + Gᵀ and
+  [I G; Gᵀ γ²I] are semiseparable, and their pivots come from an n×n Riccati-like recursion in
+  O(N n³) time, so λ_min, λ_max *and* S² are certified at any N (N = 10⁶ in seconds);
+* G from Markov parameters: ``inertia_method="levinson"``, the Levinson–Durbin recursion on the
+  symmetric Toeplitz G + Gᵀ − σI, O(N²) a count, for N ≤ ``inertia_max_dim``; S² keeps the
+  Toeplitz symbol's bound max|ĝ|² as its upper side;
+* beyond that, the symbol alone (min/max of 2 Re ĝ, made rigorous between FFT grid points by a
+  derivative bound): ``inertia_method="none"``.
+
+Dense method: faer eigenvalues/singular values, N ≤ ``DENSE_MAX_DIM``. ``method="auto"``: dense
+for N ≤ ``AUTO_DENSE_MAX_DIM`` (256), matrix-free beyond.
 """
 
 from __future__ import annotations
@@ -82,8 +89,9 @@ def spectral_bounds(
     ``method``: "auto", "dense" or "matrix-free". ``tol``: relative width of the brackets
     certified by inertia counts (relative to max(|value|, 1e-6 ρ), ρ the spectral radius of
     G + Gᵀ); it also sets Lanczos' stagnation test. ``max_iterations``: Lanczos steps per run.
-    ``inertia_max_dim``: largest N for the O(N²) Levinson counts. ``symbol_grid``: FFT grid of
-    the symbol (even, ≥ N); default chosen from the decay of g.
+    ``inertia_max_dim``: largest N for the O(N²) Levinson counts (the O(N) state-space counts
+    of a G built from a plant run at any N). ``symbol_grid``: FFT grid of the symbol (even,
+    ≥ N); by default 2N (at least 4096) with state-space counts, else chosen from the decay of g.
 
     Raises ``ValueError`` for an empty, non-finite or zero operator (F_j of eq. 28 would be 0),
     ``MemoryError`` for a dense request beyond ``DENSE_MAX_DIM``.
@@ -105,9 +113,10 @@ def spectral_bounds(
         definiteness=str(r[3]),
         method=str(r[4]),
         operator_applications=int(r[5]),
-        inertia_counts=int(r[6]),
-        negative_eigenvalues=None if r[7] is None else int(r[7]),
-        zero_shift=float(r[8]),
+        inertia_method=str(r[6]),
+        inertia_counts=int(r[7]),
+        negative_eigenvalues=None if r[8] is None else int(r[8]),
+        zero_shift=float(r[9]),
     )
 
 
@@ -118,6 +127,29 @@ def toeplitz_inertia(t: Any, sigma: float) -> Tuple[int, float]:
     by about 1e−13 ‖T‖ after a near-zero pivot."""
     negative, shift = _core.toeplitz_inertia(as_vector(t, "t"), as_real(sigma, "sigma"))
     return int(negative), float(shift)
+
+
+def symmetric_part_inertia(G: Any, sigma: float) -> Tuple[int, float, str]:
+    """(number of eigenvalues of G + Gᵀ below the shift, the shift used, the count used).
+
+    ``G``: a :class:`LiftedOperator`. Built from a plant with at most 8 states, the count is
+    the O(N) state-space LDLᵀ recursion ("state-space"); from Markov parameters, the O(N²)
+    Levinson–Durbin recursion ("levinson"). Either way, by Sylvester's law of inertia the
+    number of negative pivots of G + Gᵀ − σI is the number of eigenvalues below σ. The shift is
+    ``sigma``, or ``sigma`` nudged down by about 1e−13 ‖G + Gᵀ‖ after a near-zero pivot."""
+    op = _as_operator(G)
+    negative, shift, method = _core.symmetric_part_inertia(op._core, as_real(sigma, "sigma"))
+    return int(negative), float(shift), str(method)
+
+
+def singular_values_above(G: Any, gamma: float) -> Tuple[int, float]:
+    """(number of singular values of G above γ, the γ used), for G built from a plant with at
+    most 8 states: the negative pivots of the interleaved [I G; Gᵀ γ²I] by the O(N) state-space
+    recursion (its inertia is N positive plus that of γ²I − GᵀG). ``gamma`` is nudged up by
+    about 1e−13 ‖G‖² after a near-zero pivot. So S² ≤ γ² exactly when the count is 0."""
+    op = _as_operator(G)
+    count, used = _core.singular_values_above(op._core, as_real(gamma, "gamma"))
+    return int(count), float(used)
 
 
 def perturb_plant(
@@ -212,6 +244,8 @@ __all__ = [
     "perturb_plant",
     "spectral_bounds",
     "toeplitz_inertia",
+    "symmetric_part_inertia",
+    "singular_values_above",
     "uncertainty_column",
     "uncertainty_column_from_markov",
     "uncertainty_measure",

@@ -7,7 +7,9 @@ use pyo3::prelude::*;
 use super::lifted::PyLiftedOperator;
 use super::plant::PyPlant;
 use super::{to_py, to_py_err, to_vec};
-use crate::spectral::{spectral_bounds, toeplitz_inertia, Bracket, SpectralMethod, SpectralOptions};
+use crate::spectral::{
+    singular_values_above, spectral_bounds, symmetric_part_inertia, toeplitz_inertia, Bracket, SpectralMethod, SpectralOptions,
+};
 use crate::uncertainty::{uncertainty_column_from_markov, uncertainty_column_from_plants, uncertainty_measure};
 
 type Triple = (f64, f64, f64);
@@ -27,7 +29,7 @@ fn options(method: &str, tol: f64, max_iterations: usize, inertia_max_dim: usize
 }
 
 /// (s2, lambda_max, lambda_min as (estimate, lower, upper), definiteness, method,
-/// operator_applications, inertia_counts, negative_eigenvalues, zero_shift).
+/// operator_applications, inertia_method, inertia_counts, negative_eigenvalues, zero_shift).
 #[pyfunction(name = "spectral_bounds")]
 #[allow(clippy::type_complexity)]
 fn py_spectral_bounds(
@@ -38,7 +40,7 @@ fn py_spectral_bounds(
     max_iterations: usize,
     inertia_max_dim: usize,
     symbol_grid: Option<usize>,
-) -> PyResult<(Triple, Triple, Triple, &'static str, &'static str, usize, usize, Option<usize>, f64)> {
+) -> PyResult<(Triple, Triple, Triple, &'static str, &'static str, usize, &'static str, usize, Option<usize>, f64)> {
     let options = options(method, tol, max_iterations, inertia_max_dim, symbol_grid)?;
     let r = py.detach(|| spectral_bounds(&op.inner, &options)).map_err(to_py_err)?;
     Ok((
@@ -48,6 +50,7 @@ fn py_spectral_bounds(
         r.definiteness.name(),
         r.method.name(),
         r.operator_applications,
+        r.inertia.name(),
         r.inertia_counts,
         r.negative_eigenvalues,
         r.zero_shift,
@@ -61,6 +64,19 @@ fn py_toeplitz_inertia(py: Python<'_>, t: PyReadonlyArray1<'_, f64>, sigma: f64)
     let t = to_vec(&t, "t")?;
     let r = py.detach(|| toeplitz_inertia(&t, sigma)).map_err(to_py_err)?;
     Ok((r.negative, r.shift))
+}
+
+/// (eigenvalues of G + Gᵀ below the shift, the shift used, the count used).
+#[pyfunction(name = "symmetric_part_inertia")]
+fn py_symmetric_part_inertia(py: Python<'_>, op: &PyLiftedOperator, sigma: f64) -> PyResult<(usize, f64, &'static str)> {
+    let (r, method) = py.detach(|| symmetric_part_inertia(&op.inner, sigma)).map_err(to_py_err)?;
+    Ok((r.negative, r.shift, method.name()))
+}
+
+/// (singular values of G above γ, the γ used).
+#[pyfunction(name = "singular_values_above")]
+fn py_singular_values_above(py: Python<'_>, op: &PyLiftedOperator, gamma: f64) -> PyResult<(usize, f64)> {
+    py.detach(|| singular_values_above(&op.inner, gamma)).map_err(to_py_err)
 }
 
 /// First column of P = ΔG G⁻¹ from two plants (inverse recursion).
@@ -95,6 +111,8 @@ pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DEFAULT_SPECTRAL_TOL", crate::spectral::DEFAULT_TOL)?;
     m.add_function(wrap_pyfunction!(py_spectral_bounds, m)?)?;
     m.add_function(wrap_pyfunction!(py_toeplitz_inertia, m)?)?;
+    m.add_function(wrap_pyfunction!(py_symmetric_part_inertia, m)?)?;
+    m.add_function(wrap_pyfunction!(py_singular_values_above, m)?)?;
     m.add_function(wrap_pyfunction!(py_uncertainty_column_from_plants, m)?)?;
     m.add_function(wrap_pyfunction!(py_uncertainty_column_from_markov, m)?)?;
     m.add_function(wrap_pyfunction!(py_uncertainty_measure, m)?)?;

@@ -9,7 +9,7 @@ from .laws import AdaptiveWeightPOILC, GradientPOILC, NormOptimalILC, OwensFengP
 from .lifted import LiftedOperator
 from .norm_optimal import norm_optimal_update
 from .plant import StateSpace, expm, lower_toeplitz
-from .spectral import spectral_bounds, symbol_bounds, toeplitz_inertia
+from .spectral import singular_values_above, spectral_bounds, symbol_bounds, symmetric_part_inertia, toeplitz_inertia
 from .trials import Learner, run_trials
 from .sweeps import box_vertices, grid, random_box, sweep
 from .uncertainty import perturb_plant, uncertainty_column, uncertainty_measure
@@ -36,6 +36,8 @@ __all__ = [
     "symbol_bounds",
     "sweep",
     "toeplitz_inertia",
+    "symmetric_part_inertia",
+    "singular_values_above",
     "uncertainty_column",
     "uncertainty_measure",
 ]

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Optional
 
 from .._system import LiftedOperatorBase, check_count
 from .._validation import FloatArray, as_choice, as_vector
@@ -12,9 +12,15 @@ from .plant import StateSpace, lower_toeplitz
 class LiftedOperator(LiftedOperatorBase):
     """Reference twin of :class:`poilc_rs.LiftedOperator`: always the dense matrix."""
 
-    def __init__(self, G: FloatArray, method: str):
+    def __init__(self, G: FloatArray, method: str, plant: Optional[StateSpace] = None):
         self._G = G
         self._method = method
+        self._plant = plant
+
+    @property
+    def plant(self) -> Optional[StateSpace]:
+        """The plant it was built from (None when built from Markov parameters)."""
+        return self._plant
 
     @classmethod
     def from_plant(cls, plant: Any, n: int) -> "LiftedOperator":
@@ -22,7 +28,7 @@ class LiftedOperator(LiftedOperatorBase):
             plant = StateSpace(plant) if all(hasattr(plant, k) for k in "ABCD") else plant
         if not isinstance(plant, StateSpace):
             raise TypeError(f"plant: expected a StateSpace, got {type(plant).__name__}")
-        return cls(lower_toeplitz(plant.markov_parameters(check_count(n))), "recursion")
+        return cls(lower_toeplitz(plant.markov_parameters(check_count(n))), "recursion", plant)
 
     @classmethod
     def from_markov(cls, g: Any, method: str = "fft") -> "LiftedOperator":

@@ -1,8 +1,8 @@
 """NumPy reference of :mod:`poilc_rs.spectral` (numpy.linalg only, dense, clear not fast).
 
 ``spectral_bounds`` always computes densely (``eigvalsh`` of G + Gᵀ, ``svd`` of G); the
-symbol bounds and the Levinson–Durbin inertia count are transcribed plainly so that the Rust
-versions can be checked piece by piece.
+symbol bounds and the inertia counts (Levinson–Durbin, and the state-space LDLᵀ recursions)
+are transcribed plainly so that the Rust versions can be checked piece by piece.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ import numpy as np
 from .._spectral_types import Bracket, SpectralBounds, check_method, check_tol
 from .._validation import FloatArray, as_real, as_vector
 from .lifted import LiftedOperator
+from .plant import StateSpace
 
 DEFAULT_TOL = 1e-10
 
@@ -60,6 +61,7 @@ def spectral_bounds(G: Any, method: str = "auto", tol: float = DEFAULT_TOL, **_i
         definiteness=definiteness,
         method="dense",
         operator_applications=0,
+        inertia_method="none",
         inertia_counts=0,
         negative_eigenvalues=int(np.sum(eig < 0)),
     )
@@ -107,4 +109,73 @@ def toeplitz_inertia(t: Any, sigma: float) -> Tuple[int, float]:
     return negative, float(sigma)
 
 
-__all__ = ["spectral_bounds", "symbol_bounds", "symmetric_part_column", "toeplitz_inertia"]
+
+
+
+def lifted_realization(plant: StateSpace) -> Tuple[FloatArray, FloatArray, FloatArray, float]:
+    """(A, B, C_l, g_l) of the recursion x(i+1) = A x(i) + B u_i, Y_i = C_l x(i) + g_l u_i that
+    produces row i of G U (eq. 14): C_l = C A^l, g_l = C A^(l−1) B, or C and D when l = 0."""
+    A, B, C = plant.A, plant.B[:, 0], plant.C[0]
+    l = plant.relative_degree
+    c_l = C @ np.linalg.matrix_power(A, l)
+    g_l = float(plant.D[0, 0]) if l == 0 else float(C @ np.linalg.matrix_power(A, l - 1) @ B)
+    return A, B, c_l, g_l
+
+
+def _plant_of(G: Any, what: str) -> StateSpace:
+    plant = getattr(G, "plant", None)
+    if not isinstance(plant, StateSpace):
+        raise ValueError(f"G: {what} needs G built by LiftedOperator.from_plant")
+    return plant
+
+
+def symmetric_part_inertia(G: Any, sigma: float) -> Tuple[int, float, str]:
+    """Number of eigenvalues of G + Gᵀ below ``sigma``. Built from a plant: the LDLᵀ pivots of
+    the semiseparable G + Gᵀ − σI (strictly lower part C_l A^(i−j−1) B, diagonal 2g_l − σ) by
+    the recursion P₁ = 0, h = P C_lᵀ, d = 2g_l − σ − C_l h, v = B − A h, P ← A P Aᵀ + v vᵀ/d;
+    else Levinson on the Markov parameters. Plain transcription, no near-zero-pivot handling."""
+    sigma = as_real(sigma, "sigma")
+    if getattr(G, "plant", None) is None:
+        count, shift = toeplitz_inertia(symmetric_part_column(_markov(G)), sigma)
+        return count, shift, "levinson"
+    A, b, c, g_l = lifted_realization(_plant_of(G, "the state-space count"))
+    P = np.zeros_like(A)
+    negative = 0
+    for _ in range(G.dim):
+        h = P @ c
+        d = 2.0 * g_l - sigma - c @ h
+        v = b - A @ h
+        P = A @ P @ A.T + np.outer(v, v) / d
+        negative += int(d < 0)
+    return negative, sigma, "state-space"
+
+
+def singular_values_above(G: Any, gamma: float) -> Tuple[int, float]:
+    """Number of singular values of G above ``gamma``: the negative pivots of K = [I G; Gᵀ γ²I]
+    ordered (y₁, u₁, y₂, u₂, …), two a sample: h = P C_lᵀ, p₁ = 1 − C_l h, p₂ = γ² − g_l²/p₁,
+    w = B + (g_l/p₁) A h, P ← A P Aᵀ + (A h)(A h)ᵀ/p₁ + w wᵀ/p₂ (inertia(K) = N positive +
+    inertia(γ²I − GᵀG)). Plain transcription, no near-zero-pivot handling."""
+    gamma = as_real(gamma, "gamma", 0.0)
+    A, b, c, g_l = lifted_realization(_plant_of(G, "counting singular values"))
+    P = np.zeros_like(A)
+    negative = 0
+    for _ in range(G.dim):
+        h = P @ c
+        p1 = 1.0 - c @ h
+        ah = A @ h
+        p2 = gamma * gamma - g_l * g_l / p1
+        w = b + (g_l / p1) * ah
+        P = A @ P @ A.T + np.outer(ah, ah) / p1 + np.outer(w, w) / p2
+        negative += int(p1 < 0) + int(p2 < 0)
+    return negative, gamma
+
+
+__all__ = [
+    "lifted_realization",
+    "singular_values_above",
+    "spectral_bounds",
+    "symbol_bounds",
+    "symmetric_part_column",
+    "symmetric_part_inertia",
+    "toeplitz_inertia",
+]

@@ -1,0 +1,574 @@
+//! Exact inertia of G + Gᵀ − σI and of γ²I − GᵀG from the plant's state-space realisation, in
+//! O(N n³) time and O(n²) memory: the O(N) counterpart of [`crate::levinson`] for plants given
+//! by (A, B, C, D).
+//!
+//! **Why it is O(N).** With the recursion of [`LiftedRealization`] (x(i+1) = A x(i) + B u_i,
+//! Y_i = C_l x(i) + g_l u_i), the strictly lower part of G is G_ij = C_l A^{i−j−1} B: G is
+//! semiseparable of order n, and so is G + Gᵀ. The LDLᵀ factor of such a matrix is again
+//! L_ij = C_l A^{i−j−1} w_j, and the factorisation of M − σI (M_ij = c A^{i−j−1} b below the
+//! diagonal δ) is the Riccati-like recursion, P_1 = 0,
+//!
+//! ```text
+//! h = P cᵀ,   d_j = δ − σ − c h,   v = b − A h,   P ← A P Aᵀ + v vᵀ / d_j,
+//! ```
+//!
+//! with P = Σ_{k<j} A^{j−1−k} w_k d_k w_kᵀ (A^{j−1−k})ᵀ. The d_j are the pivots: the ratios of
+//! consecutive leading principal minors, the same numbers Levinson's recursion produces (a test
+//! checks both against dense eigenvalues), so by Sylvester's law of inertia their negative signs
+//! count the eigenvalues of M below σ.
+//!
+//! **Singular values.** The number of eigenvalues of GᵀG above γ² is the number of negative
+//! eigenvalues of γ²I − GᵀG, the Schur complement of I in K = [I G; Gᵀ γ²I] (so inertia(K) =
+//! (N, 0, 0) + inertia(γ²I − GᵀG), Haynsworth). Ordered (y_1, u_1, y_2, u_2, …), K is block
+//! semiseparable with 2×2 diagonal blocks [1 g_l; g_l γ²] and lower blocks [C_l; 0] A^{i−j−1}
+//! [0 B], and the same recursion runs over the scalar pivots of each block:
+//!
+//! ```text
+//! h = P C_lᵀ,  p₁ = 1 − C_l h,  p₂ = γ² − g_l²/p₁,  w = B + (g_l/p₁) A h,
+//! P ← A P Aᵀ + (A h)(A h)ᵀ/p₁ + w wᵀ/p₂.
+//! ```
+//!
+//! A pivot counts as zero when it is within [`PIVOT_ZERO_FACTOR`]·ε of the size of the terms it
+//! came from (δ − σ and |C_l| |P| |C_l|ᵀ; γ² and g_l²/|p₁|); the count is then repeated at a
+//! nudged shift ([`InertiaCount::count`]). Like Levinson's, the recursion has no pivoting; it is
+//! checked against dense eigenvalues on random plants and on the HSSV models (tests).
+
+use std::ops::{Add, Div, Mul, Sub};
+
+use crate::error::{Error, Result};
+use crate::inertia::{pivot_is_trusted, InertiaCount};
+use crate::plant::LiftedRealization;
+
+/// Largest plant order with a state-space count (fixed-size kernels); higher orders use the
+/// Levinson count on the Markov parameters.
+pub const MAX_COUNTED_ORDER: usize = 8;
+
+/// The generators of a (signed) symmetric part: M = s (G + Gᵀ), strictly lower part
+/// c A^{i−j−1} b with c = s C_l, diagonal δ = 2 s g_l.
+#[derive(Debug, Clone)]
+struct Generators {
+    order: usize,
+    len: usize,
+    a: Vec<f64>,
+    b: Vec<f64>,
+    c: Vec<f64>,
+    g_l: f64,
+}
+
+impl Generators {
+    fn new(realization: &LiftedRealization, len: usize) -> Result<Self> {
+        let order = realization.order();
+        if order == 0 || order > MAX_COUNTED_ORDER {
+            return Err(Error::argument(
+                "G",
+                format!("state-space inertia counts need 1 ≤ n ≤ {MAX_COUNTED_ORDER} states, got {order}"),
+            ));
+        }
+        if len == 0 {
+            return Err(Error::argument("G", "is empty (N = 0)"));
+        }
+        let (a, b, c, g_l) = realization.matrices();
+        Ok(Generators { order, len, a: a.to_vec(), b: b.to_vec(), c: c.to_vec(), g_l })
+    }
+
+    fn fixed<const K: usize, T: Field>(&self, sign: f64) -> ([[T; K]; K], [T; K], [T; K]) {
+        (
+            std::array::from_fn(|r| std::array::from_fn(|j| T::constant(self.a[r * K + j]))),
+            std::array::from_fn(|r| T::constant(self.b[r])),
+            std::array::from_fn(|r| T::constant(sign * self.c[r])),
+        )
+    }
+}
+
+/// The arithmetic the sweeps run in: `f64` for a count, [`Jet`] for a count that carries the
+/// first two σ-derivatives (Laguerre's sums).
+trait Field: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> {
+    fn constant(x: f64) -> Self;
+    fn value(self) -> f64;
+    fn zero() -> Self {
+        Self::constant(0.0)
+    }
+}
+
+impl Field for f64 {
+    #[inline(always)]
+    fn constant(x: f64) -> Self {
+        x
+    }
+    #[inline(always)]
+    fn value(self) -> f64 {
+        self
+    }
+}
+
+/// A value with its first two derivatives in σ (truncated Taylor arithmetic).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Jet {
+    pub v: f64,
+    pub d: f64,
+    pub dd: f64,
+}
+
+impl Jet {
+    /// σ itself: value σ, derivative 1.
+    pub fn variable(sigma: f64) -> Self {
+        Jet { v: sigma, d: 1.0, dd: 0.0 }
+    }
+}
+
+impl Add for Jet {
+    type Output = Jet;
+    #[inline(always)]
+    fn add(self, o: Jet) -> Jet {
+        Jet { v: self.v + o.v, d: self.d + o.d, dd: self.dd + o.dd }
+    }
+}
+
+impl Sub for Jet {
+    type Output = Jet;
+    #[inline(always)]
+    fn sub(self, o: Jet) -> Jet {
+        Jet { v: self.v - o.v, d: self.d - o.d, dd: self.dd - o.dd }
+    }
+}
+
+impl Mul for Jet {
+    type Output = Jet;
+    #[inline(always)]
+    fn mul(self, o: Jet) -> Jet {
+        Jet { v: self.v * o.v, d: self.d * o.v + self.v * o.d, dd: self.dd * o.v + 2.0 * self.d * o.d + self.v * o.dd }
+    }
+}
+
+impl Div for Jet {
+    type Output = Jet;
+    #[inline(always)]
+    fn div(self, o: Jet) -> Jet {
+        // a/b = a · (1/b), (1/b)' = −b'/b², (1/b)'' = 2b'²/b³ − b''/b².
+        let r = 1.0 / o.v;
+        let inv = Jet { v: r, d: -o.d * r * r, dd: (2.0 * o.d * o.d * r - o.dd) * r * r };
+        self * inv
+    }
+}
+
+impl Field for Jet {
+    #[inline(always)]
+    fn constant(x: f64) -> Self {
+        Jet { v: x, d: 0.0, dd: 0.0 }
+    }
+    #[inline(always)]
+    fn value(self) -> f64 {
+        self.v
+    }
+}
+
+#[inline(always)]
+fn dot<const K: usize, T: Field>(x: &[T; K], y: &[T; K]) -> T {
+    let mut s = T::zero();
+    for i in 0..K {
+        s = s + x[i] * y[i];
+    }
+    s
+}
+
+/// |c| |P| |c|ᵀ: the size of the terms of c P cᵀ.
+#[inline(always)]
+fn abs_quadratic<const K: usize, T: Field>(p: &[[T; K]; K], c: &[T; K]) -> f64 {
+    let mut s = 0.0;
+    for i in 0..K {
+        let mut row = 0.0;
+        for j in 0..K {
+            row += p[i][j].value().abs() * c[j].value().abs();
+        }
+        s += c[i].value().abs() * row;
+    }
+    s
+}
+
+/// A P Aᵀ.
+#[inline(always)]
+fn congruence<const K: usize, T: Field>(a: &[[T; K]; K], p: &[[T; K]; K]) -> [[T; K]; K] {
+    let ap: [[T; K]; K] = std::array::from_fn(|i| {
+        std::array::from_fn(|j| {
+            let mut s = T::zero();
+            for k in 0..K {
+                s = s + a[i][k] * p[k][j];
+            }
+            s
+        })
+    });
+    std::array::from_fn(|i| std::array::from_fn(|j| dot(&ap[i], &a[j])))
+}
+
+#[inline(always)]
+fn mat_vec<const K: usize, T: Field>(a: &[[T; K]; K], x: &[T; K]) -> [T; K] {
+    std::array::from_fn(|i| dot(&a[i], x))
+}
+
+/// The LDLᵀ pivots of s(G + Gᵀ) − σI in order, each passed to `pivot` with the size of the
+/// terms it came from; stops (returning false) when `pivot` returns false.
+#[inline(always)]
+fn symmetric_pivots<const K: usize, T: Field>(gen: &Generators, sign: f64, sigma: T, mut pivot: impl FnMut(T, f64) -> bool) -> bool {
+    let (a, b, c) = gen.fixed::<K, T>(sign);
+    let delta = T::constant(2.0 * sign * gen.g_l) - sigma;
+    let mut p = [[T::zero(); K]; K];
+    for _ in 0..gen.len {
+        let h = mat_vec(&p, &c);
+        let d = delta - dot(&c, &h);
+        if !pivot(d, delta.value().abs() + abs_quadratic(&p, &c)) {
+            return false;
+        }
+        let inv = T::constant(1.0) / d;
+        let ah = mat_vec(&a, &h);
+        let v: [T; K] = std::array::from_fn(|i| b[i] - ah[i]);
+        let apa = congruence(&a, &p);
+        let v_over_d: [T; K] = std::array::from_fn(|i| v[i] * inv);
+        p = std::array::from_fn(|i| std::array::from_fn(|j| apa[i][j] + v_over_d[i] * v[j]));
+    }
+    true
+}
+
+/// The LDLᵀ pivots of K = [I G; Gᵀ γ²I] (interleaved, module docs) with γ² = −σ, two per
+/// sample, passed to `pivot` as in [`symmetric_pivots`].
+#[inline(always)]
+fn gram_pivots<const K: usize, T: Field>(gen: &Generators, sigma: T, mut pivot: impl FnMut(T, f64) -> bool) -> bool {
+    let (a, b, c) = gen.fixed::<K, T>(1.0);
+    let g = T::constant(gen.g_l);
+    let gamma2 = T::zero() - sigma;
+    let one = T::constant(1.0);
+    let mut p = [[T::zero(); K]; K];
+    for _ in 0..gen.len {
+        let h = mat_vec(&p, &c);
+        let p1 = one - dot(&c, &h);
+        if !pivot(p1, 1.0 + abs_quadratic(&p, &c)) {
+            return false;
+        }
+        let inv1 = one / p1;
+        let ratio = g * inv1;
+        let p2 = gamma2 - g * ratio;
+        if !pivot(p2, gamma2.value().abs() + (g * ratio).value().abs()) {
+            return false;
+        }
+        let inv2 = one / p2;
+        let ah = mat_vec(&a, &h);
+        let w: [T; K] = std::array::from_fn(|i| b[i] + ratio * ah[i]);
+        let (ah1, w2): ([T; K], [T; K]) = (std::array::from_fn(|i| ah[i] * inv1), std::array::from_fn(|i| w[i] * inv2));
+        let apa = congruence(&a, &p);
+        p = std::array::from_fn(|i| std::array::from_fn(|j| apa[i][j] + ah1[i] * ah[j] + w2[i] * w[j]));
+    }
+    true
+}
+
+/// Counts negative pivots (stopping at an untrusted one).
+#[derive(Default)]
+struct NegativePivots {
+    negative: usize,
+}
+
+impl NegativePivots {
+    #[inline(always)]
+    fn visit(&mut self, d: f64, scale: f64) -> bool {
+        self.negative += usize::from(d < 0.0);
+        pivot_is_trusted(d, scale)
+    }
+}
+
+/// Laguerre's sums S₁ = −Σ (log d)′, S₂ = −Σ (log d)″ over the pivots d (module docs of
+/// [`crate::inertia`]), stopping at a pivot that is not trusted and positive.
+#[derive(Default)]
+struct LaguerreSums {
+    s1: f64,
+    s2: f64,
+}
+
+impl LaguerreSums {
+    #[inline(always)]
+    fn visit(&mut self, d: Jet, scale: f64) -> bool {
+        let r = d.d / d.v;
+        self.s1 -= r;
+        self.s2 += r * r - d.dd / d.v;
+        d.v > 0.0 && pivot_is_trusted(d.v, scale)
+    }
+
+    fn result(self, complete: bool) -> Option<(f64, f64)> {
+        let ok = complete && self.s1.is_finite() && self.s2.is_finite() && self.s1 > 0.0 && self.s2 > 0.0;
+        ok.then_some((self.s1, self.s2))
+    }
+}
+
+fn symmetric_sweep<const K: usize>(gen: &Generators, sign: f64, sigma: f64) -> Option<usize> {
+    let mut c = NegativePivots::default();
+    symmetric_pivots::<K, f64>(gen, sign, sigma, |d, s| c.visit(d, s)).then_some(c.negative)
+}
+
+fn symmetric_laguerre<const K: usize>(gen: &Generators, sign: f64, sigma: f64) -> Option<(f64, f64)> {
+    let mut sums = LaguerreSums::default();
+    let complete = symmetric_pivots::<K, Jet>(gen, sign, Jet::variable(sigma), |d, s| sums.visit(d, s));
+    sums.result(complete)
+}
+
+fn gram_sweep<const K: usize>(gen: &Generators, sigma: f64) -> Option<usize> {
+    let mut c = NegativePivots::default();
+    gram_pivots::<K, f64>(gen, sigma, |d, s| c.visit(d, s)).then_some(c.negative)
+}
+
+fn gram_laguerre<const K: usize>(gen: &Generators, sigma: f64) -> Option<(f64, f64)> {
+    let mut sums = LaguerreSums::default();
+    let complete = gram_pivots::<K, Jet>(gen, Jet::variable(sigma), |d, s| sums.visit(d, s));
+    sums.result(complete)
+}
+
+/// Runs `$kernel::<K>` for the generators' order K (1 ≤ K ≤ [`MAX_COUNTED_ORDER`], checked at
+/// construction).
+macro_rules! by_order {
+    ($gen:expr, $kernel:ident ( $($arg:expr),* )) => {
+        match $gen.order {
+            1 => $kernel::<1>($gen, $($arg),*),
+            2 => $kernel::<2>($gen, $($arg),*),
+            3 => $kernel::<3>($gen, $($arg),*),
+            4 => $kernel::<4>($gen, $($arg),*),
+            5 => $kernel::<5>($gen, $($arg),*),
+            6 => $kernel::<6>($gen, $($arg),*),
+            7 => $kernel::<7>($gen, $($arg),*),
+            8 => $kernel::<8>($gen, $($arg),*),
+            _ => unreachable!("order checked in Generators::new"),
+        }
+    };
+}
+
+/// Counts of ±(G + Gᵀ) − σI from the realisation: `sign = 1` for λ_min(G + Gᵀ), `sign = −1`
+/// for λ_max(G + Gᵀ) = −λ_min(−(G + Gᵀ)).
+#[derive(Debug, Clone)]
+pub struct SymmetricPartCount {
+    gen: Generators,
+    sign: f64,
+    norm: f64,
+}
+
+impl SymmetricPartCount {
+    /// `norm` bounds ‖G + Gᵀ‖ (e.g. ‖G + Gᵀ‖₁ from the Markov parameters); it only sizes the
+    /// shift nudges.
+    pub fn new(realization: &LiftedRealization, len: usize, negated: bool, norm: f64) -> Result<Self> {
+        Ok(SymmetricPartCount { gen: Generators::new(realization, len)?, sign: if negated { -1.0 } else { 1.0 }, norm })
+    }
+}
+
+impl InertiaCount for SymmetricPartCount {
+    fn describe(&self) -> &'static str {
+        if self.sign > 0.0 {
+            "the state-space inertia count of G + Gᵀ − σI"
+        } else {
+            "the state-space inertia count of −(G + Gᵀ) − σI"
+        }
+    }
+
+    fn dim(&self) -> usize {
+        self.gen.len
+    }
+
+    fn norm(&self) -> f64 {
+        self.norm
+    }
+
+    fn sweep(&mut self, sigma: f64) -> Option<usize> {
+        by_order!(&self.gen, symmetric_sweep(self.sign, sigma))
+    }
+
+    fn laguerre_sums(&mut self, sigma: f64) -> Option<(f64, f64)> {
+        by_order!(&self.gen, symmetric_laguerre(self.sign, sigma))
+    }
+
+    fn has_laguerre(&self) -> bool {
+        true
+    }
+}
+
+/// Counts of −GᵀG − σI from the realisation: the eigenvalues of −GᵀG below σ are the squared
+/// singular values of G above γ² = −σ, so λ_min(−GᵀG) = −S² (eq. 28).
+#[derive(Debug, Clone)]
+pub struct NegatedGramCount {
+    gen: Generators,
+    norm: f64,
+}
+
+impl NegatedGramCount {
+    /// `norm` bounds ‖GᵀG‖ (e.g. ‖G‖₁²); it only sizes the shift nudges.
+    pub fn new(realization: &LiftedRealization, len: usize, norm: f64) -> Result<Self> {
+        Ok(NegatedGramCount { gen: Generators::new(realization, len)?, norm })
+    }
+}
+
+impl InertiaCount for NegatedGramCount {
+    fn describe(&self) -> &'static str {
+        "the state-space count of the singular values of G above γ"
+    }
+
+    fn dim(&self) -> usize {
+        self.gen.len
+    }
+
+    fn norm(&self) -> f64 {
+        self.norm
+    }
+
+    fn sweep(&mut self, sigma: f64) -> Option<usize> {
+        by_order!(&self.gen, gram_sweep(sigma))
+    }
+
+    fn laguerre_sums(&mut self, sigma: f64) -> Option<(f64, f64)> {
+        by_order!(&self.gen, gram_laguerre(sigma))
+    }
+
+    fn has_laguerre(&self) -> bool {
+        true
+    }
+}
+
+/// Whether the realisation has a state-space count ([`MAX_COUNTED_ORDER`]).
+pub fn has_state_space_count(realization: &LiftedRealization) -> bool {
+    (1..=MAX_COUNTED_ORDER).contains(&realization.order())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::inertia::InertiaCount;
+    use crate::levinson::ToeplitzCount;
+    use crate::lifted::lower_toeplitz;
+    use crate::plant::StateSpace;
+    use faer::{Mat, Side};
+
+    fn plant(order: usize, seed: u64, d: f64) -> StateSpace {
+        let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407) | 1;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut a: Vec<f64> = (0..order * order).map(|_| next()).collect();
+        let rowsum = (0..order).map(|i| (0..order).map(|j| a[i * order + j].abs()).sum::<f64>()).fold(0.0, f64::max);
+        let target = 0.3 + 0.65 * (next() + 1.0) / 2.0;
+        a.iter_mut().for_each(|v| *v *= target / rowsum);
+        let b: Vec<f64> = (0..order).map(|_| next()).collect();
+        let c: Vec<f64> = (0..order).map(|_| next()).collect();
+        StateSpace::new(&a, &b, &c, d, None).unwrap()
+    }
+
+    /// Sorted eigenvalues of G + Gᵀ and squared singular values of G (dense, faer).
+    fn dense(g: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let n = g.len();
+        let gm = lower_toeplitz(g).unwrap();
+        let sym = Mat::from_fn(n, n, |i, j| gm[(i, j)] + gm[(j, i)]);
+        let mut eig = sym.self_adjoint_eigenvalues(Side::Lower).unwrap();
+        eig.sort_by(f64::total_cmp);
+        let mut sv: Vec<f64> = gm.singular_values().unwrap().iter().map(|s| s * s).collect();
+        sv.sort_by(f64::total_cmp);
+        (eig, sv)
+    }
+
+    /// Shifts between consecutive values (and beyond both ends), skipping near-ties; placed at
+    /// 0.3 of each gap, not the middle, where a symmetric 2×2 has a zero pivot.
+    fn separating_shifts(values: &[f64]) -> Vec<f64> {
+        let n = values.len();
+        let spread = values[n - 1] - values[0] + 1.0;
+        let mut out = vec![values[0] - 0.1 * spread, values[n - 1] + 0.1 * spread];
+        for i in 1..n {
+            if values[i] - values[i - 1] > 1e-7 * spread {
+                out.push(0.7 * values[i - 1] + 0.3 * values[i]);
+            }
+        }
+        out
+    }
+
+    /// How many of `values` lie below `x`.
+    fn below(values: &[f64], x: f64) -> usize {
+        values.iter().filter(|&&v| v < x).count()
+    }
+
+    #[test]
+    fn symmetric_counts_match_dense_eigenvalues_and_levinson() {
+        for seed in 0..40u64 {
+            let order = 1 + seed as usize % MAX_COUNTED_ORDER;
+            let n = [1usize, 2, 7, 40, 150][seed as usize % 5];
+            let p = plant(order, seed, if seed % 3 == 0 { 0.4 } else { 0.0 });
+            let op = crate::lifted::LiftedOperator::from_plant(&p, n).unwrap();
+            let real = op.realization().unwrap();
+            let g = op.markov_parameters();
+            let (eig, _) = dense(g);
+            let t: Vec<f64> = std::iter::once(2.0 * g[0]).chain(g[1..].iter().copied()).collect();
+            let norm = crate::levinson::toeplitz_norm1(&t);
+            let mut lower = SymmetricPartCount::new(real, n, false, norm).unwrap();
+            let mut upper = SymmetricPartCount::new(real, n, true, norm).unwrap();
+            let mut levinson = ToeplitzCount::new(&t).unwrap();
+            for sigma in separating_shifts(&eig) {
+                let c = lower.count(sigma).unwrap();
+                assert!((c.shift - sigma).abs() <= 1e-9 * norm, "seed {seed}: nudged far");
+                assert_eq!(c.negative, below(&eig, c.shift), "seed {seed} n {n} order {order} σ {sigma}");
+                let l = levinson.count(sigma).unwrap();
+                assert_eq!(l.negative, below(&eig, l.shift), "seed {seed}: Levinson");
+                // −(G + Gᵀ) has as many eigenvalues below −σ as G + Gᵀ has above σ.
+                let u = upper.count(-sigma).unwrap();
+                assert_eq!(u.negative, n - below(&eig, -u.shift), "seed {seed}: negated");
+            }
+        }
+    }
+
+    #[test]
+    fn gram_counts_match_dense_singular_values() {
+        for seed in 0..40u64 {
+            let order = 1 + seed as usize % MAX_COUNTED_ORDER;
+            let n = [1usize, 3, 8, 50, 120][seed as usize % 5];
+            let p = plant(order, seed + 1000, if seed % 2 == 0 { -0.7 } else { 0.0 });
+            let op = crate::lifted::LiftedOperator::from_plant(&p, n).unwrap();
+            let (_, sv) = dense(op.markov_parameters());
+            let mut count = NegatedGramCount::new(op.realization().unwrap(), n, sv[n - 1]).unwrap();
+            for gamma2 in separating_shifts(&sv) {
+                let c = count.count(-gamma2).unwrap();
+                // Squared singular values above γ² = −shift.
+                assert_eq!(c.negative, n - below(&sv, -c.shift) , "seed {seed} n {n} order {order} γ² {gamma2}");
+            }
+        }
+    }
+
+    #[test]
+    fn laguerre_sums_match_dense_eigenvalues() {
+        // S₁ = Σ 1/(λ_i − σ), S₂ = Σ 1/(λ_i − σ)² below λ_min, for G + Gᵀ, −(G + Gᵀ), −GᵀG.
+        for seed in 0..16u64 {
+            let order = 1 + seed as usize % MAX_COUNTED_ORDER;
+            let n = [5usize, 30, 90][seed as usize % 3];
+            let p = plant(order, seed + 77, if seed % 2 == 0 { 0.3 } else { 0.0 });
+            let op = crate::lifted::LiftedOperator::from_plant(&p, n).unwrap();
+            let real = op.realization().unwrap();
+            let (eig, sv) = dense(op.markov_parameters());
+            let neg_eig: Vec<f64> = eig.iter().rev().map(|v| -v).collect();
+            let neg_sv: Vec<f64> = sv.iter().rev().map(|v| -v).collect();
+            let mut counters: [(Box<dyn InertiaCount>, &[f64]); 3] = [
+                (Box::new(SymmetricPartCount::new(real, n, false, 1.0).unwrap()), &eig),
+                (Box::new(SymmetricPartCount::new(real, n, true, 1.0).unwrap()), &neg_eig),
+                (Box::new(NegatedGramCount::new(real, n, 1.0).unwrap()), &neg_sv),
+            ];
+            for (counter, values) in counters.iter_mut() {
+                let spread = values[n - 1] - values[0] + 1.0;
+                for sigma in [values[0] - 0.3 * spread, values[0] - 1e-3 * spread] {
+                    let (s1, s2) = counter.laguerre_sums(sigma).expect("below λ_min");
+                    let e1: f64 = values.iter().map(|l| 1.0 / (l - sigma)).sum();
+                    let e2: f64 = values.iter().map(|l| (l - sigma).powi(-2)).sum();
+                    assert!((s1 - e1).abs() <= 1e-8 * e1, "seed {seed} {}: S₁ {s1} vs {e1}", counter.describe());
+                    assert!((s2 - e2).abs() <= 1e-8 * e2, "seed {seed} {}: S₂ {s2} vs {e2}", counter.describe());
+                }
+                // Above λ_min some pivot is negative: no sums.
+                assert!(counter.laguerre_sums(0.5 * (values[0] + values[n - 1])).is_none(), "seed {seed}");
+            }
+        }
+    }
+
+    #[test]
+    fn orders_beyond_the_kernels_are_refused() {
+        let p = plant(MAX_COUNTED_ORDER + 1, 3, 0.0);
+        let op = crate::lifted::LiftedOperator::from_plant(&p, 10).unwrap();
+        let real = op.realization().unwrap();
+        assert!(!has_state_space_count(real));
+        assert!(matches!(SymmetricPartCount::new(real, 10, false, 1.0), Err(Error::Argument { .. })));
+    }
+}
