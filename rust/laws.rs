@@ -254,6 +254,27 @@ pub enum Step {
     NonFinite(&'static str),
 }
 
+/// How U_{j+1} follows from U_j (eq. 8 and its variants), as planned by
+/// [`LawRunner::plan`]: the trial loop may fuse the update into the next trial's simulation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum InputUpdate {
+    /// U_{j+1} = clamp(U_j + β D) with D = E_j (`along_error`) or Gᵀ E_j (the gradient law's
+    /// direction, in the runner's scratch); see [`LawRunner::direction`].
+    Axpy { beta: f64, along_error: bool },
+    /// U_{j+1} was written into `u_next` (norm-optimal ILC), still to be clamped.
+    Written,
+}
+
+/// U_j + β d_i, clamped to ±`limit`: one element of [`InputUpdate::Axpy`].
+#[inline(always)]
+pub fn updated_input(u: f64, beta: f64, d: f64, limit: Option<f64>) -> f64 {
+    let v = u + beta * d;
+    match limit {
+        Some(m) => v.clamp(-m, m),
+        None => v,
+    }
+}
+
 /// A law with its state (F_j) and scratch buffers for a fixed N.
 pub struct LawRunner {
     law: Law,
@@ -336,25 +357,68 @@ impl LawRunner {
         e_norm2: f64,
         u_next: &mut [f64],
     ) -> Step {
-        debug_assert_eq!(u.len(), self.dim);
-        let record = match self.law.kind {
-            LawKind::PType { gain } => {
-                axpy_into(u, gain, e, u_next);
-                StepRecord { beta: Some(gain), ..Default::default() }
+        match self.plan(model, u, e, e_norm2, u_next) {
+            Ok((record, update)) => {
+                self.apply(update, u, e, u_next);
+                Step::Updated(record)
             }
+            Err(stop) => stop,
+        }
+    }
+
+    /// The update direction D of [`InputUpdate::Axpy`]: `e` itself, or the runner's Gᵀ E_j.
+    pub fn direction<'a>(&'a self, update: InputUpdate, e: &'a [f64]) -> &'a [f64] {
+        match update {
+            InputUpdate::Axpy { along_error: false, .. } => &self.scratch,
+            _ => e,
+        }
+    }
+
+    /// Completes a planned update into `u_next` (the axpy, or the clamp of a written input).
+    pub fn apply(&self, update: InputUpdate, u: &[f64], e: &[f64], u_next: &mut [f64]) {
+        let limit = self.law.input_limit;
+        match update {
+            InputUpdate::Axpy { beta, .. } => {
+                let d = self.direction(update, e);
+                for ((o, ui), di) in u_next.iter_mut().zip(u).zip(d) {
+                    *o = updated_input(*ui, beta, *di, limit);
+                }
+            }
+            InputUpdate::Written => {
+                if let Some(m) = limit {
+                    u_next.iter_mut().for_each(|v| *v = v.clamp(-m, m));
+                }
+            }
+        }
+    }
+
+    /// Computes the update from U_j = `u` and E_j = `e` (‖E_j‖² = `e_norm2`): its record and
+    /// how U_{j+1} follows ([`Self::apply`] writes it). Only norm-optimal ILC writes `u_next`
+    /// here. `Err` carries [`Step::FZero`] or [`Step::NonFinite`].
+    pub fn plan(
+        &mut self,
+        model: &LiftedOperator,
+        u: &[f64],
+        e: &[f64],
+        e_norm2: f64,
+        u_next: &mut [f64],
+    ) -> std::result::Result<(StepRecord, InputUpdate), Step> {
+        debug_assert_eq!(u.len(), self.dim);
+        let along_error = |beta| InputUpdate::Axpy { beta, along_error: true };
+        let planned = match self.law.kind {
+            LawKind::PType { gain } => (StepRecord { beta: Some(gain), ..Default::default() }, along_error(gain)),
             LawKind::OwensFeng { w } => {
                 let ge = &mut self.scratch;
                 model.apply(e, ge);
                 let (e_g_e, ge_norm2) = (dot(e, ge), dot(ge, ge));
                 if !(e_g_e.is_finite() && ge_norm2.is_finite()) {
-                    return Step::NonFinite("E_jᵀ G E_j or ‖G E_j‖² of eq. 23 overflowed");
+                    return Err(Step::NonFinite("E_jᵀ G E_j or ‖G E_j‖² of eq. 23 overflowed"));
                 }
                 let beta = owens_feng_beta(w, e_g_e, ge_norm2);
                 if !beta.is_finite() {
-                    return Step::NonFinite("β_{j+1} of eq. 23 overflowed (w + ‖G E_j‖² underflows)");
+                    return Err(Step::NonFinite("β_{j+1} of eq. 23 overflowed (w + ‖G E_j‖² underflows)"));
                 }
-                axpy_into(u, beta, e, u_next);
-                StepRecord { beta: Some(beta), ..Default::default() }
+                (StepRecord { beta: Some(beta), ..Default::default() }, along_error(beta))
             }
             LawKind::Gradient { w } => {
                 let gte = &mut self.scratch;
@@ -363,19 +427,18 @@ impl LawRunner {
                 model.apply(gte, ggte);
                 let (gte_norm2, ggte_norm2) = (dot(gte, gte), dot(ggte, ggte));
                 if !(gte_norm2.is_finite() && ggte_norm2.is_finite()) {
-                    return Step::NonFinite("‖Gᵀ E_j‖² or ‖G Gᵀ E_j‖² of the gradient step overflowed");
+                    return Err(Step::NonFinite("‖Gᵀ E_j‖² or ‖G Gᵀ E_j‖² of the gradient step overflowed"));
                 }
                 let beta = gradient_beta(w, gte_norm2, ggte_norm2);
                 if !beta.is_finite() {
-                    return Step::NonFinite("β of the gradient step overflowed (w + ‖G Gᵀ E_j‖² underflows)");
+                    return Err(Step::NonFinite("β of the gradient step overflowed (w + ‖G Gᵀ E_j‖² underflows)"));
                 }
-                axpy_into(u, beta, gte, u_next);
-                StepRecord { beta: Some(beta), ..Default::default() }
+                (StepRecord { beta: Some(beta), ..Default::default() }, InputUpdate::Axpy { beta, along_error: false })
             }
             LawKind::Adaptive { w, psi, f_sign, constants, .. } => {
                 let f = self.f_current;
                 if f == 0.0 {
-                    return Step::FZero;
+                    return Err(Step::FZero);
                 }
                 let phi = e_norm2 * f; // eq. 30
                 let psi_value = match psi {
@@ -390,36 +453,33 @@ impl LawRunner {
                 let rho_squared = 1.0 + constants.s2 * beta * beta + f * beta; // eq. 27
                 let cost = rho_squared * e_norm2 + w * beta * beta; // eq. 26
                 if !(phi.is_finite() && psi_value.is_finite() && beta.is_finite() && rho_squared.is_finite() && cost.is_finite()) {
-                    return Step::NonFinite(
+                    return Err(Step::NonFinite(
                         "Φ_j, Ψ_j, β_{j+1}, ρ²_{j+1} or J of eqs. 26–30 is not finite (overflow, or w + Ψ_j = 0 in eq. 29)",
-                    );
+                    ));
                 }
                 let s = match f_sign {
                     FSign::Printed => -phi.signum(),
                     FSign::Flipped => phi.signum(),
                 };
                 self.f_current = eq28(constants.lambda_max, constants.lambda_min, s); // eq. 28
-                axpy_into(u, beta, e, u_next); // eq. 8
-                StepRecord {
+                let record = StepRecord {
                     beta: Some(beta),
                     rho_squared: Some(rho_squared),
                     cost: Some(cost),
                     f: Some(f),
                     psi: Some(psi_value),
                     phi: Some(phi),
-                }
+                };
+                (record, along_error(beta)) // eq. 8
             }
             LawKind::NormOptimal { .. } => {
                 u_next.copy_from_slice(u);
                 let noilc = self.noilc.as_ref().expect("LawRunner::new builds the solver");
                 noilc.update_with_scratch(u_next, e, &mut self.scratch);
-                StepRecord::default()
+                (StepRecord::default(), InputUpdate::Written)
             }
         };
-        if let Some(m) = self.law.input_limit {
-            u_next.iter_mut().for_each(|v| *v = v.clamp(-m, m));
-        }
-        Step::Updated(record)
+        Ok(planned)
     }
 }
 
@@ -440,13 +500,6 @@ pub fn gradient_beta(w: f64, gte_norm2: f64, ggte_norm2: f64) -> f64 {
         gte_norm2 / denominator
     } else {
         0.0
-    }
-}
-
-/// `out = u + a x`.
-fn axpy_into(u: &[f64], a: f64, x: &[f64], out: &mut [f64]) {
-    for ((o, ui), xi) in out.iter_mut().zip(u).zip(x) {
-        *o = ui + a * xi;
     }
 }
 

@@ -27,6 +27,11 @@ pub trait LinearOperator: Send + Sync {
     fn apply(&self, x: &[f64], y: &mut [f64]);
     /// `y = Gᵀ x`; both slices have length [`LinearOperator::dim`].
     fn apply_transpose(&self, x: &[f64], y: &mut [f64]);
+    /// The state-space realisation behind `apply`, if any (lets loops fuse per-sample work
+    /// into the simulation).
+    fn realization(&self) -> Option<&LiftedRealization> {
+        None
+    }
 }
 
 /// How an operator built from Markov parameters applies itself.
@@ -319,6 +324,9 @@ impl LinearOperator for LiftedOperator {
     }
     fn apply_transpose(&self, x: &[f64], y: &mut [f64]) {
         self.operator().apply_transpose(x, y)
+    }
+    fn realization(&self) -> Option<&LiftedRealization> {
+        LiftedOperator::realization(self)
     }
 }
 

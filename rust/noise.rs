@@ -41,6 +41,28 @@ fn gaussian(key: u64, sample: u64) -> f64 {
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
+/// The noise of one trial, sample by sample ([`MeasurementNoise::for_trial`]).
+#[derive(Debug, Clone, Copy)]
+pub enum TrialNoise<'a> {
+    None,
+    Table(&'a [f64]),
+    Sinusoid { amplitude: f64, omega: f64, offset: f64 },
+    Gaussian { sigma: f64, key: u64 },
+}
+
+impl TrialNoise<'_> {
+    /// `y + Q_trial(i)` (y itself when there is no noise).
+    #[inline(always)]
+    pub fn add(&self, i: usize, y: f64) -> f64 {
+        match *self {
+            TrialNoise::None => y,
+            TrialNoise::Table(q) => y + q[i],
+            TrialNoise::Sinusoid { amplitude, omega, offset } => y + amplitude * (omega * i as f64 + offset).sin(),
+            TrialNoise::Gaussian { sigma, key } => y + sigma * gaussian(key, i as u64),
+        }
+    }
+}
+
 /// Measurement noise of §4.2.
 #[derive(Debug, Clone, PartialEq)]
 pub enum MeasurementNoise {
@@ -106,30 +128,37 @@ impl MeasurementNoise {
         }
     }
 
+    /// Q_trial sample by sample, for a trial of `dim` samples ([`TrialNoise::at`]): the same
+    /// values as [`Self::add_to`].
+    pub fn for_trial(&self, trial: usize, dim: usize) -> TrialNoise<'_> {
+        match self {
+            MeasurementNoise::None => TrialNoise::None,
+            MeasurementNoise::Fixed(q) => TrialNoise::Table(q),
+            MeasurementNoise::PerTrial { values, .. } => TrialNoise::Table(&values[trial * dim..(trial + 1) * dim]),
+            MeasurementNoise::Sinusoid { amplitude, frequency, phase, phase_step } => TrialNoise::Sinusoid {
+                amplitude: *amplitude,
+                omega: std::f64::consts::TAU * frequency,
+                offset: phase + trial as f64 * phase_step,
+            },
+            MeasurementNoise::Gaussian { variance, seed, same_every_trial } => {
+                let j = if *same_every_trial { 0 } else { trial as u64 };
+                TrialNoise::Gaussian { sigma: variance.sqrt(), key: splitmix64(splitmix64(*seed) ^ j) }
+            }
+        }
+    }
+
     /// `y += Q_trial`.
     pub fn add_to(&self, trial: usize, y: &mut [f64]) {
-        match self {
-            MeasurementNoise::None => {}
-            MeasurementNoise::Fixed(q) => y.iter_mut().zip(q).for_each(|(v, q)| *v += q),
-            MeasurementNoise::PerTrial { values, .. } => {
-                let n = y.len();
-                let row = &values[trial * n..(trial + 1) * n];
-                y.iter_mut().zip(row).for_each(|(v, q)| *v += q);
-            }
-            MeasurementNoise::Sinusoid { amplitude, frequency, phase, phase_step } => {
-                let offset = phase + trial as f64 * phase_step;
-                let omega = std::f64::consts::TAU * frequency;
-                for (i, v) in y.iter_mut().enumerate() {
-                    *v += amplitude * (omega * i as f64 + offset).sin();
-                }
-            }
-            MeasurementNoise::Gaussian { variance, seed, same_every_trial } => {
-                let sigma = variance.sqrt();
-                let j = if *same_every_trial { 0 } else { trial as u64 };
-                let key = splitmix64(splitmix64(*seed) ^ j);
-                for (i, v) in y.iter_mut().enumerate() {
-                    *v += sigma * gaussian(key, i as u64);
-                }
+        self.add_to_range(trial, y.len(), 0, y);
+    }
+
+    /// `y += Q_trial[start .. start + y.len()]` for a trial of `dim` samples (a block of
+    /// [`Self::add_to`], same values).
+    pub fn add_to_range(&self, trial: usize, dim: usize, start: usize, y: &mut [f64]) {
+        let q = self.for_trial(trial, dim);
+        if !matches!(q, TrialNoise::None) {
+            for (i, v) in (start..).zip(y.iter_mut()) {
+                *v = q.add(i, *v);
             }
         }
     }
@@ -161,5 +190,29 @@ mod tests {
         let mut c = vec![0.0; 10];
         noise.add_to(4, &mut c);
         assert_ne!(b, c);
+    }
+
+    #[test]
+    fn blocks_add_the_same_values_as_the_whole_trial() {
+        let n = 37;
+        let table: Vec<f64> = (0..3 * n).map(|i| (i as f64 * 0.37).sin()).collect();
+        for noise in [
+            MeasurementNoise::Fixed(table[..n].to_vec()),
+            MeasurementNoise::PerTrial { values: table.clone(), rows: 3 },
+            MeasurementNoise::Sinusoid { amplitude: 0.1, frequency: 0.03, phase: 0.2, phase_step: 0.5 },
+            MeasurementNoise::Gaussian { variance: 0.01, seed: 9, same_every_trial: false },
+        ] {
+            let mut whole = vec![0.5; n];
+            noise.add_to(2, &mut whole);
+            let mut blocks = vec![0.5; n];
+            for start in (0..n).step_by(8) {
+                let end = (start + 8).min(n);
+                noise.add_to_range(2, n, start, &mut blocks[start..end]);
+            }
+            assert_eq!(whole, blocks, "{noise:?}");
+            let q = noise.for_trial(2, n);
+            let samples: Vec<f64> = (0..n).map(|i| q.add(i, 0.5)).collect();
+            assert_eq!(whole, samples, "{noise:?}");
+        }
     }
 }

@@ -257,12 +257,36 @@ impl LiftedRealization {
 
     /// `y += G u` (forward recursion).
     pub fn accumulate_forward(&self, u: &[f64], y: &mut [f64]) {
+        let mut state = [0.0; 4];
+        if self.n <= 4 {
+            self.accumulate_forward_from(&mut state[..self.n], u, y);
+        } else {
+            self.accumulate_forward_from(&mut vec![0.0; self.n], u, y);
+        }
+    }
+
+    /// `y += ` the outputs of the forward recursion from state s = `state` (length n) over the
+    /// inputs `u`, leaving the final state in `state`.
+    pub fn accumulate_forward_from(&self, state: &mut [f64], u: &[f64], y: &mut [f64]) {
+        assert_eq!(u.len(), y.len(), "accumulate_forward_from: u and y differ in length");
+        self.stream(state, u.len(), |i| u[i], |i, v| y[i] += v);
+    }
+
+    /// The forward recursion from state s = `state` (length n) for `len` samples, with the
+    /// input of sample i from `input(i)` and its output G-part `Y_i = D_l u_i + C_l s(i)`
+    /// handed to `output(i, Y_i)`; the final state is left in `state`. Both closures are
+    /// inlined into the recursion, so per-sample work on the inputs and outputs (a learning
+    /// update, the measured error) runs in the shadow of the recursion's dependency chain
+    /// instead of in separate passes over memory.
+    #[inline]
+    pub fn stream(&self, state: &mut [f64], len: usize, input: impl FnMut(usize) -> f64, output: impl FnMut(usize, f64)) {
+        assert_eq!(state.len(), self.n, "stream: the state has the wrong length");
         match self.n {
-            1 => self.forward_fixed::<1>(u, y),
-            2 => self.forward_fixed::<2>(u, y),
-            3 => self.forward_fixed::<3>(u, y),
-            4 => self.forward_fixed::<4>(u, y),
-            _ => self.forward_dynamic(u, y),
+            1 => self.forward_fixed::<1>(state, len, input, output),
+            2 => self.forward_fixed::<2>(state, len, input, output),
+            3 => self.forward_fixed::<3>(state, len, input, output),
+            4 => self.forward_fixed::<4>(state, len, input, output),
+            _ => self.forward_dynamic(state, len, input, output),
         }
     }
 
@@ -294,13 +318,22 @@ impl LiftedRealization {
     }
 
     /// The forward recursion with the state in registers (n = K known at compile time).
-    fn forward_fixed<const K: usize>(&self, u: &[f64], y: &mut [f64]) {
+    #[inline(always)]
+    fn forward_fixed<const K: usize>(
+        &self,
+        state: &mut [f64],
+        len: usize,
+        mut input: impl FnMut(usize) -> f64,
+        mut output: impl FnMut(usize, f64),
+    ) {
         let (a, b, c) = self.fixed_matrices::<K>();
-        let mut s = [0.0; K];
-        for (ui, yi) in u.iter().zip(y.iter_mut()) {
-            *yi += self.d_l * ui + dot(&c, &s);
+        let mut s: [f64; K] = std::array::from_fn(|r| state[r]);
+        for i in 0..len {
+            let ui = input(i);
+            output(i, self.d_l * ui + dot(&c, &s));
             s = std::array::from_fn(|r| flush_tiny(dot(&a[r], &s) + b[r] * ui));
         }
+        state.copy_from_slice(&s);
     }
 
     /// The adjoint recursion with the state in registers; same arithmetic as the dynamic one.
@@ -318,17 +351,19 @@ impl LiftedRealization {
     }
 
     /// The forward recursion for any order.
-    fn forward_dynamic(&self, u: &[f64], y: &mut [f64]) {
+    fn forward_dynamic(&self, state: &mut [f64], len: usize, mut input: impl FnMut(usize) -> f64, mut output: impl FnMut(usize, f64)) {
         let n = self.n;
-        let mut s = vec![0.0; n];
+        let mut s = state.to_vec();
         let mut next = vec![0.0; n];
-        for (ui, yi) in u.iter().zip(y.iter_mut()) {
-            *yi += self.d_l * ui + dot(&self.c_l, &s);
+        for i in 0..len {
+            let ui = input(i);
+            output(i, self.d_l * ui + dot(&self.c_l, &s));
             for (r, nr) in next.iter_mut().enumerate() {
                 *nr = flush_tiny(dot(&self.a[r * n..(r + 1) * n], &s) + self.b[r] * ui);
             }
             std::mem::swap(&mut s, &mut next);
         }
+        state.copy_from_slice(&s);
     }
 
     /// The adjoint recursion for any order.

@@ -22,10 +22,10 @@
 //! double-buffered and swapped).
 
 use crate::error::{ensure_finite, ensure_len, try_with_capacity, Error, Result};
-use crate::laws::{Law, LawRunner, Step};
+use crate::laws::{updated_input, InputUpdate, Law, LawRunner, Step};
 use crate::lifted::{LiftedOperator, LinearOperator};
-use crate::noise::MeasurementNoise;
-use crate::plant::dot;
+use crate::noise::{MeasurementNoise, TrialNoise};
+use crate::plant::{dot, LiftedRealization};
 
 /// The run stops as "diverged" when ‖E_j‖ exceeds this factor times ‖E_0‖.
 pub const DIVERGENCE_FACTOR: f64 = 1e6;
@@ -179,17 +179,11 @@ pub fn run_trials(
         theorem: try_with_capacity("trials", k)?,
     };
 
-    // Measures trial j with input u[c] into y[c], e[c]; returns ‖E_j‖² (non-finite on overflow).
+    let sensor = Sensor { free_response: plant.free_response, noise, reference };
+    // Measures trial j with input u into y, e; returns ‖E_j‖² (non-finite on overflow).
     let measure = |j: usize, u: &[f64], y: &mut [f64], e: &mut [f64]| -> f64 {
         plant.operator.apply(u, y);
-        y.iter_mut().zip(plant.free_response).for_each(|(v, d)| *v += d);
-        noise.add_to(j, y);
-        let mut s = 0.0;
-        for ((ei, ri), yi) in e.iter_mut().zip(reference).zip(y.iter()) {
-            *ei = ri - yi;
-            s += *ei * *ei;
-        }
-        s
+        sensor.finish(j, y, e)
     };
 
     let mut cur = 0usize;
@@ -228,14 +222,15 @@ pub fn run_trials(
         }
         let nxt = 1 - cur;
         let (u_cur, u_next) = split_pair(&mut u, cur);
-        let record = match runner.step(model, u_cur, &e[cur], e2, u_next) {
-            Step::FZero => {
+        let (record, update) = match runner.plan(model, u_cur, &e[cur], e2, u_next) {
+            Ok(planned) => planned,
+            Err(Step::FZero) => {
                 stop = StopReason::FZero;
                 break;
             }
             // An overflow in the first update is a scale problem of the input, not a run that
             // diverged; later it ends the run like a non-finite output.
-            Step::NonFinite(what) if j == 0 => {
+            Err(Step::NonFinite(what)) if j == 0 => {
                 return Err(Error::Numerical(format!(
                     "the first update is not finite: {what} (‖E_0‖ = {:e}); the reference, the \
                      noise or the plant's gain (unstable over this horizon?) is too large for \
@@ -243,14 +238,25 @@ pub fn run_trials(
                     e2.sqrt()
                 )))
             }
-            Step::NonFinite(_) => {
+            Err(_) => {
                 stop = StopReason::Diverged;
                 break;
             }
-            Step::Updated(r) => r,
         };
-        let (y_n, e_n) = (&mut y[nxt], &mut e[nxt]);
-        let e2_next = measure(j + 1, &u[nxt], y_n, e_n);
+        let (e_cur, e_next) = split_pair(&mut e, cur);
+        let y_next = &mut y[nxt];
+        let e2_next = match (plant.operator.realization(), update) {
+            // The update and the simulation of the next trial in one pass (same arithmetic).
+            (Some(realization), InputUpdate::Axpy { beta, .. }) => {
+                let d = runner.direction(update, e_cur);
+                let limit = law.input_limit;
+                sensor.measure_updated(realization, j + 1, (u_cur, beta, d, limit), u_next, y_next, e_next)
+            }
+            _ => {
+                runner.apply(update, u_cur, e_cur, u_next);
+                measure(j + 1, u_next, y_next, e_next)
+            }
+        };
         let next_norm = e2_next.sqrt();
         let ratio = next_norm / norm;
         let cost = match record.cost {
@@ -332,6 +338,85 @@ pub fn run_trials(
         final_error,
         outputs,
     })
+}
+
+/// What turns the plant's G U into the measured error: d, the noise and the reference.
+struct Sensor<'a> {
+    free_response: &'a [f64],
+    noise: &'a MeasurementNoise,
+    reference: &'a [f64],
+}
+
+impl Sensor<'_> {
+    /// With `y` = G U of trial `trial`: y += d + Q_trial, e = r − y; returns ‖e‖².
+    fn finish(&self, trial: usize, y: &mut [f64], e: &mut [f64]) -> f64 {
+        y.iter_mut().zip(self.free_response).for_each(|(v, d)| *v += d);
+        self.noise.add_to(trial, y);
+        let mut sum = 0.0;
+        for ((ei, ri), yi) in e.iter_mut().zip(self.reference).zip(y.iter()) {
+            *ei = ri - yi;
+            sum += *ei * *ei;
+        }
+        sum
+    }
+
+    /// U_{j+1} = clamp(U_j + β D) (`update` = (U_j, β, D, limit)) written into `u_next`, and
+    /// trial `trial` measured with it, in one pass: the update, y = G U + d + Q, e = r − y and
+    /// ‖e‖² run inside the plant's recursion ([`LiftedRealization::stream`]), with the same
+    /// arithmetic in the same order as the update followed by [`Self::finish`] (bit-identical
+    /// results), but each value read from memory once. Returns ‖e‖².
+    fn measure_updated(
+        &self,
+        realization: &LiftedRealization,
+        trial: usize,
+        update: (&[f64], f64, &[f64], Option<f64>),
+        u_next: &mut [f64],
+        y: &mut [f64],
+        e: &mut [f64],
+    ) -> f64 {
+        let n = update.0.len();
+        // Without noise the sample loop stays small enough to be inlined into the recursion.
+        match self.noise.for_trial(trial, n) {
+            TrialNoise::None => self.fused(realization, update, u_next, y, e, |_, v| v),
+            q => self.fused(realization, update, u_next, y, e, |i, v| q.add(i, v)),
+        }
+    }
+
+    /// [`Self::measure_updated`] with the noise of the trial as `add_noise(i, y_i)`.
+    #[inline(always)]
+    fn fused(
+        &self,
+        realization: &LiftedRealization,
+        update: (&[f64], f64, &[f64], Option<f64>),
+        u_next: &mut [f64],
+        y: &mut [f64],
+        e: &mut [f64],
+        add_noise: impl Fn(usize, f64) -> f64,
+    ) -> f64 {
+        let (u, beta, d, limit) = update;
+        let n = u.len();
+        assert!(d.len() == n && u_next.len() == n && y.len() == n && e.len() == n && self.reference.len() == n);
+        let (free, reference) = (self.free_response, self.reference);
+        let mut state = vec![0.0; realization.order()];
+        let mut sum = 0.0;
+        realization.stream(
+            &mut state,
+            n,
+            |i| {
+                let v = updated_input(u[i], beta, d[i], limit);
+                u_next[i] = v;
+                v
+            },
+            |i, g| {
+                let yi = add_noise(i, g + free[i]);
+                y[i] = yi;
+                let ei = reference[i] - yi;
+                e[i] = ei;
+                sum += ei * ei;
+            },
+        );
+        sum
+    }
 }
 
 fn split_pair(pair: &mut [Vec<f64>; 2], cur: usize) -> (&[f64], &mut [f64]) {
@@ -466,6 +551,42 @@ mod tests {
 
     fn dense(g: &[f64]) -> LiftedOperator {
         LiftedOperator::from_markov(g, Method::Dense).unwrap()
+    }
+
+    #[test]
+    fn fused_update_and_measurement_equal_the_separate_passes() {
+        // Bit for bit, for each order kernel (n = 1…4 fixed, 5 dynamic), noise kind and limit.
+        let n = 203;
+        let wave = |k: f64| (0..n).map(|i| (i as f64 * k).sin()).collect::<Vec<f64>>();
+        let (u, d, free, reference) = (wave(0.11), wave(0.37), wave(0.05), wave(0.023));
+        for order in 1..=5usize {
+            let a: Vec<f64> = (0..order * order).map(|k| if k % (order + 1) == 0 { 0.9 } else { 0.05 }).collect();
+            let plant = crate::plant::StateSpace::new(&a, &vec![1.0; order], &vec![0.5; order], 0.2, None).unwrap();
+            let op = LiftedOperator::from_plant(&plant, n).unwrap();
+            let realization = op.realization().unwrap();
+            for noise in [
+                MeasurementNoise::None,
+                MeasurementNoise::Fixed(wave(0.7)),
+                MeasurementNoise::Gaussian { variance: 0.01, seed: 3, same_every_trial: false },
+                MeasurementNoise::Sinusoid { amplitude: 0.1, frequency: 0.01, phase: 0.3, phase_step: 0.2 },
+            ] {
+                for limit in [None, Some(0.8)] {
+                    let sensor = Sensor { free_response: &free, noise: &noise, reference: &reference };
+                    let (beta, trial) = (0.37, 4);
+                    let mut separate = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+                    for i in 0..n {
+                        separate.0[i] = updated_input(u[i], beta, d[i], limit);
+                    }
+                    op.apply(&separate.0, &mut separate.1);
+                    let sum = sensor.finish(trial, &mut separate.1, &mut separate.2);
+                    let mut fused = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+                    let fused_sum =
+                        sensor.measure_updated(realization, trial, (&u, beta, &d, limit), &mut fused.0, &mut fused.1, &mut fused.2);
+                    assert_eq!(fused_sum.to_bits(), sum.to_bits(), "order {order} {noise:?} {limit:?}");
+                    assert_eq!(fused, separate, "order {order} {noise:?} {limit:?}");
+                }
+            }
+        }
     }
 
     fn run(model: &LiftedOperator, plant: &LiftedOperator, r: &[f64], law: &Law, trials: usize) -> TrialHistory {
