@@ -216,7 +216,13 @@ n = int(sys.argv[1])
 plant = poilc_rs.hssv.model("physical")
 G = poilc_rs.LiftedOperator.from_plant(plant, n)
 r = poilc_rs.hssv.pitch_rate_command(poilc_rs.hssv.time_grid(n, 1e-3, 1))
-before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+def resident_kib():  # the current resident set (Linux /proc), else the peak so far
+    try:
+        with open("/proc/self/status") as f:
+            return next(int(line.split()[1]) for line in f if line.startswith("VmRSS:"))
+    except (OSError, StopIteration):
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+before = resident_kib()
 start = time.perf_counter()
 h = poilc_rs.run_trials(G, r, poilc_rs.AdaptiveWeightPOILC(w=1.0), 300, plant=plant, x0=[0.0, 0.1], bounds=(52847.6, 458.8, 0.6036))
 elapsed = time.perf_counter() - start
@@ -226,8 +232,9 @@ print(before, after, elapsed, h.updates)
 
 
 def rows_memory(n: int) -> List[Dict[str, object]]:
-    """Peak RSS growth of 300 trials at N = n in a fresh process (ru_maxrss, KiB), in units of
-    one N-vector of float64: O(N) means a small constant, whatever the number of trials."""
+    """Peak RSS of 300 trials at N = n in a fresh process (ru_maxrss after the run) above the
+    resident set just before it (inputs built), in units of one N-vector of float64: O(N) means
+    a small constant, whatever the number of trials."""
     out = subprocess.run([sys.executable, "-c", MEMORY_PROBE, str(n)], capture_output=True, text=True, check=True)
     before, after, elapsed, updates = out.stdout.split()
     growth = (int(after) - int(before)) * 1024

@@ -1,10 +1,13 @@
 //! Spectral bounds of the two HSSV models of shared/notes/supercavitating-model.md (ZOH at
-//! 1 ms) at N = 5000 and N = 10⁶, matrix-free. Run: `cargo bench --bench spectral`.
+//! 1 ms) at N = 1000 … 10⁶, matrix-free, and one inertia count of G + Gᵀ − σI each way
+//! (state space, O(N); Levinson, O(N²)). Run: `cargo bench --bench spectral`.
 
 use std::time::Instant;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use poilc_rs::spectral::{spectral_bounds, SpectralMethod, SpectralOptions};
+use poilc_rs::inertia::InertiaCount;
+use poilc_rs::spectral::{spectral_bounds, SpectralMethod, SpectralOptions, ToeplitzCount};
+use poilc_rs::state_space_inertia::{NegatedGramCount, SymmetricPartCount};
 use poilc_rs::{LiftedOperator, StateSpace};
 
 /// The (α, q) model, input δ_c, output q; `paper_consistent` flips the α̇-row force signs.
@@ -18,6 +21,25 @@ fn hssv(paper_consistent: bool) -> StateSpace {
     let a = [-s * kf / (m * u), 1.0 - s * kf * xf / (m * u * u), -xf * kf / iyy, -xf * xf * kf / (iyy * u)];
     let b = [-s * kc / (m * u), xc * kc / iyy];
     StateSpace::from_continuous(&a, &b, &[0.0, 1.0], 0.0, 1e-3).unwrap()
+}
+
+fn counts(c: &mut Criterion) {
+    let plant = hssv(false);
+    for n in [1000usize, 5000, 20_000] {
+        let op = LiftedOperator::from_plant(&plant, n).unwrap();
+        let g = op.markov_parameters();
+        let t: Vec<f64> = std::iter::once(2.0 * g[0]).chain(g[1..].iter().copied()).collect();
+        let realization = op.realization().unwrap();
+        let mut group = c.benchmark_group(format!("inertia_count/N={n}"));
+        group.sample_size(10);
+        let mut sym = SymmetricPartCount::new(realization, n, false, 1.0).unwrap();
+        group.bench_function("state_space_symmetric", |b| b.iter(|| sym.count(0.5).unwrap()));
+        let mut gram = NegatedGramCount::new(realization, n, 1.0).unwrap();
+        group.bench_function("state_space_singular_values", |b| b.iter(|| gram.count(-4.0e4).unwrap()));
+        let mut levinson = ToeplitzCount::new(&t).unwrap();
+        group.bench_function("levinson", |b| b.iter(|| levinson.count(0.5).unwrap()));
+        group.finish();
+    }
 }
 
 fn bench(c: &mut Criterion) {
@@ -40,5 +62,5 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench);
+criterion_group!(benches, counts, bench);
 criterion_main!(benches);
