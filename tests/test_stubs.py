@@ -1,4 +1,5 @@
-"""The type stub python/poilc_rs/_core.pyi matches the compiled module it describes.
+"""The type stub python/poilc_rs/_core.pyi matches the compiled module it describes, and the
+package type-checks.
 
 ``mypy.stubtest`` imports the built ``poilc_rs._core`` and compares every name, signature
 (parameter names, kinds and defaults), class and constant against the stub; it fails on a
@@ -9,6 +10,7 @@ in the stub fails this test.
 from __future__ import annotations
 
 import subprocess
+from pathlib import Path
 import sys
 
 import pytest
@@ -30,3 +32,19 @@ def test_core_stub_matches_compiled_module(tmp_path):
     report = result.stdout + result.stderr
     assert result.returncode == 0, report
     assert "error:" not in report, report
+
+
+def test_package_type_checks(tmp_path):
+    """mypy finds no error in the package source (configuration in pyproject.toml)."""
+    pytest.importorskip("mypy")
+    root = Path(__file__).resolve().parent.parent
+    package, config = root / "python" / "poilc_rs", root / "pyproject.toml"
+    result = subprocess.run(
+        [sys.executable, "-m", "mypy", "--config-file", str(config), "--cache-dir", str(tmp_path / "cache"), str(package)],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    report = result.stdout + result.stderr
+    assert result.returncode == 0, report

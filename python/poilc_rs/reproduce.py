@@ -29,7 +29,7 @@ import tempfile
 from dataclasses import asdict, dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Callable, Optional, Sequence
+from typing import Any, Callable, Literal, Optional, Sequence, cast
 
 import numpy as np
 
@@ -285,7 +285,7 @@ def _rounded(value: Optional[float]) -> str:
 @lru_cache(maxsize=None)
 def _setup(preset: str, horizon: int, dt: float) -> dict[str, Any]:
     """Nominal model, command, and (S², λ_max, λ_min) of G + Gᵀ for one preset (cached)."""
-    plant = hssv.model(preset, dt)
+    plant = hssv.model(cast(hssv.Variant, preset), dt)
     times = hssv.time_grid(horizon, dt, int(plant.relative_degree))
     reference_signal = hssv.pitch_rate_command(times)
     operator = LiftedOperator.from_plant(plant, horizon)
@@ -309,7 +309,9 @@ def _bounds(preset: str, config: ReproduceConfig) -> tuple[float, float, float]:
 
 def _perturbed_plant(preset: str, config: ReproduceConfig, deltas: Sequence[float], domain: str) -> StateSpace:
     """Eq. 65 on the chosen matrices (see hssv.perturbed_matrices), as a discrete plant."""
-    a, b, c, d = hssv.perturbed_matrices(deltas, domain=domain, variant=preset, dt=config.dt)
+    a, b, c, d = hssv.perturbed_matrices(
+        deltas, domain=cast(Literal["continuous", "discrete"], domain), variant=cast(hssv.Variant, preset), dt=config.dt
+    )
     if domain == "continuous":
         return StateSpace.from_continuous(a, b, c, d, dt=config.dt)
     return StateSpace(a, b, c, d, dt=config.dt)
@@ -419,8 +421,8 @@ def model_facts(preset: Optional[str], config: ReproduceConfig) -> dict:
     with brackets and the resulting definiteness (poilc_rs.spectral_bounds, matrix-free beyond
     N = 256)."""
     assert preset is not None
-    poles = hssv.poles(preset)
-    zeros = hssv.pitch_rate_zeros(preset)
+    poles = hssv.poles(cast(hssv.Variant, preset))
+    zeros = hssv.pitch_rate_zeros(cast(hssv.Variant, preset))
     setup = _setup(preset, config.horizon, config.dt)
     plant = setup["plant"]
     a_d = np.asarray(plant.A, dtype=float)

@@ -46,7 +46,12 @@ class LawState:
         self.law = law
         self.G = G
         self.constants = constants
-        self.f = law.initial_f(constants) if isinstance(law, AdaptiveWeightPOILC) else 0.0
+        if isinstance(law, AdaptiveWeightPOILC):
+            if constants is None:
+                raise ValueError("bounds: the adaptive-weight law needs (S², λ_max, λ_min)")
+            self.f = law.initial_f(constants)
+        else:
+            self.f = 0.0
         self._noilc: Optional[Tuple[FloatArray, FloatArray]] = None
 
     def step(self, u: FloatArray, e: FloatArray) -> Optional[Tuple[FloatArray, Dict[str, float]]]:
@@ -58,15 +63,15 @@ class LawState:
             rec["beta"] = law.gain
         elif isinstance(law, OwensFengPOILC):
             Ge = G @ e
-            den = law.w + Ge @ Ge
-            beta = (e @ Ge) / den if den > 0 else 0.0  # eq. 23
+            den = law.w + float(Ge @ Ge)
+            beta = float(e @ Ge) / den if den > 0 else 0.0  # eq. 23
             u_next = u + beta * e  # eq. 8
             rec["beta"] = beta
         elif isinstance(law, GradientPOILC):
             d = G.T @ e
             GGd = G @ d
-            den = law.w + GGd @ GGd
-            beta = (d @ d) / den if den > 0 else 0.0
+            den = law.w + float(GGd @ GGd)
+            beta = float(d @ d) / den if den > 0 else 0.0
             u_next = u + beta * d
             rec["beta"] = beta
         elif isinstance(law, NormOptimalILC):
@@ -83,17 +88,17 @@ class LawState:
             f = self.f
             if f == 0.0:
                 return None
-            e2 = e @ e
+            e2 = float(e @ e)
             phi = e2 * f  # eq. 30
             if law.psi == "norm":
                 psi = e2 * s2  # eq. 30
             else:
                 Ge = G @ e
-                psi = Ge @ Ge  # eq. 48
+                psi = float(Ge @ Ge)  # eq. 48
             beta = -phi / (2.0 * (law.w + psi))  # eq. 29
             rho2 = 1.0 + s2 * beta * beta + f * beta  # eq. 27
             cost = rho2 * e2 + law.w * beta * beta  # eq. 26
-            s = -np.sign(phi) if law.f_sign == "printed" else np.sign(phi)
+            s = -float(np.sign(phi)) if law.f_sign == "printed" else float(np.sign(phi))
             self.f = _eq28(lmax, lmin, s)  # eq. 28
             u_next = u + beta * e  # eq. 8
             rec.update(beta=beta, rho_squared=rho2, cost=cost, f=f, psi=psi, phi=phi)

@@ -21,7 +21,7 @@ from .plant import StateSpace, lower_toeplitz
 _M64 = np.uint64(0xFFFFFFFFFFFFFFFF)
 
 
-def splitmix64(x: np.ndarray) -> np.ndarray:
+def splitmix64(x: Any) -> np.ndarray:
     """SplitMix64 output for state(s) ``x`` (uint64, wrapping)."""
     x = np.asarray(x, dtype=np.uint64)
     with np.errstate(over="ignore"):
