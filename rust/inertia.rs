@@ -290,3 +290,72 @@ pub fn refine_min_eigenvalue<C: InertiaCount + ?Sized>(
     }
     Ok((lo, hi, work))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// M = diag(values): counts and Laguerre sums in closed form.
+    struct Diagonal {
+        values: Vec<f64>,
+        laguerre: bool,
+    }
+
+    impl InertiaCount for Diagonal {
+        fn describe(&self) -> &'static str {
+            "the diagonal test matrix"
+        }
+        fn dim(&self) -> usize {
+            self.values.len()
+        }
+        fn norm(&self) -> f64 {
+            self.values.iter().fold(0.0, |m, v| m.max(v.abs()))
+        }
+        fn sweep(&mut self, sigma: f64) -> Option<usize> {
+            Some(self.values.iter().filter(|&&v| v < sigma).count())
+        }
+        fn laguerre_sums(&mut self, sigma: f64) -> Option<(f64, f64)> {
+            if self.values.iter().any(|&v| v <= sigma) {
+                return None;
+            }
+            Some((self.values.iter().map(|v| 1.0 / (v - sigma)).sum(), self.values.iter().map(|v| (v - sigma).powi(-2)).sum()))
+        }
+        fn has_laguerre(&self) -> bool {
+            self.laguerre
+        }
+    }
+
+    #[test]
+    fn certification_brackets_lambda_min_with_and_without_laguerre() {
+        // λ_min = 1 at the bottom of a cluster 1 + k²·1e−9 (a quadratic symbol minimum), and a
+        // Ritz value far above it: probes, square-root-law splits, then Laguerre or bisection.
+        let mut values: Vec<f64> = (0..400).map(|k| 1.0 + (k * k) as f64 * 1e-9).collect();
+        values.extend((0..100).map(|k| 2.0 + k as f64));
+        for laguerre in [true, false] {
+            let mut m = Diagonal { values: values.clone(), laguerre };
+            let mut counts = 0;
+            let b = certify_min_eigenvalue(&mut m, 1.01, 1e-14, -200.0, 1e-12, 101.0, &mut counts).unwrap();
+            let rounding = COUNT_ROUNDING_FACTOR * f64::EPSILON * 101.0;
+            assert!(b.lower <= 1.0 && 1.0 <= b.upper, "{laguerre}: {b:?}");
+            assert!(b.upper - b.lower <= 1e-12 + 2.0 * rounding, "{laguerre}: {b:?}");
+            assert!(counts <= 80, "{laguerre}: {counts} counts");
+        }
+    }
+
+    #[test]
+    fn a_converged_ritz_value_needs_one_count() {
+        let mut m = Diagonal { values: vec![0.5, 0.7, 3.0], laguerre: true };
+        let mut counts = 0;
+        let b = certify_min_eigenvalue(&mut m, 0.5, 1e-15, -10.0, 1e-9, 3.0, &mut counts).unwrap();
+        assert_eq!(counts, 1);
+        assert!(b.lower <= 0.5 && 0.5 <= b.upper && b.upper - b.lower < 2e-9, "{b:?}");
+    }
+
+    #[test]
+    fn a_count_below_the_floor_is_an_error() {
+        // The "rigorous" floor 1 is wrong (λ_min = 0): the counts contradict it.
+        let mut m = Diagonal { values: vec![0.0, 2.0], laguerre: false };
+        let mut counts = 0;
+        assert!(matches!(certify_min_eigenvalue(&mut m, 2.0, 0.0, 1.0, 1e-9, 2.0, &mut counts), Err(Error::Numerical(_))));
+    }
+}

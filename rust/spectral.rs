@@ -978,23 +978,7 @@ mod tests {
     use crate::plant::StateSpace;
 
     fn random_stable(order: usize, seed: u64) -> StateSpace {
-        // Random A scaled to spectral radius < 1 by a Gershgorin bound; D = 0.
-        let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        let mut next = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
-        let mut a: Vec<f64> = (0..order * order).map(|_| next()).collect();
-        let rowsum = (0..order)
-            .map(|i| (0..order).map(|j| a[i * order + j].abs()).sum::<f64>())
-            .fold(0.0, f64::max);
-        let target = 0.5 + 0.45 * (next() + 1.0) / 2.0;
-        a.iter_mut().for_each(|v| *v *= target / rowsum);
-        let b: Vec<f64> = (0..order).map(|_| next()).collect();
-        let c: Vec<f64> = (0..order).map(|_| next()).collect();
-        StateSpace::new(&a, &b, &c, 0.0, None).unwrap()
+        crate::plant::random_stable_plant(order, seed, 0.0)
     }
 
     fn matrix_free() -> SpectralOptions {

@@ -439,20 +439,7 @@ mod tests {
     use faer::{Mat, Side};
 
     fn plant(order: usize, seed: u64, d: f64) -> StateSpace {
-        let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407) | 1;
-        let mut next = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
-        let mut a: Vec<f64> = (0..order * order).map(|_| next()).collect();
-        let rowsum = (0..order).map(|i| (0..order).map(|j| a[i * order + j].abs()).sum::<f64>()).fold(0.0, f64::max);
-        let target = 0.3 + 0.65 * (next() + 1.0) / 2.0;
-        a.iter_mut().for_each(|v| *v *= target / rowsum);
-        let b: Vec<f64> = (0..order).map(|_| next()).collect();
-        let c: Vec<f64> = (0..order).map(|_| next()).collect();
-        StateSpace::new(&a, &b, &c, d, None).unwrap()
+        crate::plant::random_stable_plant(order, seed, d)
     }
 
     /// Sorted eigenvalues of G + Gᵀ and squared singular values of G (dense, faer).

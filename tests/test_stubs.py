@@ -16,21 +16,22 @@ import sys
 import pytest
 
 
+def _mypy(tmp_path, *args: str) -> str:
+    """Runs ``python -m <args>`` in a scratch directory (so mypy's cache never lands in the
+    source tree); asserts it succeeded and returns its report."""
+    result = subprocess.run(
+        [sys.executable, "-m", *args], cwd=tmp_path, capture_output=True, text=True, timeout=600
+    )
+    report = result.stdout + result.stderr
+    assert result.returncode == 0, report
+    return report
+
+
 def test_core_stub_matches_compiled_module(tmp_path):
     pytest.importorskip("mypy")
     pytest.importorskip("mypy.stubtest")
     pytest.importorskip("poilc_rs._core")
-    # Run in a scratch directory so mypy's cache (.mypy_cache in the working directory) never
-    # lands in the source tree.
-    result = subprocess.run(
-        [sys.executable, "-m", "mypy.stubtest", "poilc_rs._core"],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    report = result.stdout + result.stderr
-    assert result.returncode == 0, report
+    report = _mypy(tmp_path, "mypy.stubtest", "poilc_rs._core")
     assert "error:" not in report, report
 
 
@@ -39,12 +40,4 @@ def test_package_type_checks(tmp_path):
     pytest.importorskip("mypy")
     root = Path(__file__).resolve().parent.parent
     package, config = root / "python" / "poilc_rs", root / "pyproject.toml"
-    result = subprocess.run(
-        [sys.executable, "-m", "mypy", "--config-file", str(config), "--cache-dir", str(tmp_path / "cache"), str(package)],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    report = result.stdout + result.stderr
-    assert result.returncode == 0, report
+    _mypy(tmp_path, "mypy", "--config-file", str(config), "--cache-dir", str(tmp_path / "cache"), str(package))
