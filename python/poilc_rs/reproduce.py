@@ -290,11 +290,12 @@ def _setup(preset: str, horizon: int, dt: float) -> dict[str, Any]:
     reference_signal = hssv.pitch_rate_command(times)
     operator = LiftedOperator.from_plant(plant, horizon)
     b = spectral_bounds(operator)
+    how = b.method if b.inertia_method == "none" else f"{b.method}, certified by {b.inertia_method} inertia counts"
     facts = {"s2": b.s2.estimate, "s2_lower": b.s2.lower, "s2_upper": b.s2.upper,
              "lambda_max": b.lambda_max.estimate, "lambda_max_lower": b.lambda_max.lower,
              "lambda_max_upper": b.lambda_max.upper, "lambda_min": b.lambda_min.estimate,
              "lambda_min_lower": b.lambda_min.lower, "lambda_min_upper": b.lambda_min.upper,
-             "definiteness": str(b.definiteness), "spectral_method": f"poilc_rs.spectral_bounds ({b.method})"}
+             "definiteness": str(b.definiteness), "spectral_method": f"poilc_rs.spectral_bounds ({how})"}
     return {"plant": plant, "operator": operator, "times": times, "reference": reference_signal, "spectra": facts}
 
 
