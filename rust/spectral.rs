@@ -174,7 +174,8 @@ impl SpectralMethod {
 pub struct SpectralOptions {
     pub method: SpectralMethod,
     /// Relative tolerance: a bracket certified by inertia counts is at most
-    /// `tol · max(|value|, 1e-6 · ρ)` wide, ρ the spectral radius of G + Gᵀ; Lanczos stops when
+    /// `tol · max(|value|, 1e-6 · ρ)` wide, ρ the spectral radius of G + Gᵀ (plus the rounding
+    /// allowance of [`crate::inertia::COUNT_ROUNDING_FACTOR`]); Lanczos stops when
     /// its extreme Ritz values move less than a hundredth of that over 10 steps.
     pub tol: f64,
     /// Cap on Lanczos steps per run.
