@@ -128,7 +128,7 @@ impl MeasurementNoise {
         }
     }
 
-    /// Q_trial sample by sample, for a trial of `dim` samples ([`TrialNoise::at`]): the same
+    /// Q_trial sample by sample, for a trial of `dim` samples ([`TrialNoise::add`]): the same
     /// values as [`Self::add_to`].
     pub fn for_trial(&self, trial: usize, dim: usize) -> TrialNoise<'_> {
         match self {

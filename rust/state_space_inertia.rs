@@ -28,7 +28,11 @@
 //! P ← A P Aᵀ + (A h)(A h)ᵀ/p₁ + w wᵀ/p₂.
 //! ```
 //!
-//! A pivot counts as zero when it is within [`PIVOT_ZERO_FACTOR`]·ε of the size of the terms it
+//! Run in [`Jet`] arithmetic (values with their first two σ-derivatives), the same recursions
+//! give Laguerre's sums S₁ = −Σ (log d_j)′ and S₂ = −Σ (log d_j)″ for the refinement of
+//! [`crate::inertia::refine_min_eigenvalue`], at about four times the cost of a count.
+//!
+//! A pivot counts as zero when it is within [`crate::inertia::PIVOT_ZERO_FACTOR`]·ε of the size of the terms it
 //! came from (δ − σ and |C_l| |P| |C_l|ᵀ; γ² and g_l²/|p₁|); the count is then repeated at a
 //! nudged shift ([`InertiaCount::count`]). Like Levinson's, the recursion has no pivoting; it is
 //! checked against dense eigenvalues on random plants and on the HSSV models (tests).
