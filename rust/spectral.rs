@@ -927,6 +927,9 @@ pub fn singular_values_above(g: &LiftedOperator, gamma: f64) -> Result<(usize, f
     if !(gamma.is_finite() && gamma >= 0.0) {
         return Err(Error::argument("gamma", format!("must be finite and ≥ 0, got {gamma}")));
     }
+    if !(gamma * gamma).is_finite() {
+        return Err(Error::argument("gamma", format!("γ² overflows double precision (γ = {gamma:e})")));
+    }
     let markov = g.markov_parameters();
     check_markov(markov)?;
     let Some(r) = g.realization().filter(|r| has_state_space_count(r)) else {

@@ -288,6 +288,8 @@ CASES = [
       lambda t: poilc_rs.singular_values_above(poilc_rs.LiftedOperator.from_plant(plant(), 10), -1.0)),
     E("singular-count-gamma-nan", ValueError, "gamma",
       lambda t: poilc_rs.singular_values_above(poilc_rs.LiftedOperator.from_plant(plant(), 10), np.nan)),
+    E("singular-count-gamma-overflow", ValueError, "gamma",
+      lambda t: poilc_rs.singular_values_above(poilc_rs.LiftedOperator.from_plant(plant(), 10), 1e200)),
     E("singular-count-markov-only", ValueError, "G",
       lambda t: poilc_rs.singular_values_above(poilc_rs.LiftedOperator.from_markov([1.0, 0.5]), 1.0)),
     # laws
