@@ -149,15 +149,9 @@ impl MeasurementNoise {
 
     /// `y += Q_trial`.
     pub fn add_to(&self, trial: usize, y: &mut [f64]) {
-        self.add_to_range(trial, y.len(), 0, y);
-    }
-
-    /// `y += Q_trial[start .. start + y.len()]` for a trial of `dim` samples (a block of
-    /// [`Self::add_to`], same values).
-    pub fn add_to_range(&self, trial: usize, dim: usize, start: usize, y: &mut [f64]) {
-        let q = self.for_trial(trial, dim);
+        let q = self.for_trial(trial, y.len());
         if !matches!(q, TrialNoise::None) {
-            for (i, v) in (start..).zip(y.iter_mut()) {
+            for (i, v) in y.iter_mut().enumerate() {
                 *v = q.add(i, *v);
             }
         }
@@ -193,26 +187,22 @@ mod tests {
     }
 
     #[test]
-    fn blocks_add_the_same_values_as_the_whole_trial() {
+    fn trial_noise_is_the_documented_q() {
+        // Situations 1 and 2 of §4.2 in closed form, trial 2 of N = 37 samples.
         let n = 37;
         let table: Vec<f64> = (0..3 * n).map(|i| (i as f64 * 0.37).sin()).collect();
-        for noise in [
-            MeasurementNoise::Fixed(table[..n].to_vec()),
-            MeasurementNoise::PerTrial { values: table.clone(), rows: 3 },
-            MeasurementNoise::Sinusoid { amplitude: 0.1, frequency: 0.03, phase: 0.2, phase_step: 0.5 },
-            MeasurementNoise::Gaussian { variance: 0.01, seed: 9, same_every_trial: false },
-        ] {
-            let mut whole = vec![0.5; n];
-            noise.add_to(2, &mut whole);
-            let mut blocks = vec![0.5; n];
-            for start in (0..n).step_by(8) {
-                let end = (start + 8).min(n);
-                noise.add_to_range(2, n, start, &mut blocks[start..end]);
-            }
-            assert_eq!(whole, blocks, "{noise:?}");
-            let q = noise.for_trial(2, n);
-            let samples: Vec<f64> = (0..n).map(|i| q.add(i, 0.5)).collect();
-            assert_eq!(whole, samples, "{noise:?}");
+        let sinusoid = |i: usize| 0.1 * (std::f64::consts::TAU * 0.03 * i as f64 + (0.2 + 2.0 * 0.5)).sin();
+        let cases: [(MeasurementNoise, Box<dyn Fn(usize) -> f64>); 4] = [
+            (MeasurementNoise::None, Box::new(|_| 0.0)),
+            (MeasurementNoise::Fixed(table[..n].to_vec()), Box::new(|i| table[i])),
+            (MeasurementNoise::PerTrial { values: table.clone(), rows: 3 }, Box::new(|i| table[2 * n + i])),
+            (MeasurementNoise::Sinusoid { amplitude: 0.1, frequency: 0.03, phase: 0.2, phase_step: 0.5 }, Box::new(sinusoid)),
+        ];
+        for (noise, q) in cases {
+            let mut y = vec![0.5; n];
+            noise.add_to(2, &mut y);
+            let expected: Vec<f64> = (0..n).map(|i| 0.5 + q(i)).collect();
+            assert_eq!(y, expected, "{noise:?}");
         }
     }
 }

@@ -255,20 +255,17 @@ impl LiftedRealization {
         (&self.a, &self.b, &self.c_l, self.d_l)
     }
 
-    /// `y += G u` (forward recursion).
+    /// `y += G u` (forward recursion from the zero state).
     pub fn accumulate_forward(&self, u: &[f64], y: &mut [f64]) {
+        assert_eq!(u.len(), y.len(), "accumulate_forward: u and y differ in length");
         let mut state = [0.0; 4];
-        if self.n <= 4 {
-            self.accumulate_forward_from(&mut state[..self.n], u, y);
+        let mut long_state = Vec::new();
+        let state = if self.n <= 4 {
+            &mut state[..self.n]
         } else {
-            self.accumulate_forward_from(&mut vec![0.0; self.n], u, y);
-        }
-    }
-
-    /// `y += ` the outputs of the forward recursion from state s = `state` (length n) over the
-    /// inputs `u`, leaving the final state in `state`.
-    pub fn accumulate_forward_from(&self, state: &mut [f64], u: &[f64], y: &mut [f64]) {
-        assert_eq!(u.len(), y.len(), "accumulate_forward_from: u and y differ in length");
+            long_state.resize(self.n, 0.0);
+            &mut long_state[..]
+        };
         self.stream(state, u.len(), |i| u[i], |i, v| y[i] += v);
     }
 

@@ -348,13 +348,21 @@ struct Sensor<'a> {
 }
 
 impl Sensor<'_> {
+    /// Sample i of a trial whose G U there is `g`: (y_i, e_i) with y_i = g + d_i + Q(i) and
+    /// e_i = r_i − y_i, the noise as `add_noise(i, ·)`. Both measurement paths use it.
+    #[inline(always)]
+    fn sample(&self, add_noise: &impl Fn(usize, f64) -> f64, i: usize, g: f64) -> (f64, f64) {
+        let yi = add_noise(i, g + self.free_response[i]);
+        (yi, self.reference[i] - yi)
+    }
+
     /// With `y` = G U of trial `trial`: y += d + Q_trial, e = r − y; returns ‖e‖².
     fn finish(&self, trial: usize, y: &mut [f64], e: &mut [f64]) -> f64 {
-        y.iter_mut().zip(self.free_response).for_each(|(v, d)| *v += d);
-        self.noise.add_to(trial, y);
+        let q = self.noise.for_trial(trial, y.len());
+        let add_noise = |i, v| q.add(i, v);
         let mut sum = 0.0;
-        for ((ei, ri), yi) in e.iter_mut().zip(self.reference).zip(y.iter()) {
-            *ei = ri - yi;
+        for (i, (yi, ei)) in y.iter_mut().zip(e.iter_mut()).enumerate() {
+            (*yi, *ei) = self.sample(&add_noise, i, *yi);
             sum += *ei * *ei;
         }
         sum
@@ -396,7 +404,6 @@ impl Sensor<'_> {
         let (u, beta, d, limit) = update;
         let n = u.len();
         assert!(d.len() == n && u_next.len() == n && y.len() == n && e.len() == n && self.reference.len() == n);
-        let (free, reference) = (self.free_response, self.reference);
         let mut state = vec![0.0; realization.order()];
         let mut sum = 0.0;
         realization.stream(
@@ -408,9 +415,8 @@ impl Sensor<'_> {
                 v
             },
             |i, g| {
-                let yi = add_noise(i, g + free[i]);
+                let (yi, ei) = self.sample(&add_noise, i, g);
                 y[i] = yi;
-                let ei = reference[i] - yi;
                 e[i] = ei;
                 sum += ei * ei;
             },
