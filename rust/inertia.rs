@@ -63,16 +63,9 @@ pub trait InertiaCount {
     fn sweep(&mut self, sigma: f64) -> Option<usize>;
 
     /// For σ < λ_min, S₁ = Σ 1/(λ_i − σ) and S₂ = Σ 1/(λ_i − σ)² (the first two derivatives of
-    /// −log det(M − σI)), when the count can carry σ-derivatives; `None` if it cannot, or when
-    /// some pivot is not safely positive (σ ≥ λ_min up to rounding).
-    fn laguerre_sums(&mut self, _sigma: f64) -> Option<(f64, f64)> {
-        None
-    }
-
-    /// Whether [`Self::laguerre_sums`] is implemented.
-    fn has_laguerre(&self) -> bool {
-        false
-    }
+    /// −log det(M − σI)), from the same sweep carrying σ-derivatives; `None` when some pivot is
+    /// not safely positive (σ ≥ λ_min up to rounding).
+    fn laguerre_sums(&mut self, sigma: f64) -> Option<(f64, f64)>;
 
     /// The number of eigenvalues of M below σ; σ is nudged down (see [`SHIFT_NUDGE`]) after a
     /// near-zero pivot, and the shift used is reported.
@@ -187,15 +180,12 @@ fn narrow<C: InertiaCount + ?Sized>(counter: &mut C, sigma: f64, lo: &mut f64, h
 /// each): at the point the square-root law of eigenvalue counts near a quadratic extreme of the
 /// symbol predicts for λ_min from the two lowest nonzero counts (n(σ) ≈ √((σ − λ_min)/c)),
 /// safeguarded to the middle 90 % of the bracket, else at the midpoint. Once λ_min is alone
-/// below `hi`, one count just below `hi` may close the bracket; else
-///
-/// * with [`InertiaCount::laguerre_sums`]: Laguerre's step σ + N/(S₁ + √((N−1)(N S₂ − S₁²)))
-///   from σ < λ_min stays below λ_min (all roots of det(M − σI) are real) and converges to it,
-///   cubically once σ is closer to λ_min than λ_min is to the next eigenvalue (linearly, at rate
-///   about 1 − 1/√m, with m eigenvalues nearer than that: hence the counts first). Each sweep
-///   certifies σ ≤ λ_min ≤ σ + min(N/S₁, √(N/S₂)), since S₁ ≥ 1/(λ_min − σ) and
-///   S₂ ≤ N/(λ_min − σ)²;
-/// * without (counts that cost O(N)): bisection.
+/// below `hi`, one count just below `hi` may close the bracket; else Laguerre's step
+/// σ + N/(S₁ + √((N−1)(N S₂ − S₁²))) ([`InertiaCount::laguerre_sums`]) from σ < λ_min stays
+/// below λ_min (all roots of det(M − σI) are real) and converges to it, cubically once σ is
+/// closer to λ_min than λ_min is to the next eigenvalue (linearly, at rate about 1 − 1/√m, with
+/// m eigenvalues nearer than that: hence the counts first). Each sweep certifies
+/// σ ≤ λ_min ≤ σ + min(N/S₁, √(N/S₂)), since S₁ ≥ 1/(λ_min − σ) and S₂ ≤ N/(λ_min − σ)².
 pub fn refine_min_eigenvalue<C: InertiaCount + ?Sized>(
     counter: &mut C,
     lo: f64,
@@ -251,14 +241,6 @@ pub fn refine_min_eigenvalue<C: InertiaCount + ?Sized>(
                 continue;
             }
         }
-        if !counter.has_laguerre() {
-            let mid = 0.5 * (lo + hi);
-            if mid <= lo || mid >= hi {
-                break;
-            }
-            narrow(counter, mid, &mut lo, &mut hi, &mut work)?;
-            continue;
-        }
         // Laguerre from below.
         let sigma = if laguerre_from > lo && laguerre_from < hi { laguerre_from } else { lo };
         match counter.laguerre_sums(sigma) {
@@ -298,7 +280,6 @@ mod tests {
     /// M = diag(values): counts and Laguerre sums in closed form.
     struct Diagonal {
         values: Vec<f64>,
-        laguerre: bool,
     }
 
     impl InertiaCount for Diagonal {
@@ -320,31 +301,26 @@ mod tests {
             }
             Some((self.values.iter().map(|v| 1.0 / (v - sigma)).sum(), self.values.iter().map(|v| (v - sigma).powi(-2)).sum()))
         }
-        fn has_laguerre(&self) -> bool {
-            self.laguerre
-        }
     }
 
     #[test]
-    fn certification_brackets_lambda_min_with_and_without_laguerre() {
+    fn certification_brackets_lambda_min_at_the_bottom_of_a_cluster() {
         // λ_min = 1 at the bottom of a cluster 1 + k²·1e−9 (a quadratic symbol minimum), and a
-        // Ritz value far above it: probes, square-root-law splits, then Laguerre or bisection.
+        // Ritz value far above it: probes, square-root-law splits, then Laguerre.
         let mut values: Vec<f64> = (0..400).map(|k| 1.0 + (k * k) as f64 * 1e-9).collect();
         values.extend((0..100).map(|k| 2.0 + k as f64));
-        for laguerre in [true, false] {
-            let mut m = Diagonal { values: values.clone(), laguerre };
-            let mut counts = 0;
-            let b = certify_min_eigenvalue(&mut m, 1.01, 1e-14, -200.0, 1e-12, 101.0, &mut counts).unwrap();
-            let rounding = COUNT_ROUNDING_FACTOR * f64::EPSILON * 101.0;
-            assert!(b.lower <= 1.0 && 1.0 <= b.upper, "{laguerre}: {b:?}");
-            assert!(b.upper - b.lower <= 1e-12 + 2.0 * rounding, "{laguerre}: {b:?}");
-            assert!(counts <= 80, "{laguerre}: {counts} counts");
-        }
+        let mut m = Diagonal { values };
+        let mut counts = 0;
+        let b = certify_min_eigenvalue(&mut m, 1.01, 1e-14, -200.0, 1e-12, 101.0, &mut counts).unwrap();
+        let rounding = COUNT_ROUNDING_FACTOR * f64::EPSILON * 101.0;
+        assert!(b.lower <= 1.0 && 1.0 <= b.upper, "{b:?}");
+        assert!(b.upper - b.lower <= 1e-12 + 2.0 * rounding, "{b:?}");
+        assert!(counts <= 80, "{counts} counts");
     }
 
     #[test]
     fn a_converged_ritz_value_needs_one_count() {
-        let mut m = Diagonal { values: vec![0.5, 0.7, 3.0], laguerre: true };
+        let mut m = Diagonal { values: vec![0.5, 0.7, 3.0] };
         let mut counts = 0;
         let b = certify_min_eigenvalue(&mut m, 0.5, 1e-15, -10.0, 1e-9, 3.0, &mut counts).unwrap();
         assert_eq!(counts, 1);
@@ -354,7 +330,7 @@ mod tests {
     #[test]
     fn a_count_below_the_floor_is_an_error() {
         // The "rigorous" floor 1 is wrong (λ_min = 0): the counts contradict it.
-        let mut m = Diagonal { values: vec![0.0, 2.0], laguerre: false };
+        let mut m = Diagonal { values: vec![0.0, 2.0] };
         let mut counts = 0;
         assert!(matches!(certify_min_eigenvalue(&mut m, 2.0, 0.0, 1.0, 1e-9, 2.0, &mut counts), Err(Error::Numerical(_))));
     }

@@ -167,9 +167,6 @@ impl InertiaCount for ToeplitzCount {
         derivative_sweep(&self.t, sigma, self.norm1 + sigma.abs(), jets)
     }
 
-    fn has_laguerre(&self) -> bool {
-        true
-    }
 }
 
 /// The number of eigenvalues below σ of the symmetric Toeplitz matrix with first column `t`

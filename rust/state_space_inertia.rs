@@ -382,9 +382,6 @@ impl InertiaCount for SymmetricPartCount {
         by_order!(&self.gen, symmetric_laguerre(self.sign, sigma))
     }
 
-    fn has_laguerre(&self) -> bool {
-        true
-    }
 }
 
 /// Counts of −GᵀG − σI from the realisation: the eigenvalues of −GᵀG below σ are the squared
@@ -423,9 +420,6 @@ impl InertiaCount for NegatedGramCount {
         by_order!(&self.gen, gram_laguerre(sigma))
     }
 
-    fn has_laguerre(&self) -> bool {
-        true
-    }
 }
 
 /// Whether the realisation has a state-space count ([`MAX_COUNTED_ORDER`]).
