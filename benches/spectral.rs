@@ -32,9 +32,9 @@ fn counts(c: &mut Criterion) {
         let realization = op.realization().unwrap();
         let mut group = c.benchmark_group(format!("inertia_count/N={n}"));
         group.sample_size(10);
-        let mut sym = SymmetricPartCount::new(realization, n, false, 1.0).unwrap();
+        let mut sym = SymmetricPartCount::new(realization, g, false).unwrap();
         group.bench_function("state_space_symmetric", |b| b.iter(|| sym.count(0.5).unwrap()));
-        let mut gram = NegatedGramCount::new(realization, n, 1.0).unwrap();
+        let mut gram = NegatedGramCount::new(realization, g).unwrap();
         group.bench_function("state_space_singular_values", |b| b.iter(|| gram.count(-4.0e4).unwrap()));
         let mut levinson = ToeplitzCount::new(&t).unwrap();
         group.bench_function("levinson", |b| b.iter(|| levinson.count(0.5).unwrap()));

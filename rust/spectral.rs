@@ -704,19 +704,7 @@ fn from_min(b: MinBracket) -> Bracket {
 }
 
 /// The counts of G + Gᵀ (below λ_min) and of −(G + Gᵀ) (above λ_max) that certify the brackets.
-enum SymmetricCounts {
-    Levinson(ToeplitzCount, ToeplitzCount),
-    StateSpace(SymmetricPartCount, SymmetricPartCount),
-}
-
-impl SymmetricCounts {
-    fn pair(&mut self) -> (&mut dyn InertiaCount, &mut dyn InertiaCount) {
-        match self {
-            SymmetricCounts::Levinson(lo, hi) => (lo, hi),
-            SymmetricCounts::StateSpace(lo, hi) => (lo, hi),
-        }
-    }
-}
+type SymmetricCounts = (Box<dyn InertiaCount>, Box<dyn InertiaCount>);
 
 /// Spectral bounds of G from any operator, its first column `g` (g_l … g_{l+N−1}) and, when
 /// it has one, its state-space realisation (for the O(N) counts).
@@ -770,7 +758,6 @@ pub fn spectral_bounds_of(
     let symbol = symbol_bounds(g, grid)?;
     let stall = |scale: f64| 0.01 * options.tol * scale;
     let t = symmetric_part_column(g);
-    let norm_sym = crate::levinson::toeplitz_norm1(&t);
 
     // Lanczos on G + Gᵀ.
     let mut applications = 0usize;
@@ -808,20 +795,19 @@ pub fn spectral_bounds_of(
     let abs_tol = |v: f64| options.tol * v.abs().max(1e-6 * radius);
 
     let mut counts = 0usize;
-    let mut symmetric = match (inertia, realization) {
-        (InertiaMethod::StateSpace, Some(r)) => Some(SymmetricCounts::StateSpace(
-            SymmetricPartCount::new(r, n, false, norm_sym)?,
-            SymmetricPartCount::new(r, n, true, norm_sym)?,
-        )),
+    let symmetric: Option<SymmetricCounts> = match (inertia, realization) {
+        (InertiaMethod::StateSpace, Some(r)) => {
+            Some((Box::new(SymmetricPartCount::new(r, g, false)?), Box::new(SymmetricPartCount::new(r, g, true)?)))
+        }
         (InertiaMethod::Levinson, _) => {
             let neg_t: Vec<f64> = t.iter().map(|v| -v).collect();
-            Some(SymmetricCounts::Levinson(ToeplitzCount::new(&t)?, ToeplitzCount::new(&neg_t)?))
+            Some((Box::new(ToeplitzCount::new(&t)?), Box::new(ToeplitzCount::new(&neg_t)?)))
         }
         _ => None,
     };
     let (lambda_min, lambda_max, negative, zero_shift);
-    if let Some(symmetric) = symmetric.as_mut() {
-        let (below, above) = symmetric.pair();
+    if let Some((mut below, mut above)) = symmetric {
+        let (below, above) = (below.as_mut(), above.as_mut());
         let (floor_min, floor_max) = (symbol.lambda_lower, -symbol.lambda_upper);
         lambda_min = from_min(certify_min_eigenvalue(below, sym.min, margin_sym, floor_min, abs_tol(sym.min), radius, &mut counts)?);
         lambda_max = negated(certify_min_eigenvalue(above, -sym.max, margin_sym, floor_max, abs_tol(sym.max), radius, &mut counts)?);
@@ -854,8 +840,7 @@ pub fn spectral_bounds_of(
     }
     if let (InertiaMethod::StateSpace, Some(r)) = (inertia, realization) {
         // S² certified from above: λ_min(−GᵀG) = −S², from the Ritz value −θ.
-        let norm1: f64 = g.iter().map(|v| v.abs()).sum();
-        let mut gram = NegatedGramCount::new(r, n, norm1 * norm1)?;
+        let mut gram = NegatedGramCount::new(r, g)?;
         let margin = s2.estimate - s2.lower;
         let floor = -s2.upper;
         let (tol, radius) = (options.tol * s2.estimate, s2.estimate);
@@ -910,13 +895,9 @@ pub fn spectral_bounds(g: &LiftedOperator, options: &SpectralOptions) -> Result<
 pub fn symmetric_part_inertia(g: &LiftedOperator, sigma: f64) -> Result<(Inertia, InertiaMethod)> {
     let markov = g.markov_parameters();
     check_markov(markov)?;
-    let t = symmetric_part_column(markov);
     match g.realization().filter(|r| has_state_space_count(r)) {
-        Some(r) => {
-            let norm = crate::levinson::toeplitz_norm1(&t);
-            Ok((SymmetricPartCount::new(r, markov.len(), false, norm)?.count(sigma)?, InertiaMethod::StateSpace))
-        }
-        None => Ok((toeplitz_inertia(&t, sigma)?, InertiaMethod::Levinson)),
+        Some(r) => Ok((SymmetricPartCount::new(r, markov, false)?.count(sigma)?, InertiaMethod::StateSpace)),
+        None => Ok((toeplitz_inertia(&symmetric_part_column(markov), sigma)?, InertiaMethod::Levinson)),
     }
 }
 
@@ -942,8 +923,7 @@ pub fn singular_values_above(g: &LiftedOperator, gamma: f64) -> Result<(usize, f
             ),
         ));
     };
-    let norm1: f64 = markov.iter().map(|v| v.abs()).sum();
-    let inertia = NegatedGramCount::new(r, markov.len(), norm1 * norm1)?.count(-gamma * gamma)?;
+    let inertia = NegatedGramCount::new(r, markov)?.count(-gamma * gamma)?;
     Ok((inertia.negative, (-inertia.shift).max(0.0).sqrt()))
 }
 

@@ -350,10 +350,11 @@ pub struct SymmetricPartCount {
 }
 
 impl SymmetricPartCount {
-    /// `norm` bounds ‖G + Gᵀ‖ (e.g. ‖G + Gᵀ‖₁ from the Markov parameters); it only sizes the
-    /// shift nudges.
-    pub fn new(realization: &LiftedRealization, len: usize, negated: bool, norm: f64) -> Result<Self> {
-        Ok(SymmetricPartCount { gen: Generators::new(realization, len)?, sign: if negated { -1.0 } else { 1.0 }, norm })
+    /// The count over N = `markov.len()` samples of the G whose first column is `markov` (its
+    /// ‖G + Gᵀ‖₁ = 2 Σ|g_k| sizes the shift nudges).
+    pub fn new(realization: &LiftedRealization, markov: &[f64], negated: bool) -> Result<Self> {
+        let norm = 2.0 * norm1(markov);
+        Ok(SymmetricPartCount { gen: Generators::new(realization, markov.len())?, sign: if negated { -1.0 } else { 1.0 }, norm })
     }
 }
 
@@ -393,10 +394,17 @@ pub struct NegatedGramCount {
 }
 
 impl NegatedGramCount {
-    /// `norm` bounds ‖GᵀG‖ (e.g. ‖G‖₁²); it only sizes the shift nudges.
-    pub fn new(realization: &LiftedRealization, len: usize, norm: f64) -> Result<Self> {
-        Ok(NegatedGramCount { gen: Generators::new(realization, len)?, norm })
+    /// The count over N = `markov.len()` samples of the G whose first column is `markov` (its
+    /// ‖G‖₁² ≥ ‖GᵀG‖ sizes the shift nudges).
+    pub fn new(realization: &LiftedRealization, markov: &[f64]) -> Result<Self> {
+        let norm = norm1(markov).powi(2);
+        Ok(NegatedGramCount { gen: Generators::new(realization, markov.len())?, norm })
     }
+}
+
+/// ‖G‖₁ = Σ|g_k| of the lower-triangular Toeplitz G with first column `markov`.
+fn norm1(markov: &[f64]) -> f64 {
+    markov.iter().map(|v| v.abs()).sum()
 }
 
 impl InertiaCount for NegatedGramCount {
@@ -483,8 +491,8 @@ mod tests {
             let (eig, _) = dense(g);
             let t: Vec<f64> = std::iter::once(2.0 * g[0]).chain(g[1..].iter().copied()).collect();
             let norm = crate::levinson::toeplitz_norm1(&t);
-            let mut lower = SymmetricPartCount::new(real, n, false, norm).unwrap();
-            let mut upper = SymmetricPartCount::new(real, n, true, norm).unwrap();
+            let mut lower = SymmetricPartCount::new(real, g, false).unwrap();
+            let mut upper = SymmetricPartCount::new(real, g, true).unwrap();
             let mut levinson = ToeplitzCount::new(&t).unwrap();
             for sigma in separating_shifts(&eig) {
                 let c = lower.count(sigma).unwrap();
@@ -507,7 +515,7 @@ mod tests {
             let p = plant(order, seed + 1000, if seed % 2 == 0 { -0.7 } else { 0.0 });
             let op = crate::lifted::LiftedOperator::from_plant(&p, n).unwrap();
             let (_, sv) = dense(op.markov_parameters());
-            let mut count = NegatedGramCount::new(op.realization().unwrap(), n, sv[n - 1]).unwrap();
+            let mut count = NegatedGramCount::new(op.realization().unwrap(), op.markov_parameters()).unwrap();
             for gamma2 in separating_shifts(&sv) {
                 let c = count.count(-gamma2).unwrap();
                 // Squared singular values above γ² = −shift.
@@ -529,9 +537,9 @@ mod tests {
             let neg_eig: Vec<f64> = eig.iter().rev().map(|v| -v).collect();
             let neg_sv: Vec<f64> = sv.iter().rev().map(|v| -v).collect();
             let mut counters: [(Box<dyn InertiaCount>, &[f64]); 3] = [
-                (Box::new(SymmetricPartCount::new(real, n, false, 1.0).unwrap()), &eig),
-                (Box::new(SymmetricPartCount::new(real, n, true, 1.0).unwrap()), &neg_eig),
-                (Box::new(NegatedGramCount::new(real, n, 1.0).unwrap()), &neg_sv),
+                (Box::new(SymmetricPartCount::new(real, op.markov_parameters(), false).unwrap()), &eig),
+                (Box::new(SymmetricPartCount::new(real, op.markov_parameters(), true).unwrap()), &neg_eig),
+                (Box::new(NegatedGramCount::new(real, op.markov_parameters()).unwrap()), &neg_sv),
             ];
             for (counter, values) in counters.iter_mut() {
                 let spread = values[n - 1] - values[0] + 1.0;
@@ -554,6 +562,6 @@ mod tests {
         let op = crate::lifted::LiftedOperator::from_plant(&p, 10).unwrap();
         let real = op.realization().unwrap();
         assert!(!has_state_space_count(real));
-        assert!(matches!(SymmetricPartCount::new(real, 10, false, 1.0), Err(Error::Argument { .. })));
+        assert!(matches!(SymmetricPartCount::new(real, op.markov_parameters(), false), Err(Error::Argument { .. })));
     }
 }

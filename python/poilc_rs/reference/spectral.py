@@ -122,23 +122,17 @@ def lifted_realization(plant: StateSpace) -> Tuple[FloatArray, FloatArray, Float
     return A, B, c_l, g_l
 
 
-def _plant_of(G: Any, what: str) -> StateSpace:
-    plant = getattr(G, "plant", None)
-    if not isinstance(plant, StateSpace):
-        raise ValueError(f"G: {what} needs G built by LiftedOperator.from_plant")
-    return plant
-
-
 def symmetric_part_inertia(G: Any, sigma: float) -> Tuple[int, float, str]:
     """Number of eigenvalues of G + Gᵀ below ``sigma``. Built from a plant: the LDLᵀ pivots of
     the semiseparable G + Gᵀ − σI (strictly lower part C_l A^(i−j−1) B, diagonal 2g_l − σ) by
     the recursion P₁ = 0, h = P C_lᵀ, d = 2g_l − σ − C_l h, v = B − A h, P ← A P Aᵀ + v vᵀ/d;
     else Levinson on the Markov parameters. Plain transcription, no near-zero-pivot handling."""
     sigma = as_real(sigma, "sigma")
-    if getattr(G, "plant", None) is None:
+    plant = getattr(G, "plant", None)
+    if not isinstance(plant, StateSpace):
         count, shift = toeplitz_inertia(symmetric_part_column(_markov(G)), sigma)
         return count, shift, "levinson"
-    A, b, c, g_l = lifted_realization(_plant_of(G, "the state-space count"))
+    A, b, c, g_l = lifted_realization(plant)
     P = np.zeros_like(A)
     negative = 0
     for _ in range(G.dim):
@@ -156,7 +150,10 @@ def singular_values_above(G: Any, gamma: float) -> Tuple[int, float]:
     w = B + (g_l/p₁) A h, P ← A P Aᵀ + (A h)(A h)ᵀ/p₁ + w wᵀ/p₂ (inertia(K) = N positive +
     inertia(γ²I − GᵀG)). Plain transcription, no near-zero-pivot handling."""
     gamma = as_real(gamma, "gamma", 0.0)
-    A, b, c, g_l = lifted_realization(_plant_of(G, "counting singular values"))
+    plant = getattr(G, "plant", None)
+    if not isinstance(plant, StateSpace):
+        raise ValueError("G: counting singular values needs G built by LiftedOperator.from_plant")
+    A, b, c, g_l = lifted_realization(plant)
     P = np.zeros_like(A)
     negative = 0
     for _ in range(G.dim):
