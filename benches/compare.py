@@ -20,6 +20,7 @@ Rows:
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import platform
 import statistics
@@ -241,17 +242,29 @@ def rows_mimo(n: int, repeat: int) -> list[dict[str, object]]:
         ),
     }
     law = poilc_rs.GradientPOILC(w=1e-3)
-    rows: list[dict[str, object]] = []
-    siso = None
+    runs: dict[str, Callable[[], object]] = {}
+    horizons: dict[str, int] = {}
     for name, plant in plants.items():
         horizon = plant.horizon if isinstance(plant, poilc_rs.TimeVaryingStateSpace) else n
         r = np.sin(np.arange(horizon) * 1e-3)[:, None] * np.ones(plant.outputs)
         reference = r[:, 0] if plant.outputs == 1 else r
         G = poilc_rs.LiftedOperator.from_plant(plant, horizon)
-        trial = median_time(lambda: poilc_rs.run_trials(G, reference, law, TRIALS), repeat) / (TRIALS + 1)
-        siso = trial if siso is None else siso
-        rows.append({"work": f"grad. trial {name} ({trial / siso:.2f}×)", "N": horizon, "poilc_rs": trial})
-    return rows
+        runs[name] = functools.partial(poilc_rs.run_trials, G, reference, law, TRIALS)
+        horizons[name] = horizon
+    # The three plants take turns within each repetition, so that a change of the machine's load
+    # during the measurement falls on all of them and the ratios stay meaningful.
+    times: dict[str, list[float]] = {name: [] for name in runs}
+    for _ in range(repeat):
+        for name, run in runs.items():
+            start = time.perf_counter()
+            run()
+            times[name].append((time.perf_counter() - start) / (TRIALS + 1))
+    trial = {name: statistics.median(t) for name, t in times.items()}
+    siso = trial["SISO n4"]
+    return [
+        {"work": f"grad. trial {name} ({trial[name] / siso:.2f}×)", "N": horizons[name], "poilc_rs": trial[name]}
+        for name in runs
+    ]
 
 
 MEMORY_PROBE = """

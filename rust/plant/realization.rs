@@ -82,6 +82,21 @@ struct Fixed<const K: usize, const M: usize, const P: usize> {
 }
 
 impl<const K: usize, const M: usize, const P: usize> Fixed<K, M, P> {
+    /// Values in one time-varying block [A_i | B_i | C_l(i) | D_l(i)].
+    const STRIDE: usize = K * K + K * M + P * K + P * M;
+
+    /// Block i of a time-varying realisation's coefficients. The offsets are constants of
+    /// (K, M, P), so the one slice below is the only bounds check a sample (through
+    /// [`LiftedRealization::at`] every coefficient read was checked against run-time lengths).
+    #[inline(always)]
+    fn block(blocks: &[f64], i: usize) -> Self {
+        let block = &blocks[i * Self::STRIDE..(i + 1) * Self::STRIDE];
+        let (a, rest) = block.split_at(K * K);
+        let (b, rest) = rest.split_at(K * M);
+        let (c_l, d_l) = rest.split_at(P * K);
+        Self::load(Sample { a, b, c_l, d_l })
+    }
+
     #[inline(always)]
     fn load(s: Sample<'_>) -> Self {
         Fixed {
@@ -312,7 +327,7 @@ impl LiftedRealization {
     ) {
         let mut s: [f64; K] = std::array::from_fn(|r| state[r]);
         if self.horizon.is_some() {
-            forward_run::<K, M, P>(&mut s, len, |i| Fixed::load(self.at(i)), input, output);
+            forward_run::<K, M, P>(&mut s, len, |i| Fixed::block(&self.a, i), input, output);
         } else {
             let fixed = Fixed::<K, M, P>::load(self.at(0));
             forward_run(&mut s, len, |_| fixed, input, output);
@@ -323,7 +338,7 @@ impl LiftedRealization {
     /// The adjoint recursion with the state and the coefficients in registers.
     fn adjoint_fixed<const K: usize, const M: usize, const P: usize>(&self, v: &[f64], y: &mut [f64], len: usize) {
         if self.horizon.is_some() {
-            adjoint_run::<K, M, P>(v, y, len, |i| Fixed::load(self.at(i)));
+            adjoint_run::<K, M, P>(v, y, len, |i| Fixed::block(&self.a, i));
         } else {
             let fixed = Fixed::<K, M, P>::load(self.at(0));
             adjoint_run(v, y, len, |_| fixed);
