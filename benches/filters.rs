@@ -3,7 +3,7 @@
 //! `cargo bench --bench filters`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use poilc_rs::filters::{Filter, FilteredUpdate, InverseModel};
+use poilc_rs::filters::{Filter, FilterMode, FilteredUpdate, InverseModel};
 use poilc_rs::lifted::{LiftedOperator, LinearOperator};
 use poilc_rs::StateSpace;
 
@@ -42,14 +42,14 @@ fn filters(c: &mut Criterion) {
     let g = LiftedOperator::from_plant(&plant, N).unwrap();
     group.bench_function("simulation/G u/N=5000", |b| b.iter(|| g.apply(&u, &mut next)));
 
-    let p = FilteredUpdate::p_type(0.5, 1, Some(low_pass()), true, N).unwrap();
+    let p = FilteredUpdate::p_type(0.5, 1, Some(low_pass()), FilterMode::ZeroPhase, N).unwrap();
     group.bench_function("update/P lead 1, zero-phase Q/N=5000", |b| b.iter(|| p.step(&u, &e, &mut next).unwrap()));
 
-    let pd = FilteredUpdate::pd_type(0.5, 0.2, 1, Some(low_pass()), false, N).unwrap();
+    let pd = FilteredUpdate::pd_type(0.5, 0.2, 1, Some(low_pass()), FilterMode::Lead(0), N).unwrap();
     group.bench_function("update/PD lead 1, causal Q/N=5000", |b| b.iter(|| pd.step(&u, &e, &mut next).unwrap()));
 
     let l = Filter::transfer_function("L", &[0.3, -0.2, 0.05], &[1.0, -1.2, 0.5]).unwrap();
-    let filtered = FilteredUpdate::filtered(l, 3, Some(low_pass()), true, N).unwrap();
+    let filtered = FilteredUpdate::filtered(l, 3, Some(low_pass()), FilterMode::ZeroPhase, N).unwrap();
     group.bench_function("update/L order 2 lead 3, zero-phase Q/N=5000", |b| {
         b.iter(|| filtered.step(&u, &e, &mut next).unwrap())
     });
@@ -57,11 +57,13 @@ fn filters(c: &mut Criterion) {
     let inverse = InverseModel::from_plant(&plant, N).unwrap();
     group.bench_function("inverse/G⁻¹ e/N=5000", |b| b.iter(|| inverse.apply(&e, &mut next)));
     let realization = plant.lifted_realization().unwrap();
-    let inverse_law = FilteredUpdate::inverse_model(&realization, 0.8, None, false, N).unwrap();
+    let inverse_law = FilteredUpdate::inverse_model(&realization, 0.8, None, FilterMode::Lead(0), N).unwrap();
     group
         .bench_function("update/inverse γ G⁻¹/N=5000", |b| b.iter(|| inverse_law.step(&u, &e, &mut next).unwrap()));
 
-    let gradient = FilteredUpdate::gradient(LiftedOperator::from_plant(&plant, N).unwrap(), 0.1, None, false).unwrap();
+    let gradient =
+        FilteredUpdate::gradient(LiftedOperator::from_plant(&plant, N).unwrap(), 0.1, None, FilterMode::Lead(0))
+            .unwrap();
     group.bench_function("update/gradient β Gᵀ/N=5000", |b| b.iter(|| gradient.step(&u, &e, &mut next).unwrap()));
     group.finish();
 }

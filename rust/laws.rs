@@ -48,6 +48,7 @@
 //! Lemma (eq. 31) and Theorem 1 (eq. 37) held.
 
 use crate::error::{ensure_finite, Error, Result};
+use crate::filters::{q_operator, Filter, FilterMode, FilterOperator, FilteredUpdate};
 use crate::lifted::{LiftedOperator, LinearOperator};
 use crate::norm_optimal::{NormOptimalUpdate, NormOptimalWeights};
 use crate::plant::dot;
@@ -140,6 +141,18 @@ pub enum FSign {
     Flipped,
 }
 
+/// The learning operator L of a filter law U_{j+1} = Q (U_j + L E_j) (eq. F1 of
+/// [`crate::filters`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Learning {
+    /// L a discrete LTI filter advanced by `lead` samples (eqs. L1–L2): `FilteredILC`.
+    Filter { filter: Filter, lead: usize },
+    /// L = γ G⁻¹, the model's lifted inverse by recursion (eq. I1): `InverseModelILC`.
+    Inverse { gain: f64 },
+    /// L = β Gᵀ with a fixed step β (eq. G1): `GradientILC`.
+    Gradient { step: f64 },
+}
+
 /// The learning laws.
 #[derive(Debug, Clone, PartialEq)]
 pub enum LawKind {
@@ -161,6 +174,10 @@ pub enum LawKind {
     /// Norm-optimal ILC with weight matrices: (GᵀQG + R + ρI) U_{j+1} = (GᵀQG + R) U_j + GᵀQ E_j
     /// (eq. N2 of [`crate::norm_optimal`]), any m, p.
     NormOptimalWeighted { weights: NormOptimalWeights },
+    /// The filter laws of industrial ILC, U_{j+1} = Q (U_j + L E_j) (eq. F1 of
+    /// [`crate::filters`]) with Q = I or a filter applied in `q_mode`: causal (`Lead(0)`,
+    /// eq. L1) or zero-phase in either order (eqs. L3, L3′).
+    Filtered { learning: Learning, q: Option<Filter>, q_mode: FilterMode },
 }
 
 impl LawKind {
@@ -172,6 +189,9 @@ impl LawKind {
             LawKind::Adaptive { .. } => "AdaptiveWeightPOILC",
             LawKind::Gradient { .. } => "GradientPOILC",
             LawKind::NormOptimal { .. } | LawKind::NormOptimalWeighted { .. } => "NormOptimalILC",
+            LawKind::Filtered { learning: Learning::Filter { .. }, .. } => "FilteredILC",
+            LawKind::Filtered { learning: Learning::Inverse { .. }, .. } => "InverseModelILC",
+            LawKind::Filtered { learning: Learning::Gradient { .. }, .. } => "GradientILC",
         }
     }
 
@@ -193,6 +213,14 @@ pub struct Law {
 fn check_weight(name: &str, w: f64) -> Result<()> {
     if !(w.is_finite() && w >= 0.0) {
         return Err(Error::argument(name, format!("must be finite and ≥ 0, got {w}")));
+    }
+    Ok(())
+}
+
+/// Checks a learning gain (γ of the inverse law, β of the fixed-step gradient law): finite, > 0.
+fn check_positive(name: &str, value: f64) -> Result<()> {
+    if !(value.is_finite() && value > 0.0) {
+        return Err(Error::argument(name, format!("must be finite and > 0, got {value}")));
     }
     Ok(())
 }
@@ -243,6 +271,9 @@ impl Law {
             LawKind::NormOptimal { w, input_weight } => crate::norm_optimal::check_weights(*w, *input_weight)?,
             LawKind::PTypeMatrix { gain, inputs, outputs } => check_gain_matrix(gain, *inputs, *outputs)?,
             LawKind::NormOptimalWeighted { weights } => weights.check()?,
+            LawKind::Filtered { learning: Learning::Inverse { gain }, .. } => check_positive("gain", *gain)?,
+            LawKind::Filtered { learning: Learning::Gradient { step }, .. } => check_positive("step", *step)?,
+            LawKind::Filtered { learning: Learning::Filter { .. }, .. } => {}
         }
         check_input_limit(input_limit)?;
         Ok(Law { kind, input_limit })
@@ -266,11 +297,15 @@ impl Law {
         matches!(self.kind, LawKind::Adaptive { .. })
     }
 
-    /// True when the law defines β (one scalar gain a trial).
+    /// True when the law defines β (one scalar gain a trial; the fixed γ or step of the
+    /// inverse-model and gradient laws).
     pub fn has_beta(&self) -> bool {
         !matches!(
             self.kind,
-            LawKind::NormOptimal { .. } | LawKind::NormOptimalWeighted { .. } | LawKind::PTypeMatrix { .. }
+            LawKind::NormOptimal { .. }
+                | LawKind::NormOptimalWeighted { .. }
+                | LawKind::PTypeMatrix { .. }
+                | LawKind::Filtered { learning: Learning::Filter { .. }, .. }
         )
     }
 }
@@ -337,6 +372,10 @@ pub struct LawRunner {
     f_current: f64,
     /// The precomputed norm-optimal solver (NormOptimal only).
     noilc: Option<NormOptimalUpdate>,
+    /// Q (U_j + L E_j) with L a filter or γ G⁻¹ (Filtered, but not the gradient law).
+    filtered: Option<FilteredUpdate>,
+    /// The Q filter of the fixed-step gradient law, whose L = β Gᵀ runs on the model.
+    gradient_q: Option<FilterOperator>,
 }
 
 impl LawRunner {
@@ -351,6 +390,7 @@ impl LawRunner {
                 | LawKind::NormOptimal { .. }
                 | LawKind::NormOptimalWeighted { .. }
                 | LawKind::PTypeMatrix { .. }
+                | LawKind::Filtered { learning: Learning::Gradient { .. }, q: None, .. }
         );
         if !any_shape && model.inputs() != model.outputs() {
             return Err(Error::argument(
@@ -383,8 +423,17 @@ impl LawRunner {
                 ));
             }
         }
+        let (filtered, gradient_q) = match &law.kind {
+            LawKind::Filtered { learning, q, q_mode } => filter_law(model, law.kind.name(), learning, q, *q_mode)?,
+            _ => (None, None),
+        };
         let needs_scratch = !matches!(law.kind, LawKind::PType { .. });
-        let learns_through_g = !matches!(law.kind, LawKind::PType { .. } | LawKind::PTypeMatrix { .. });
+        let learns_through_g = !matches!(
+            law.kind,
+            LawKind::PType { .. }
+                | LawKind::PTypeMatrix { .. }
+                | LawKind::Filtered { learning: Learning::Filter { .. }, .. }
+        );
         if learns_through_g && model.markov_blocks().is_some_and(|g| g.iter().all(|&g| g == 0.0)) {
             // Every law but P-type learns through G: with G = 0 it would never change U.
             return Err(Error::argument(
@@ -420,6 +469,8 @@ impl LawRunner {
             scratch2: if needs_two { vec![0.0; rows] } else { Vec::new() },
             f_current,
             noilc,
+            filtered,
+            gradient_q,
         })
     }
 
@@ -578,8 +629,87 @@ impl LawRunner {
                 noilc.update_with_scratch(u_next, e, &mut self.scratch);
                 (StepRecord::default(), InputUpdate::Written)
             }
+            LawKind::Filtered { learning: Learning::Gradient { step }, .. } => {
+                // U_{j+1} = Q (U_j + β Gᵀ E_j) (eq. G1); without Q the axpy may be fused.
+                let gte = &mut self.scratch[..self.cols];
+                model.apply_transpose(e, gte);
+                let record = StepRecord { beta: Some(step), ..Default::default() };
+                match &self.gradient_q {
+                    None => (record, InputUpdate::Axpy { beta: step, along_error: false }),
+                    Some(q) => {
+                        u_next.iter_mut().zip(u).zip(gte.iter()).for_each(|((o, ui), di)| *o = ui + step * di);
+                        q.apply_in_place(u_next);
+                        if !u_next.iter().all(|v| v.is_finite()) {
+                            return Err(Step::NonFinite("the learning update Q (U_j + β Gᵀ E_j) overflowed"));
+                        }
+                        (record, InputUpdate::Written)
+                    }
+                }
+            }
+            LawKind::Filtered { ref learning, .. } => {
+                let update = self.filtered.as_ref().expect("LawRunner::new builds the filter law");
+                if update.step(u, e, u_next).is_err() {
+                    return Err(Step::NonFinite("the learning update Q (U_j + L E_j) overflowed"));
+                }
+                let beta = match *learning {
+                    Learning::Inverse { gain } => Some(gain),
+                    _ => None,
+                };
+                (StepRecord { beta, ..Default::default() }, InputUpdate::Written)
+            }
         };
         Ok(planned)
+    }
+}
+
+/// The operators of a filter law for `model`: the update (F1) for a filter or inverse L, the Q
+/// filter alone for the gradient law (whose L = β Gᵀ is the model's adjoint). A filter acts on
+/// one channel, so a Q filter, a filter L and the inverse need a single-input single-output
+/// model (errors name `model` or `Q`).
+fn filter_law(
+    model: &LiftedOperator,
+    name: &str,
+    learning: &Learning,
+    q: &Option<Filter>,
+    q_mode: FilterMode,
+) -> Result<(Option<FilteredUpdate>, Option<FilterOperator>)> {
+    let siso = model.inputs() == 1 && model.outputs() == 1;
+    let dim = model.cols();
+    match learning {
+        Learning::Gradient { .. } => {
+            if q.is_some() && !siso {
+                return Err(Error::argument(
+                    "Q",
+                    format!(
+                        "filters one channel, but the model has {} inputs and {} outputs; give no Q for a                          multi-channel plant",
+                        model.inputs(),
+                        model.outputs()
+                    ),
+                ));
+            }
+            Ok((None, q_operator(q.clone(), q_mode, dim)?))
+        }
+        _ if !siso => Err(Error::argument(
+            "model",
+            format!(
+                "has {} inputs and {} outputs; {name} filters one channel, so it needs a single-input                  single-output model (GradientILC, GradientPOILC and NormOptimalILC take any)",
+                model.inputs(),
+                model.outputs()
+            ),
+        )),
+        Learning::Filter { filter, lead } => {
+            Ok((Some(FilteredUpdate::filtered(filter.clone(), *lead, q.clone(), q_mode, dim)?), None))
+        }
+        Learning::Inverse { gain } => {
+            let realization = model.realization().ok_or_else(|| {
+                Error::argument(
+                    "model",
+                    "InverseModelILC needs a state-space model (LiftedOperator.from_plant or a StateSpace);                      this one was built from Markov parameters",
+                )
+            })?;
+            let update = FilteredUpdate::inverse_model(realization, *gain, q.clone(), q_mode, dim)?;
+            Ok((Some(update), None))
+        }
     }
 }
 

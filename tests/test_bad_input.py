@@ -38,6 +38,16 @@ def unstable(pole: float = 1.5) -> poilc_rs.StateSpace:
     return poilc_rs.StateSpace([[pole]], [[1.0]], [[1.0]], [[0.0]])
 
 
+def mimo() -> poilc_rs.StateSpace:
+    return poilc_rs.StateSpace(0.5 * np.eye(2), np.eye(2), np.eye(2), np.zeros((2, 2)))
+
+
+def scipy_tf(num: Any, den: Any, dt: float | None = None) -> Any:
+    import scipy.signal
+
+    return scipy.signal.TransferFunction(num, den) if dt is None else scipy.signal.TransferFunction(num, den, dt=dt)
+
+
 def op(n: int = N) -> poilc_rs.LiftedOperator:
     return poilc_rs.LiftedOperator.from_plant(plant(), n)
 
@@ -478,6 +488,55 @@ CASES = [
     E("input-weight-negative", ValueError, "input_weight", lambda t: poilc_rs.NormOptimalILC(input_weight=-0.1)),
     E("noilc-both-weights-zero", ValueError, "w", lambda t: poilc_rs.NormOptimalILC(w=0.0, input_weight=0.0)),
     E("law-unknown-option", TypeError, "foo", lambda t: poilc_rs.OwensFengPOILC(w=1.0, foo=2), names="'foo'"),
+    # filter laws (issue 15)
+    E("filter-l-improper", ValueError, "L", lambda t: poilc_rs.FilteredILC(([1.0, 0.0, 0.0], [1.0, 0.5]))),
+    E("filter-q-improper", ValueError, "Q", lambda t: poilc_rs.FilteredILC(1.0, ([1.0, 2.0], [1.0]))),
+    E("filter-lead-negative", ValueError, "lead", lambda t: poilc_rs.FilteredILC(1.0, lead=-1)),
+    E("filter-lead-beyond-horizon", ValueError, "lead", lambda t: run(law=poilc_rs.FilteredILC(1.0, lead=N))),
+    E("filter-l-string", TypeError, "L", lambda t: poilc_rs.FilteredILC("fast")),
+    E("filter-l-nan", ValueError, "L", lambda t: poilc_rs.FilteredILC(([np.nan], [1.0]))),
+    E("filter-l-leading-zero-denominator", ValueError, "L", lambda t: poilc_rs.FilteredILC(([1.0], [0.0, 1.0]))),
+    E("filter-l-continuous", ValueError, "L", lambda t: poilc_rs.FilteredILC(scipy_tf([1.0], [1.0, 1.0]))),
+    E("filter-l-three-items", ValueError, "L", lambda t: poilc_rs.FilteredILC((1.0, 2.0, 3.0))),
+    E(
+        "filter-q-order-unknown",
+        ValueError,
+        "q_zero_phase",
+        lambda t: poilc_rs.FilteredILC(1.0, q_zero_phase="sideways"),
+    ),
+    E(
+        "filter-mimo-model",
+        ValueError,
+        "model",
+        lambda t: run(model=mimo(), reference=np.ones((N, 2)), law=poilc_rs.FilteredILC(0.5)),
+    ),
+    E("gradient-step-zero", ValueError, "step", lambda t: poilc_rs.GradientILC(0.0)),
+    E("gradient-step-negative", ValueError, "step", lambda t: poilc_rs.GradientILC(-1.0)),
+    E(
+        "gradient-q-mimo-model",
+        ValueError,
+        "Q",
+        lambda t: run(model=mimo(), reference=np.ones((N, 2)), law=poilc_rs.GradientILC(0.1, ([0.5], [1.0, -0.5]))),
+    ),
+    E("inverse-gain-nan", ValueError, "gain", lambda t: poilc_rs.InverseModelILC(np.nan)),
+    E(
+        "inverse-non-minimum-phase",
+        ValueError,
+        "model",
+        lambda t: run(
+            model=poilc_rs.StateSpace(scipy_tf([1.0, -2.0], [1.0, -0.5, 0.06], dt=1.0)),
+            law=poilc_rs.InverseModelILC(0.5),
+        ),
+    ),
+    E(
+        "inverse-markov-model",
+        ValueError,
+        "model",
+        lambda t: run(
+            model=poilc_rs.LiftedOperator.from_markov(plant().markov_parameters(N)), law=poilc_rs.InverseModelILC(0.5)
+        ),
+    ),
+    E("pd-kd-inf", ValueError, "kd", lambda t: poilc_rs.FilteredILC.pd_type(1.0, np.inf)),
     E("adaptive-f-phi-zero", ValueError, "phi", lambda t: poilc_rs.adaptive_f((1.0, 3.0, -2.0), 0.0)),
     E("adaptive-f-phi-nan", ValueError, "phi", lambda t: poilc_rs.adaptive_f((1.0, 3.0, -2.0), np.nan)),
     E(

@@ -9,8 +9,8 @@ Three layers:
    numbers (this pins the rebuilt plant, controller, ZOH, reference and mismatch);
 2. on poilc_rs's lifted axis (U = a(0 … N−2), Y = y(1 … N−1)) the same laws give the same
    error norms, which is what a poilc_rs law must match;
-3. poilc_rs itself: ``NormOptimalILC`` today; the laws still to come are written out and skipped
-   until they land (issue 15: ``GradientILC``, ``ModelFreeILC``, ``FilteredILC``; issue 16:
+3. poilc_rs itself: ``NormOptimalILC``, ``GradientILC`` and ``FilteredILC``; the laws still to
+   come are written out and skipped until they land (issue 15: ``ModelFreeILC``; issue 16:
    ``ConstrainedILC``).
 """
 
@@ -248,7 +248,6 @@ def test_poilc_rs_norm_optimal_reproduces_peer(bench: Benchmark, systems: tuple[
     np.testing.assert_allclose(history.final_input, u, rtol=1e-8, atol=1e-10 * np.abs(u).max())
 
 
-@pytest.mark.skip(reason="needs GradientILC (issue 15)")
 def test_poilc_rs_gradient_reproduces_peer(bench: Benchmark, systems: tuple[poilc_rs.StateSpace, ...]) -> None:
     """GradientILC(β = 500): U_{j+1} = U_j + β Gᵀ E_j with the model's G; 10 trials on the actual
     plant; peer: ‖e‖ ≈ 0.8851911872861579 ± 1e-2, strictly decreasing."""
@@ -293,7 +292,6 @@ def _loop_inverse_filter(bench: Benchmark, channel: int, gain: float) -> tuple[n
     return gain * den, np.concatenate([num, [0.0]])  # γ den / (z num)
 
 
-@pytest.mark.skip(reason="needs FilteredILC (issue 15)")
 @pytest.mark.parametrize(
     ("key", "tau", "channel"), [("heuristic_ref", 0.05, REFERENCE), ("heuristic_input", 0.1, FEEDFORWARD)]
 )

@@ -29,6 +29,7 @@ _Definiteness: TypeAlias = Literal["positive", "negative", "indefinite", "undete
 _InertiaMethod: TypeAlias = Literal["state-space", "levinson", "none"]
 _StopReason: TypeAlias = Literal["trials", "tol", "zero_error", "f_zero", "diverged"]
 _Domain: TypeAlias = Literal["continuous", "discrete"]
+_QMode: TypeAlias = Literal["causal", "forward-backward", "backward-forward"]
 
 __all__ = [
     "AUTO_DENSE_MAX_DIM",
@@ -51,6 +52,7 @@ __all__ = [
     "OPERATOR_METHODS",
     "PERTURBATION_DOMAINS",
     "PSI_NAMES",
+    "Q_MODES",
     "RELATIVE_DEGREE_RTOL",
     "SPECTRAL_METHODS",
     "STOP_REASONS",
@@ -76,6 +78,7 @@ __all__ = [
     "constrained_update",
     "grid",
     "norm_optimal_update",
+    "pd_filter",
     "perturb_matrices",
     "perturb_plant",
     "random_box",
@@ -107,6 +110,7 @@ DEFINITENESS_NAMES: tuple[_Definiteness, ...]
 INERTIA_METHODS: tuple[_InertiaMethod, ...]
 STOP_REASONS: tuple[_StopReason, ...]
 PERTURBATION_DOMAINS: tuple[_Domain, ...]
+Q_MODES: tuple[_QMode, ...]
 
 # rust/python/spectral.rs
 AUTO_DENSE_MAX_DIM: int
@@ -361,6 +365,17 @@ class Law:
     def check_adaptive(
         w: float, psi: _Psi, f0: _F0Rule | float, f_sign: _FSign, u_max: float | None = None
     ) -> None: ...
+    @staticmethod
+    def filtered(
+        l: tuple[_F, _F], lead: int, q: tuple[_F, _F] | None, q_mode: _QMode, u_max: float | None = None
+    ) -> Law:
+        """U_{j+1} = Q (U_j + L E_j), L = num/den advanced by lead (eqs. F1, L1–L4)."""
+    @staticmethod
+    def inverse_model(gain: float, q: tuple[_F, _F] | None, q_mode: _QMode, u_max: float | None = None) -> Law:
+        """U_{j+1} = Q (U_j + γ G⁻¹ E_j) (eq. I1)."""
+    @staticmethod
+    def gradient_fixed(step: float, q: tuple[_F, _F] | None, q_mode: _QMode, u_max: float | None = None) -> Law:
+        """U_{j+1} = Q (U_j + β Gᵀ E_j) with a fixed β (eq. G1)."""
 
 @final
 class Noise:
@@ -412,6 +427,9 @@ def run_trials_core(
 ) -> _TrialsResult: ...
 def adaptive_f_core(lambda_max: float, lambda_min: float, phi: float) -> float:
     """F_{j+1} of eq. 28."""
+
+def pd_filter(kp: float, kd: float) -> tuple[list[float], list[float]]:
+    """(num, den) of the PD-type L(z) = ((k_p + k_d) z − k_d) / z (eq. P1)."""
 
 class _StepRecord(TypedDict):
     error_norm: float

@@ -135,7 +135,10 @@ class LearnerFile:
 
 
 def _jsonable(value: Any) -> Any:
-    """A law field as JSON holds it: arrays as nested lists (the law converts them back)."""
+    """A law field as JSON holds it: arrays as nested lists, a filter's (num, den) pair as a list
+    of two lists (the law converts them back)."""
+    if isinstance(value, tuple):
+        return [_jsonable(v) for v in value]
     return value.tolist() if isinstance(value, np.ndarray) else value
 
 

@@ -22,12 +22,13 @@ printed; the certificate of the trial loop says in which trials the Lemma held.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal, cast
 
 import numpy as np
 
 from . import _core
-from ._validation import FloatArray, as_float, as_float_array, as_optional_float
+from ._filters import FilterLike, as_filter
+from ._validation import FloatArray, as_float, as_float_array, as_optional_float, as_unsigned
 
 PSI_CHOICES: tuple[str, ...] = _core.PSI_NAMES
 F0_RULES: tuple[str, ...] = _core.F0_RULES
@@ -77,6 +78,8 @@ def _key(value: Any) -> Any:
     """A hashable, comparable stand-in for a number or an array field."""
     if isinstance(value, np.ndarray):
         return (value.shape, value.tobytes())
+    if isinstance(value, tuple):
+        return tuple(map(_key, value))
     return value
 
 
@@ -256,8 +259,202 @@ class NormOptimalILC(_ArrayFields):
         return _core.Law.norm_optimal_weighted(self.w, self.input_weight, q, r, self.u_max)
 
 
-Law = PTypeILC | OwensFengPOILC | AdaptiveWeightPOILC | GradientPOILC | NormOptimalILC
-LAW_TYPES = (PTypeILC, OwensFengPOILC, AdaptiveWeightPOILC, GradientPOILC, NormOptimalILC)
+QMode = Literal["causal", "forward-backward", "backward-forward"]
+"""How the core applies a Q filter (``_core.Q_MODES``)."""
+
+ZeroPhaseOrder = Literal["forward-backward", "backward-forward"]
+"""The two orders of a zero-phase Q: forward then backward (the lifted Fᵀ F, eq. L3, what
+``True`` means) or backward then forward (F Fᵀ, eq. L3′, IterativeLearningControl2.jl's)."""
+
+
+class _QFiltered(_ArrayFields):
+    """The Q filter shared by the filter laws (eq. F1): ``Q`` as :func:`poilc_rs._filters.as_filter`
+    takes it, applied after the learning step causally (``q_zero_phase=False``, eq. L1) or
+    zero-phase from zero states: ``True`` or ``"forward-backward"`` (Fᵀ F, eq. L3), or
+    ``"backward-forward"`` (F Fᵀ, eq. L3′). Both zero-phase orders are symmetric positive
+    semi-definite with the response |Q(e^{iω})|² away from the ends; they differ at the ends."""
+
+    Q: FilterLike | None
+    q_zero_phase: bool | ZeroPhaseOrder
+
+    def _check_q(self) -> None:
+        _set(self, "Q", as_filter(self.Q, "Q"))
+        value = self.q_zero_phase
+        if isinstance(value, (bool, np.bool_)):
+            _set(self, "q_zero_phase", bool(value))
+        elif value not in _core.Q_MODES[1:]:
+            raise ValueError(
+                f"q_zero_phase: expected True, False, 'forward-backward' or 'backward-forward', got {value!r}"
+            )
+
+    def _q_mode(self) -> QMode:
+        """The core's name of the Q mode (``_core.Q_MODES``)."""
+        if self.q_zero_phase is True:
+            return "forward-backward"
+        return "causal" if self.q_zero_phase is False else cast(QMode, self.q_zero_phase)
+
+
+@dataclass(frozen=True, eq=False)
+class FilteredILC(_QFiltered):
+    """The filter law of industrial ILC (Bristow, Tharayil & Alleyne, IEEE Control Systems
+    Magazine 26(3), 2006, eq. 5 in lifted form; eq. F1 of ``rust/filters``):
+
+    U_{j+1} = Q (U_j + L E_j),
+
+    with L a discrete LTI filter advanced by ``lead`` samples, u_{j+1}(t) = u_j(t) + (L e_j)(t +
+    lead) (eq. L2; the last ``lead`` samples of L E_j, which would need errors beyond the horizon,
+    are zero), and Q none, causal (``q_zero_phase=False``, eq. L1) or zero-phase (default, eq. L3).
+    E_j(t) is already the error at y(t + l) (l the relative degree), so the classic one-step lead
+    of Arimoto's law is in G: ``lead=0`` is the usual choice.
+
+    ``L`` and ``Q``: a number (a static gain), a pair ``(num, den)`` of coefficients in descending
+    powers of z (``scipy.signal.dlti``'s convention), or a discrete single-input single-output
+    system (:class:`StateSpace`, scipy.signal, python-control), stored as (num, den). A filter law
+    needs a single-input single-output model. With Q = I the error obeys E_{j+1} = (I − G L) E_j;
+    :func:`FilteredILC.p_type` and :func:`FilteredILC.pd_type` are the P- and PD-type shorthands.
+    """
+
+    L: FilterLike
+    Q: FilterLike | None = None
+    lead: int = field(default=0, kw_only=True)
+    q_zero_phase: bool | ZeroPhaseOrder = field(default=True, kw_only=True)
+    u_max: float | None = field(default=None, kw_only=True)
+
+    def __post_init__(self) -> None:
+        l_filter = as_filter(self.L, "L")
+        if l_filter is None:
+            raise TypeError("L: the learning filter is required (a number, (num, den) or a system)")
+        _set(self, "L", l_filter)
+        _set(self, "lead", as_unsigned(self.lead, "lead"))
+        self._check_q()
+        _set(self, "u_max", as_optional_float(self.u_max, "u_max"))
+        self._core_law(None)
+
+    @classmethod
+    def p_type(
+        cls,
+        kp: float,
+        *,
+        lead: int = 0,
+        Q: Any = None,
+        q_zero_phase: bool | ZeroPhaseOrder = True,
+        u_max: float | None = None,
+    ) -> FilteredILC:
+        """P-type ILC (Arimoto, Kawamura & Miyazaki, J. Robotic Systems 1(2), 1984): L(z) = k_p,
+        u_{j+1}(t) = u_j(t) + k_p e_j(t + lead), then Q."""
+        return cls(as_float(kp, "kp"), Q, lead=lead, q_zero_phase=q_zero_phase, u_max=u_max)
+
+    @classmethod
+    def pd_type(
+        cls,
+        kp: float,
+        kd: float,
+        *,
+        lead: int = 0,
+        Q: Any = None,
+        q_zero_phase: bool | ZeroPhaseOrder = True,
+        u_max: float | None = None,
+    ) -> FilteredILC:
+        """PD-type ILC, the law of the MathWorks Simulink "Iterative Learning Control" block
+        (model-free configuration): L(z) = k_p + k_d (1 − z⁻¹) = ((k_p + k_d) z − k_d) / z
+        (eq. P1 of ``rust/filters/update.rs``, whose coefficients this uses), i.e.
+        u_{j+1}(t) = u_j(t) + k_p E_j(t + lead) + k_d (E_j(t + lead) − E_j(t + lead − 1)), then Q.
+        The block's γ_p, γ_d are k_p, k_d; its e_k(t + 1) is E_j(t) here (``lead=0``)."""
+        num, den = _core.pd_filter(as_float(kp, "kp"), as_float(kd, "kd"))
+        return cls((num, den), Q, lead=lead, q_zero_phase=q_zero_phase, u_max=u_max)
+
+    def _fields(self) -> tuple[Any, ...]:
+        return (self.L, self.Q, self.lead, self.q_zero_phase, self.u_max)
+
+    def _core_law(self, constants: Constants | None) -> _core.Law:
+        return _core.Law.filtered(self.L, self.lead, self.Q, self._q_mode(), self.u_max)
+
+
+@dataclass(frozen=True, eq=False)
+class InverseModelILC(_QFiltered):
+    """Inverse-model ILC (Harte, Hätönen & Owens, Int. J. Control 78(8), 2005; eq. I1 of
+    ``rust/filters/inverse.rs``):
+
+    U_{j+1} = Q (U_j + γ G⁻¹ E_j),   γ = ``gain`` > 0,
+
+    with the model's lifted inverse applied by recursion in O(N n²) (no dense solve). With the
+    exact model and no Q, E_{j+1} = (1 − γ) E_j: monotone for 0 < γ < 2. A non-minimum-phase
+    model (a zero of z^l G(z) on or outside the unit circle) is refused with an error naming
+    ``model``: its exact inverse grows exponentially along the horizon; use
+    :class:`GradientILC`, :class:`NormOptimalILC` or a run-in. Needs a single-input
+    single-output state-space model; ``Q`` as in :class:`FilteredILC`."""
+
+    gain: float = 1.0
+    Q: FilterLike | None = None
+    q_zero_phase: bool | ZeroPhaseOrder = field(default=True, kw_only=True)
+    u_max: float | None = field(default=None, kw_only=True)
+
+    def __post_init__(self) -> None:
+        _set(self, "gain", as_float(self.gain, "gain"))
+        self._check_q()
+        _set(self, "u_max", as_optional_float(self.u_max, "u_max"))
+        self._core_law(None)
+
+    def _fields(self) -> tuple[Any, ...]:
+        return (self.gain, self.Q, self.q_zero_phase, self.u_max)
+
+    def _core_law(self, constants: Constants | None) -> _core.Law:
+        return _core.Law.inverse_model(self.gain, self.Q, self._q_mode(), self.u_max)
+
+
+@dataclass(frozen=True, eq=False)
+class GradientILC(_QFiltered):
+    """Fixed-step gradient ILC (Owens, "Iterative Learning Control", Springer 2016, ch. 7; the
+    gradient law of IterativeLearningControl2.jl and of the MathWorks block's model-based mode;
+    eq. G1 of ``rust/filters/gradient.rs``):
+
+    U_{j+1} = Q (U_j + β Gᵀ E_j),   β = ``step`` > 0,
+
+    beside :class:`GradientPOILC`, which chooses β each trial. Without Q, E_{j+1} = (I − β GGᵀ)
+    E_j: monotone in the 2-norm for 0 < β < 2 / ‖G‖² (S² of :func:`poilc_rs.spectral_bounds`),
+    for any numbers of inputs and outputs; a ``Q`` (as in :class:`FilteredILC`) needs a
+    single-input single-output model. The step is recorded as β."""
+
+    step: float
+    Q: FilterLike | None = None
+    q_zero_phase: bool | ZeroPhaseOrder = field(default=True, kw_only=True)
+    u_max: float | None = field(default=None, kw_only=True)
+
+    def __post_init__(self) -> None:
+        _set(self, "step", as_float(self.step, "step"))
+        self._check_q()
+        _set(self, "u_max", as_optional_float(self.u_max, "u_max"))
+        self._core_law(None)
+
+    def _fields(self) -> tuple[Any, ...]:
+        return (self.step, self.Q, self.q_zero_phase, self.u_max)
+
+    def _core_law(self, constants: Constants | None) -> _core.Law:
+        return _core.Law.gradient_fixed(self.step, self.Q, self._q_mode(), self.u_max)
+
+
+Law = (
+    PTypeILC
+    | OwensFengPOILC
+    | AdaptiveWeightPOILC
+    | GradientPOILC
+    | NormOptimalILC
+    | FilteredILC
+    | InverseModelILC
+    | GradientILC
+)
+LAW_TYPES = (
+    PTypeILC,
+    OwensFengPOILC,
+    AdaptiveWeightPOILC,
+    GradientPOILC,
+    NormOptimalILC,
+    FilteredILC,
+    InverseModelILC,
+    GradientILC,
+)
+FILTER_LAW_TYPES = (FilteredILC, InverseModelILC, GradientILC)
+"""The laws of the form U_{j+1} = Q (U_j + L E_j) (eq. F1)."""
 
 
 def check_law(law: Any) -> Law:
@@ -310,11 +507,16 @@ def adaptive_f(bounds: Any, phi_sign: Any) -> float:
 
 
 __all__ = [
+    "FILTER_LAW_TYPES",
     "AdaptiveWeightPOILC",
+    "FilteredILC",
+    "GradientILC",
     "GradientPOILC",
+    "InverseModelILC",
     "NormOptimalILC",
     "OwensFengPOILC",
     "PTypeILC",
+    "ZeroPhaseOrder",
     "adaptive_f",
     "as_constants",
     "check_law",

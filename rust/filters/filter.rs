@@ -7,6 +7,7 @@
 //! lead k:      y = S_k T(h) x,             y(t) = (F x)(t + k) for t < N − k,
 //!                                          y(t) = 0            for N − k ≤ t < N         (L2)
 //! zero-phase:  y = R F R F x = T(h)ᵀ T(h) x                                            (L3)
+//! reversed:    y = F R F R x = T(h) T(h)ᵀ x                                            (L3′)
 //! ```
 //!
 //! with (S_k z)(t) = z(t + k) for t + k < N and 0 otherwise, and R the time reversal
@@ -23,6 +24,10 @@
 //!   symmetric positive semi-definite, with frequency response |F(e^{iω})|² away from the ends.
 //!   Filtering from zero states (rather than matching initial conditions as in Gustafsson's
 //!   method) is what makes the lifted operator exactly Fᵀ F, which the convergence analysis needs.
+//!   (L3′) is the other order, backward then forward (IterativeLearningControl2.jl's zero-phase
+//!   filter): also symmetric positive semi-definite with the same response away from the ends,
+//!   but it differs at the ends (a Q with a one-sample delay pins the first sample of T Tᵀ x
+//!   and the last of Tᵀ T x to zero), which can decide where a run ends.
 //! * **Fᵀ** is R F R: the same recursion run backwards in time.
 //!
 //! A filter is given either as a transfer function in descending powers of z (the convention
@@ -322,6 +327,8 @@ pub enum FilterMode {
     Lead(usize),
     /// (L3): y = Fᵀ F x, forward–backward from zero states.
     ZeroPhase,
+    /// (L3′): y = F Fᵀ x, backward–forward from zero states.
+    ZeroPhaseReversed,
 }
 
 /// A [`Filter`] in a [`FilterMode`] over a horizon of `dim` samples: a lifted operator applied
@@ -368,6 +375,10 @@ impl FilterOperator {
                 self.filter.dispatch(Forward(buf));
                 self.filter.dispatch(Backward(buf));
             }
+            FilterMode::ZeroPhaseReversed => {
+                self.filter.dispatch(Backward(buf));
+                self.filter.dispatch(Forward(buf));
+            }
         }
     }
 
@@ -380,7 +391,7 @@ impl FilterOperator {
                 buf[..k].fill(0.0);
                 self.filter.dispatch(Backward(buf));
             }
-            FilterMode::ZeroPhase => self.apply_in_place(buf),
+            FilterMode::ZeroPhase | FilterMode::ZeroPhaseReversed => self.apply_in_place(buf),
         }
     }
 
@@ -392,6 +403,7 @@ impl FilterOperator {
         Ok(match self.mode {
             FilterMode::Lead(k) => Mat::from_fn(n, n, |i, j| if i + k < n { t[(i + k, j)] } else { 0.0 }),
             FilterMode::ZeroPhase => t.transpose() * &t,
+            FilterMode::ZeroPhaseReversed => &t * t.transpose(),
         })
     }
 }
@@ -528,10 +540,11 @@ pub(crate) mod tests {
                 Filter::transfer_function("L", &num, &den).unwrap()
             };
             let n = rng.random_range(1..60usize);
-            let mode = match trial % 3 {
+            let mode = match trial % 4 {
                 0 => FilterMode::Lead(0),
                 1 => FilterMode::Lead(rng.random_range(0..n)),
-                _ => FilterMode::ZeroPhase,
+                2 => FilterMode::ZeroPhase,
+                _ => FilterMode::ZeroPhaseReversed,
             };
             let op = FilterOperator::new(filter.clone(), mode, n).unwrap();
             // The oracle from the independent impulse response (series or C A^(k−1) B).
@@ -540,6 +553,7 @@ pub(crate) mod tests {
             let dense = match mode {
                 FilterMode::Lead(k) => Mat::from_fn(n, n, |i, j| if i + k < n { t[(i + k, j)] } else { 0.0 }),
                 FilterMode::ZeroPhase => Mat::from_fn(n, n, |i, j| (0..n).map(|s| t[(s, i)] * t[(s, j)]).sum()),
+                FilterMode::ZeroPhaseReversed => Mat::from_fn(n, n, |i, j| (0..n).map(|s| t[(i, s)] * t[(j, s)]).sum()),
             };
             let x: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
             let mut y = vec![0.0; n];

@@ -38,4 +38,4 @@ pub mod update;
 pub use filter::{Filter, FilterMode, FilterOperator};
 pub use gradient::{time_reversed_response, Adjoint, Scaled};
 pub use inverse::{InverseModel, MINIMUM_PHASE_MARGIN};
-pub use update::{ErrorMap, FilteredUpdate, InputMap};
+pub use update::{pd_coefficients, q_operator, ErrorMap, FilteredUpdate, InputMap};

@@ -38,6 +38,14 @@ use super::filter::{Filter, FilterMode, FilterOperator};
 use super::gradient::{Adjoint, Scaled};
 use super::inverse::InverseModel;
 
+/// The L(z) of the PD-type law (P1) as transfer-function coefficients in descending powers of
+/// z: L(z) = ((k_p + k_d) z − k_d) / z. Errors name `kp` or `kd` when not finite.
+pub fn pd_coefficients(kp: f64, kd: f64) -> Result<([f64; 2], [f64; 2])> {
+    crate::error::ensure_finite("kp", &[kp])?;
+    crate::error::ensure_finite("kd", &[kd])?;
+    Ok(([kp + kd, -kd], [1.0, 0.0]))
+}
+
 /// (F1) over a horizon of N samples: a learning operator L (any [`LinearOperator`]) and an
 /// optional Q filter. A step allocates nothing.
 pub struct FilteredUpdate {
@@ -45,10 +53,10 @@ pub struct FilteredUpdate {
     q: Option<FilterOperator>,
 }
 
-/// The Q filter of the shorthands: causal (`Lead(0)`) or zero-phase, over `dim` samples.
-fn q_operator(q: Option<Filter>, q_zero_phase: bool, dim: usize) -> Result<Option<FilterOperator>> {
-    let mode = if q_zero_phase { FilterMode::ZeroPhase } else { FilterMode::Lead(0) };
-    q.map(|f| FilterOperator::new(f, mode, dim)).transpose()
+/// The Q filter of the shorthands in `q_mode` (causal `Lead(0)`, or zero-phase in either
+/// order), over `dim` samples.
+pub fn q_operator(q: Option<Filter>, q_mode: FilterMode, dim: usize) -> Result<Option<FilterOperator>> {
+    q.map(|f| FilterOperator::new(f, q_mode, dim)).transpose()
 }
 
 impl FilteredUpdate {
@@ -65,23 +73,22 @@ impl FilteredUpdate {
         Ok(FilteredUpdate { l, q })
     }
 
-    /// The filter law: L a filter advanced by `lead` samples (L2), Q causal or zero-phase.
-    pub fn filtered(l: Filter, lead: usize, q: Option<Filter>, q_zero_phase: bool, dim: usize) -> Result<Self> {
+    /// The filter law: L a filter advanced by `lead` samples (L2), Q in `q_mode`.
+    pub fn filtered(l: Filter, lead: usize, q: Option<Filter>, q_mode: FilterMode, dim: usize) -> Result<Self> {
         let l = FilterOperator::new(l, FilterMode::Lead(lead), dim)?;
-        FilteredUpdate::new(Box::new(l), q_operator(q, q_zero_phase, dim)?)
+        FilteredUpdate::new(Box::new(l), q_operator(q, q_mode, dim)?)
     }
 
     /// P-type: L(z) = k_p, advanced by `lead`.
-    pub fn p_type(kp: f64, lead: usize, q: Option<Filter>, q_zero_phase: bool, dim: usize) -> Result<Self> {
-        FilteredUpdate::filtered(Filter::gain("kp", kp)?, lead, q, q_zero_phase, dim)
+    pub fn p_type(kp: f64, lead: usize, q: Option<Filter>, q_mode: FilterMode, dim: usize) -> Result<Self> {
+        FilteredUpdate::filtered(Filter::gain("kp", kp)?, lead, q, q_mode, dim)
     }
 
     /// PD-type (P1): L(z) = ((k_p + k_d) z − k_d) / z, advanced by `lead`.
-    pub fn pd_type(kp: f64, kd: f64, lead: usize, q: Option<Filter>, q_zero_phase: bool, dim: usize) -> Result<Self> {
-        crate::error::ensure_finite("kp", &[kp])?;
-        crate::error::ensure_finite("kd", &[kd])?;
-        let l = Filter::transfer_function("kd", &[kp + kd, -kd], &[1.0, 0.0])?;
-        FilteredUpdate::filtered(l, lead, q, q_zero_phase, dim)
+    pub fn pd_type(kp: f64, kd: f64, lead: usize, q: Option<Filter>, q_mode: FilterMode, dim: usize) -> Result<Self> {
+        let (num, den) = pd_coefficients(kp, kd)?;
+        let l = Filter::transfer_function("kd", &num, &den)?;
+        FilteredUpdate::filtered(l, lead, q, q_mode, dim)
     }
 
     /// Inverse-model ILC (I1): L = γ G⁻¹ (refuses a non-minimum-phase model, naming `model`).
@@ -89,18 +96,18 @@ impl FilteredUpdate {
         model: &LiftedRealization,
         gain: f64,
         q: Option<Filter>,
-        q_zero_phase: bool,
+        q_mode: FilterMode,
         dim: usize,
     ) -> Result<Self> {
         let l = Scaled::positive("gain", gain, InverseModel::new(model, dim)?)?;
-        FilteredUpdate::new(Box::new(l), q_operator(q, q_zero_phase, dim)?)
+        FilteredUpdate::new(Box::new(l), q_operator(q, q_mode, dim)?)
     }
 
     /// Fixed-step gradient ILC (G1): L = β Gᵀ through the model's `apply_transpose`.
-    pub fn gradient(model: LiftedOperator, step: f64, q: Option<Filter>, q_zero_phase: bool) -> Result<Self> {
+    pub fn gradient(model: LiftedOperator, step: f64, q: Option<Filter>, q_mode: FilterMode) -> Result<Self> {
         let dim = model.cols();
         let l = Scaled::positive("step", step, Adjoint(model))?;
-        FilteredUpdate::new(Box::new(l), q_operator(q, q_zero_phase, dim)?)
+        FilteredUpdate::new(Box::new(l), q_operator(q, q_mode, dim)?)
     }
 
     /// The horizon N.
@@ -258,7 +265,8 @@ mod tests {
             let q = (trial % 3 != 0).then(|| Filter::transfer_function("Q", &qn, &qd).unwrap());
             let zero_phase = trial % 2 == 0;
             let lf = Filter::transfer_function("L", &ln, &ld).unwrap();
-            let law = FilteredUpdate::filtered(lf.clone(), lead, q.clone(), zero_phase, n).unwrap();
+            let qmode = if zero_phase { FilterMode::ZeroPhase } else { FilterMode::Lead(0) };
+            let law = FilteredUpdate::filtered(lf.clone(), lead, q.clone(), qmode, n).unwrap();
             let l_dense = FilterOperator::new(lf, FilterMode::Lead(lead), n).unwrap().to_dense().unwrap();
             let u: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
             let e: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
@@ -266,10 +274,7 @@ mod tests {
             let inner: Vec<f64> = u.iter().zip(&le).map(|(a, b)| a + b).collect();
             let want = match &q {
                 None => inner,
-                Some(qf) => {
-                    let mode = if zero_phase { FilterMode::ZeroPhase } else { FilterMode::Lead(0) };
-                    mv(&FilterOperator::new(qf.clone(), mode, n).unwrap().to_dense().unwrap(), &inner)
-                }
+                Some(qf) => mv(&FilterOperator::new(qf.clone(), qmode, n).unwrap().to_dense().unwrap(), &inner),
             };
             let mut next = vec![0.0; n];
             law.step(&u, &e, &mut next).unwrap();
@@ -283,7 +288,7 @@ mod tests {
         let e: Vec<f64> = (0..n).map(|i| ((i * 37) % 11) as f64 - 5.0).collect();
         let u: Vec<f64> = (0..n).map(|i| 0.1 * i as f64).collect();
         for lead in [0, 1, 3] {
-            let law = FilteredUpdate::pd_type(kp, kd, lead, None, false, n).unwrap();
+            let law = FilteredUpdate::pd_type(kp, kd, lead, None, FilterMode::Lead(0), n).unwrap();
             let mut next = vec![0.0; n];
             law.step(&u, &e, &mut next).unwrap();
             let at = |t: isize| if t >= 0 && (t as usize) < n { e[t as usize] } else { 0.0 };
@@ -293,7 +298,7 @@ mod tests {
                 assert!((next[t] - want).abs() < 1e-14, "lead {lead} t {t}: {} vs {want}", next[t]);
             }
         }
-        let p = FilteredUpdate::p_type(0.5, 1, None, false, 4).unwrap();
+        let p = FilteredUpdate::p_type(0.5, 1, None, FilterMode::Lead(0), 4).unwrap();
         let mut next = vec![0.0; 4];
         p.step(&[1.0; 4], &[2.0, 4.0, 6.0, 8.0], &mut next).unwrap();
         assert_eq!(next, vec![3.0, 4.0, 5.0, 1.0]);
@@ -309,13 +314,17 @@ mod tests {
         let e: Vec<f64> = (0..n).map(|i| (0.13 * i as f64).cos()).collect();
         let mut next = vec![0.0; n];
         // Inverse: G (next − u) = γ e.
-        let inv = FilteredUpdate::inverse_model(&plant.lifted_realization().unwrap(), 0.8, None, false, n).unwrap();
+        let inv =
+            FilteredUpdate::inverse_model(&plant.lifted_realization().unwrap(), 0.8, None, FilterMode::Lead(0), n)
+                .unwrap();
         inv.step(&u, &e, &mut next).unwrap();
         let du: Vec<f64> = next.iter().zip(&u).map(|(a, b)| a - b).collect();
         let ge: Vec<f64> = e.iter().map(|v| 0.8 * v).collect();
         assert_close(&mv(&gd, &du), &ge, 1e-12, "γ G⁻¹");
         // Gradient: next = u + β Gᵀ e.
-        let grad = FilteredUpdate::gradient(LiftedOperator::from_plant(&plant, n).unwrap(), 0.3, None, false).unwrap();
+        let grad =
+            FilteredUpdate::gradient(LiftedOperator::from_plant(&plant, n).unwrap(), 0.3, None, FilterMode::Lead(0))
+                .unwrap();
         grad.step(&u, &e, &mut next).unwrap();
         let want: Vec<f64> = u.iter().zip(mtv(&gd, &e)).map(|(a, b)| a + 0.3 * b).collect();
         assert_close(&next, &want, 1e-12, "β Gᵀ");
@@ -343,8 +352,8 @@ mod tests {
             let qf = Filter::transfer_function("Q", &qn, &qd).unwrap();
             let qmode = if zero_phase { FilterMode::ZeroPhase } else { FilterMode::Lead(0) };
             let qdn = FilterOperator::new(qf.clone(), qmode, n).unwrap().to_dense().unwrap();
-            let with_q = FilteredUpdate::filtered(lf.clone(), lead, Some(qf), zero_phase, n).unwrap();
-            let without_q = FilteredUpdate::filtered(lf, lead, None, false, n).unwrap();
+            let with_q = FilteredUpdate::filtered(lf.clone(), lead, Some(qf), qmode, n).unwrap();
+            let without_q = FilteredUpdate::filtered(lf, lead, None, FilterMode::Lead(0), n).unwrap();
             let lg = &ldn * &gd;
             let eye = Mat::<f64>::identity(n, n);
             let m_dense = &qdn * &(&eye - &lg);
@@ -368,19 +377,19 @@ mod tests {
     #[test]
     fn bad_arguments_are_named() {
         let msg = |r: Result<FilteredUpdate>| r.err().unwrap().to_string();
-        assert!(msg(FilteredUpdate::p_type(1.0, 5, None, false, 5)).starts_with("lead:"));
-        assert!(msg(FilteredUpdate::p_type(f64::NAN, 0, None, false, 5)).starts_with("kp:"));
-        assert!(msg(FilteredUpdate::pd_type(1.0, f64::INFINITY, 0, None, false, 5)).starts_with("kd:"));
+        assert!(msg(FilteredUpdate::p_type(1.0, 5, None, FilterMode::Lead(0), 5)).starts_with("lead:"));
+        assert!(msg(FilteredUpdate::p_type(f64::NAN, 0, None, FilterMode::Lead(0), 5)).starts_with("kp:"));
+        assert!(msg(FilteredUpdate::pd_type(1.0, f64::INFINITY, 0, None, FilterMode::Lead(0), 5)).starts_with("kd:"));
         let plant = plant_from_tf(&[1.0, -0.4], &[1.0, -0.9, 0.2]);
         let r = plant.lifted_realization().unwrap();
-        assert!(msg(FilteredUpdate::inverse_model(&r, 0.0, None, false, 5)).starts_with("gain:"));
+        assert!(msg(FilteredUpdate::inverse_model(&r, 0.0, None, FilterMode::Lead(0), 5)).starts_with("gain:"));
         let nmp = plant_from_tf(&[1.0, -2.0], &[1.0, -0.9, 0.2]).lifted_realization().unwrap();
-        assert!(msg(FilteredUpdate::inverse_model(&nmp, 1.0, None, false, 5)).starts_with("model:"));
+        assert!(msg(FilteredUpdate::inverse_model(&nmp, 1.0, None, FilterMode::Lead(0), 5)).starts_with("model:"));
         let g = || LiftedOperator::from_plant(&plant, 5).unwrap();
-        assert!(msg(FilteredUpdate::gradient(g(), -1.0, None, false)).starts_with("step:"));
+        assert!(msg(FilteredUpdate::gradient(g(), -1.0, None, FilterMode::Lead(0))).starts_with("step:"));
         let q = FilterOperator::new(Filter::gain("Q", 1.0).unwrap(), FilterMode::ZeroPhase, 6).unwrap();
         assert!(msg(FilteredUpdate::new(Box::new(g()), Some(q))).starts_with("Q:"));
-        let law = FilteredUpdate::p_type(1.0, 0, None, false, 5).unwrap();
+        let law = FilteredUpdate::p_type(1.0, 0, None, FilterMode::Lead(0), 5).unwrap();
         let mut next = vec![0.0; 5];
         assert!(law.step(&[0.0; 4], &[0.0; 5], &mut next).unwrap_err().to_string().starts_with("u:"));
         assert!(law.step(&[0.0; 5], &[0.0; 6], &mut next).unwrap_err().to_string().starts_with("e:"));

@@ -8,6 +8,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyFloat, PyInt, PyString, PyTuple};
 
+use crate::filters::FilterMode;
 use crate::laws::{FSign, InitialF, Psi};
 use crate::lifted::Method;
 use crate::spectral::{Definiteness, InertiaMethod, SpectralMethod};
@@ -78,6 +79,39 @@ impl Choice for FSign {
         match self {
             FSign::Printed => "printed",
             FSign::Flipped => "flipped",
+        }
+    }
+}
+
+/// How a filter law applies its Q filter, as the Python API names it (`q_mode`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum QMode {
+    /// Eq. L1.
+    Causal,
+    /// Eq. L3: forward then backward, Fᵀ F.
+    ForwardBackward,
+    /// Eq. L3′: backward then forward, F Fᵀ.
+    BackwardForward,
+}
+
+impl QMode {
+    pub(crate) fn filter_mode(self) -> FilterMode {
+        match self {
+            QMode::Causal => FilterMode::Lead(0),
+            QMode::ForwardBackward => FilterMode::ZeroPhase,
+            QMode::BackwardForward => FilterMode::ZeroPhaseReversed,
+        }
+    }
+}
+
+impl Choice for QMode {
+    const ARGUMENT: &'static str = "q_zero_phase";
+    const ALL: &'static [Self] = &[QMode::Causal, QMode::ForwardBackward, QMode::BackwardForward];
+    fn name(self) -> &'static str {
+        match self {
+            QMode::Causal => "causal",
+            QMode::ForwardBackward => "forward-backward",
+            QMode::BackwardForward => "backward-forward",
         }
     }
 }
@@ -214,6 +248,7 @@ pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     add_names::<Psi>(m, "PSI_NAMES")?;
     add_names::<FSign>(m, "F_SIGN_NAMES")?;
     add_names::<F0Rule>(m, "F0_RULES")?;
+    add_names::<QMode>(m, "Q_MODES")?;
     add_names::<SpectralMethod>(m, "SPECTRAL_METHODS")?;
     add_names::<MarkovMethod>(m, "MARKOV_METHODS")?;
     add_names::<Method>(m, "OPERATOR_METHODS")?;

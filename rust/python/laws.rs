@@ -5,12 +5,14 @@ use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn, Py
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::convert::Wrap;
+use super::convert::{QMode, Wrap};
 use super::lifted::PyLiftedOperator;
 use super::norm_optimal::weights_from_arrays;
 use super::{to_py, to_py_err, to_vec};
+use crate::filters::{pd_coefficients, Filter};
 use crate::laws::{
-    adaptive_f, check_adaptive, check_input_limit, FSign, InitialF, Law, LawKind, PlantConstants, Psi, Step, StepRecord,
+    adaptive_f, check_adaptive, check_input_limit, FSign, InitialF, Law, LawKind, Learning, PlantConstants, Psi, Step,
+    StepRecord,
 };
 use crate::noise::MeasurementNoise;
 use crate::trials::{run_trials, Learner, Plant, TrialOptions};
@@ -51,6 +53,25 @@ pub struct PyLaw {
 
 fn law(kind: LawKind, u_max: Option<f64>) -> PyResult<PyLaw> {
     Ok(PyLaw { inner: Law::new(kind, u_max).map_err(to_py_err)? })
+}
+
+/// Transfer-function coefficients (num, den), descending powers of z (eq. L4), as a filter
+/// named `name` in errors.
+type Coefficients<'py> = (PyReadonlyArray1<'py, f64>, PyReadonlyArray1<'py, f64>);
+
+fn filter(name: &str, (num, den): &Coefficients<'_>) -> PyResult<Filter> {
+    Filter::transfer_function(name, &to_vec(num, name)?, &to_vec(den, name)?).map_err(to_py_err)
+}
+
+/// A filter law (eq. F1) with the optional Q filter applied in `q_mode`.
+fn filter_law(
+    learning: Learning,
+    q: Option<Coefficients<'_>>,
+    q_mode: Wrap<QMode>,
+    u_max: Option<f64>,
+) -> PyResult<PyLaw> {
+    let q = q.as_ref().map(|c| filter("Q", c)).transpose()?;
+    law(LawKind::Filtered { learning, q, q_mode: q_mode.0.filter_mode() }, u_max)
 }
 
 #[pymethods]
@@ -120,6 +141,44 @@ impl PyLaw {
         u_max: Option<f64>,
     ) -> PyResult<Self> {
         law(LawKind::Adaptive { w, psi: psi.0, f0: f0.0, f_sign: f_sign.0, constants: constants.inner }, u_max)
+    }
+
+    /// FilteredILC: U_{j+1} = Q (U_j + L E_j) with L = num/den advanced by `lead` samples and
+    /// Q = q (coefficients, or None) applied in `q_mode` (eqs. F1, L1–L4).
+    #[staticmethod]
+    #[pyo3(signature = (l, lead, q, q_mode, u_max=None))]
+    fn filtered(
+        l: Coefficients<'_>,
+        lead: usize,
+        q: Option<Coefficients<'_>>,
+        q_mode: Wrap<QMode>,
+        u_max: Option<f64>,
+    ) -> PyResult<Self> {
+        filter_law(Learning::Filter { filter: filter("L", &l)?, lead }, q, q_mode, u_max)
+    }
+
+    /// InverseModelILC: U_{j+1} = Q (U_j + γ G⁻¹ E_j) (eq. I1), γ = `gain` > 0.
+    #[staticmethod]
+    #[pyo3(signature = (gain, q, q_mode, u_max=None))]
+    fn inverse_model(
+        gain: f64,
+        q: Option<Coefficients<'_>>,
+        q_mode: Wrap<QMode>,
+        u_max: Option<f64>,
+    ) -> PyResult<Self> {
+        filter_law(Learning::Inverse { gain }, q, q_mode, u_max)
+    }
+
+    /// GradientILC: U_{j+1} = Q (U_j + β Gᵀ E_j) with a fixed step β = `step` > 0 (eq. G1).
+    #[staticmethod]
+    #[pyo3(signature = (step, q, q_mode, u_max=None))]
+    fn gradient_fixed(
+        step: f64,
+        q: Option<Coefficients<'_>>,
+        q_mode: Wrap<QMode>,
+        u_max: Option<f64>,
+    ) -> PyResult<Self> {
+        filter_law(Learning::Gradient { step }, q, q_mode, u_max)
     }
 
     /// Checks the adaptive law's own parameters, before a model gives its constants.
@@ -331,6 +390,14 @@ impl PyLearner {
     }
 }
 
+/// pd_filter(kp, kd) -> (num, den): L(z) = ((k_p + k_d) z − k_d) / z of the PD-type law (eq. P1
+/// of rust/filters/update.rs), in descending powers of z.
+#[pyfunction]
+fn pd_filter(kp: f64, kd: f64) -> PyResult<(Vec<f64>, Vec<f64>)> {
+    let (num, den) = pd_coefficients(kp, kd).map_err(to_py_err)?;
+    Ok((num.to_vec(), den.to_vec()))
+}
+
 pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyPlantConstants>()?;
     m.add_class::<PyLaw>()?;
@@ -338,6 +405,7 @@ pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyLearner>()?;
     m.add_function(wrap_pyfunction!(run_trials_core, m)?)?;
     m.add_function(wrap_pyfunction!(adaptive_f_core, m)?)?;
+    m.add_function(wrap_pyfunction!(pd_filter, m)?)?;
     m.add("DIVERGENCE_FACTOR", crate::trials::DIVERGENCE_FACTOR)?;
     m.add("CERTIFICATE_RTOL", crate::trials::CERTIFICATE_RTOL)?;
     Ok(())

@@ -6,7 +6,17 @@ compiled extension.
 """
 
 from .constrained import constrained_update
-from .laws import AdaptiveWeightPOILC, GradientPOILC, NormOptimalILC, OwensFengPOILC, PTypeILC, adaptive_f
+from .laws import (
+    AdaptiveWeightPOILC,
+    FilteredILC,
+    GradientILC,
+    GradientPOILC,
+    InverseModelILC,
+    NormOptimalILC,
+    OwensFengPOILC,
+    PTypeILC,
+    adaptive_f,
+)
 from .lifted import LiftedOperator
 from .norm_optimal import norm_optimal_update
 from .plant import StateSpace, TimeVaryingStateSpace, block_lower_toeplitz, expm, lower_toeplitz
@@ -17,7 +27,10 @@ from .uncertainty import perturb_plant, uncertainty_column, uncertainty_measure
 
 __all__ = [
     "AdaptiveWeightPOILC",
+    "FilteredILC",
+    "GradientILC",
     "GradientPOILC",
+    "InverseModelILC",
     "Learner",
     "LiftedOperator",
     "NormOptimalILC",

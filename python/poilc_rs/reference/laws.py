@@ -17,14 +17,19 @@ import numpy as np
 
 from .._validation import FloatArray, as_real
 from ..laws import (
+    FILTER_LAW_TYPES,
     AdaptiveWeightPOILC,
+    FilteredILC,
+    GradientILC,
     GradientPOILC,
+    InverseModelILC,
     NormOptimalILC,
     OwensFengPOILC,
     PTypeILC,
     as_constants,
     dense_constants,
 )
+from .filters import learning_matrix, q_matrix
 from .norm_optimal import dense_weights
 
 
@@ -60,6 +65,7 @@ class LawState:
             self.f = 0.0
         self._noilc: tuple[FloatArray, FloatArray] | None = None
         self._weighted: tuple[FloatArray, FloatArray, FloatArray] | None = None
+        self._filtered: tuple[FloatArray, FloatArray | None] | None = None
 
     def step(self, u: FloatArray, e: FloatArray) -> tuple[FloatArray, dict[str, float]] | None:
         """(U_{j+1}, record) or None when the adaptive law's F_j = 0."""
@@ -106,6 +112,18 @@ class LawState:
             lam, V = self._noilc
             rhs = law.w * u + G.T @ (G @ u) + G.T @ e
             u_next = V @ ((V.T @ rhs) / (law.w + law.input_weight + lam))
+        elif isinstance(law, FILTER_LAW_TYPES):
+            # U_{j+1} = Q (U_j + L E_j) (eq. F1) with the dense L and Q of reference.filters.
+            if self._filtered is None:
+                self._filtered = (learning_matrix(law, G), q_matrix(law, G.shape[1]))
+            L, Q = self._filtered
+            u_next = u + L @ e
+            if Q is not None:
+                u_next = Q @ u_next
+            if isinstance(law, InverseModelILC):
+                rec["beta"] = law.gain
+            elif isinstance(law, GradientILC):
+                rec["beta"] = law.step
         elif isinstance(law, AdaptiveWeightPOILC):
             s2, lmax, lmin = self.constants  # type: ignore[misc]
             f = self.f
@@ -134,7 +152,10 @@ class LawState:
 
 __all__ = [
     "AdaptiveWeightPOILC",
+    "FilteredILC",
+    "GradientILC",
     "GradientPOILC",
+    "InverseModelILC",
     "LawState",
     "NormOptimalILC",
     "OwensFengPOILC",

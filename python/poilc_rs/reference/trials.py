@@ -27,6 +27,7 @@ from .._trial_signals import TrialShape, flat_signal, trial_shape
 from .._validation import FloatArray, check_tol, check_trials
 from ..laws import (
     AdaptiveWeightPOILC,
+    FilteredILC,
     GradientPOILC,
     NormOptimalILC,
     OwensFengPOILC,
@@ -210,7 +211,9 @@ def run_trials(
         j += 1
 
     adaptive = isinstance(law, AdaptiveWeightPOILC)
-    has_beta = not (isinstance(law, NormOptimalILC) or (isinstance(law, PTypeILC) and np.ndim(law.gain) > 0))
+    has_beta = not (
+        isinstance(law, (NormOptimalILC, FilteredILC)) or (isinstance(law, PTypeILC) and np.ndim(law.gain) > 0)
+    )
 
     def arr(key: str, defined: bool):
         return np.asarray(recs[key], dtype=np.float64) if defined else None
