@@ -16,7 +16,8 @@ from helpers.hssv import assert_matches_printed, dense_lifted
 from poilc_rs import hssv
 from poilc_rs.cli import main
 from poilc_rs.hssv import criteria, experiments
-from poilc_rs.hssv.report import format_value
+from poilc_rs.hssv.report import FIRST_SCREEN_LINES, VERDICTS, short_value
+from poilc_rs.laws import NormOptimalILC
 
 
 def run_cli(capsys, *argv):
@@ -130,7 +131,16 @@ def test_tiny_run_covers_every_experiment_with_numbers_claims_and_figures(tiny_r
             assert record["numbers"] and record["claims"], experiment.name
             assert (out / record["figure"]).stat().st_size > 0
             for row in record["claims"]:
-                assert set(row) == {"claim", "source", "measured", "held", "open_choice"}
+                assert set(row) == {
+                    "claim",
+                    "source",
+                    "measured",
+                    "held",
+                    "open_choice",
+                    "label",
+                    "number",
+                    "decided_by",
+                }
                 assert row["held"] in (True, False, None)
 
 
@@ -160,32 +170,131 @@ def test_tiny_run_law_numbers_are_consistent(tiny_run):
     assert numbers[("fig3_owens_feng_vs_adaptive", "paper-consistent")]["definiteness"] == "indefinite"
 
 
-def _report_sections(report: str) -> dict[tuple[str, str], str]:
-    pieces = re.split(r"<!-- experiment: (\S+) preset: (\S+) -->\n", report)
-    return {(pieces[i], pieces[i + 1]): pieces[i + 2] for i in range(1, len(pieces), 3)}
+def _report_sections(report: str) -> dict[str, str]:
+    pieces = re.split(r"<!-- experiment: (\S+) -->\n", report)
+    return {pieces[i]: pieces[i + 1] for i in range(1, len(pieces), 2)}
 
 
-def test_report_prints_exactly_the_numbers_of_results_json(tiny_run):
+def _table_rows(text: str) -> list[list[str]]:
+    """The body rows of the Markdown tables in ``text``, cells unescaped."""
+    rows = []
+    for line in text.splitlines():
+        if line.startswith("| ") and not line.startswith("|---"):
+            cells = re.split(r"(?<!\\)\|", line.strip()[1:-1])
+            rows.append([cell.strip().replace("\\|", "|") for cell in cells])
+    return rows
+
+
+def test_report_sections_table_the_chosen_quantities_of_results_json(tiny_run):
     _, results, report = tiny_run
     sections = _report_sections(report)
-    done = [r for r in results["experiments"] if r["status"] == "done"]
-    assert len(sections) == len(done)
-    for record in done:
-        section = sections[(record["name"], str(record["preset"]))]
-        rows = dict(re.findall(r"^\| `([^`]+)` \| (.*) \|$", section, flags=re.MULTILINE))
-        assert set(rows) == set(record["numbers"])
-        for key, value in record["numbers"].items():
-            assert rows[key] == format_value(value), key
-            if isinstance(value, float):
-                assert float(rows[key]) == pytest.approx(value, rel=5e-6), key
-        claim_rows = re.findall(r"^\| \"(.*)\" \((.*?)\) \| (.*) \| (.*) \| (.*) \|$", section, flags=re.MULTILINE)
-        assert len(claim_rows) == len(record["claims"])
-        for row, expected in zip(claim_rows, record["claims"], strict=False):
-            row = tuple(cell.replace("\\|", "|") for cell in row)
-            assert row[0] == expected["claim"] and row[1] == expected["source"]
-            assert row[2] == expected["measured"]
-            assert row[3] == {None: "n/a", True: "yes", False: "**no**"}[expected["held"]]
-            assert row[4] == expected["open_choice"]
+    names = list(dict.fromkeys(r["name"] for r in results["experiments"]))
+    assert list(sections) == names
+    for name in names:
+        records = [r for r in results["experiments"] if r["name"] == name]
+        section = sections[name]
+        assert section.startswith(f"## {records[0]['title']}\n\n{records[0]['setup']}\n")
+        for record in records:
+            assert f"({record['figure']})" in section
+        rows = _table_rows(section.split("## Choices the paper leaves open")[0])
+        header, body = rows[0], rows[1:]
+        assert header == ["quantity"] + [r["preset"] or "value" for r in records]
+        assert [row[0] for row in body] == [label for label, _ in records[0]["quantities"]]
+        for row, (_, key) in zip(body, records[0]["quantities"], strict=True):
+            for cell, record in zip(row[1:], records, strict=True):
+                assert key in record["numbers"], (name, key)  # a typo would print n/a silently
+                assert cell == short_value(record["numbers"][key]), (name, key)
+                if isinstance(record["numbers"][key], float):
+                    assert float(cell) == pytest.approx(record["numbers"][key], rel=5e-4), key
+
+
+def _numbers_in(value) -> list[float]:
+    """Every number in a results.json value, also those written inside its strings."""
+    if isinstance(value, dict):
+        return [x for v in value.values() for x in _numbers_in(v)] + [x for k in value for x in _numbers_in(k)]
+    if isinstance(value, list):
+        return [x for v in value for x in _numbers_in(v)]
+    if isinstance(value, bool) or value is None:
+        return []
+    if isinstance(value, (int, float)):
+        return [float(value)]
+    return [float(t) for t in _NUMBER.findall(str(value))]
+
+
+_NUMBER = re.compile(r"(?<![\w.])-?\d+(?:\.\d+)?(?:e[+-]?\d+)?")
+
+
+def test_every_number_the_report_prints_is_in_results_json(tiny_run):
+    _, results, report = tiny_run
+    known = np.array(sorted(set(_numbers_in(results))))
+    for token in _NUMBER.findall(report.split("## Choices the paper leaves open")[0]):
+        value = float(token)
+        assert np.any(np.isclose(known, value, rtol=5e-4, atol=0.0)), token
+
+
+def test_report_first_screen_holds_every_verdict(tiny_run):
+    _, results, report = tiny_run
+    presets = results["config"]["presets"]
+    first_screen = "\n".join(report.splitlines()[:FIRST_SCREEN_LINES])
+    assert "<!-- experiment:" not in first_screen.split("| claim of the paper |")[0]
+    table = first_screen.split("| claim of the paper |", 1)[1].split("\n\n", 1)
+    assert len(table) == 2, "the verdict table must end on the first screen"
+    rows = _table_rows("| claim of the paper |" + table[0])
+    assert rows[0] == ["claim of the paper", "where", *presets, "decided by"]
+    expected = []
+    for record in results["experiments"]:
+        if record["preset"] in (None, presets[0]):
+            for index, row in enumerate(record["claims"]):
+                others = (
+                    [
+                        next(r for r in results["experiments"] if r["name"] == record["name"] and r["preset"] == p)[
+                            "claims"
+                        ][index]
+                        for p in presets
+                    ]
+                    if record["preset"] is not None
+                    else [row] + [None] * (len(presets) - 1)
+                )
+                cells = [
+                    "same" if other is None else f"{VERDICTS[other['held']]}: {other['number']}" for other in others
+                ]
+                expected.append([row["label"], row["source"], *cells])
+    assert [row[:-1] for row in rows[1:]] == expected
+    assert all(row[-1] for row in rows[1:])  # every verdict says what decided it
+
+
+def test_report_is_short_and_plain(tiny_run):
+    _, _results, report = tiny_run
+    # The report before issue 18 was 75 KB at the paper's settings and dumped every key; the
+    # tiny run has the same structure (the numbers only differ in their digits).
+    assert len(report.encode()) <= 75155 // 4
+    text = re.sub(r"\]\([^)]*\)|<!--.*?-->", "", report)  # figure paths and section markers hold names
+    assert not re.findall(r"\b[a-z0-9]+_[a-z0-9]+_[a-z0-9_]+\b", text), "snake_case keys leak into the report"
+    for fragment in ("config.", "index 26", "= horizon", "the notes'", "WEIGHT_SWEEP", "DEFLECTION_LIMIT"):
+        assert fragment not in report, fragment
+    assert "rounding floor" in report.split("| claim of the paper |")[0]  # "monotone" is defined first
+
+
+def test_monotone_is_judged_above_the_rounding_floor():
+    horizon = 5000
+    floor = criteria.rounding_floor([17.0], horizon)
+    assert floor == pytest.approx(horizon * np.finfo(float).eps * 17.0)
+    # NOILC on the physical preset reaches ||E_j|| ~ 1e-13 and wobbles there (issue 18): no rise.
+    wobble = [17.0, 1.0, 1e-3, 1.3e-13, 1.5e-13, 1.1e-13, 1.2e-13]
+    assert criteria.rises_above_floor(wobble, horizon) == 0
+    assert criteria.rises_above_floor([17.0, 1.0, 1.5, 0.5], horizon) == 1
+
+
+def test_the_converged_noilc_run_counts_as_monotone(tmp_path):
+    """At N = 2000 NOILC on the physical preset converges to the rounding floor within the run and
+    its ||E_j|| then wobbles: the TrialHistory is not strictly monotone, the report's verdict is."""
+    config = experiments.ReproduceConfig(out=tmp_path, horizon=2000, trials=300, figures=False)
+    history = experiments._run("physical", config, NormOptimalILC(w=1.0))
+    summary = experiments._summary(history)
+    experiments.clear_caches()
+    assert summary["final_ratio"] < 1e-12
+    assert not summary["strictly_monotone"] and not history.monotone
+    assert summary["monotone"] and summary["rises_above_floor"] == 0
 
 
 def test_tiny_run_model_facts_are_the_model_figures(tiny_run):
@@ -240,28 +349,6 @@ def test_full_horizon_command_peaks_at_half_period(tmp_path):
     numbers = experiments.command_figure(None, config)["numbers"]
     assert numbers["peak_time_s"] == pytest.approx(2.5) and numbers["peak_rad_per_s"] == pytest.approx(0.4)
     assert numbers["last_time_s"] == pytest.approx(5.0) and numbers["samples_after_T"] == 0
-
-
-def test_report_summary_lists_every_claim_with_its_verdict(tiny_run):
-    _, results, report = tiny_run
-    summary = report.split("## Summary", 1)[1].split("## Open choices", 1)[0]
-    bullets = re.findall(
-        r"^- (held|\*\*did not hold\*\*|not testable here): \"(.*)\" \((.*); (\S+)\)$", summary, flags=re.MULTILINE
-    )
-    expected = [
-        (
-            {True: "held", False: "**did not hold**", None: "not testable here"}[row["held"]],
-            row["claim"],
-            row["source"],
-            record["name"],
-        )
-        for preset in [None, *results["config"]["presets"]]
-        for record in results["experiments"]
-        if record["preset"] == preset and record["status"] == "done"
-        for row in record["claims"]
-    ]
-    assert bullets == expected
-    assert report.index("## Summary") < report.index("## Open choices") < report.index("<!-- experiment:")
 
 
 def test_report_lists_the_open_choices_of_results_json(tiny_run):

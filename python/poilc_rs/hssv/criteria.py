@@ -10,6 +10,9 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+from numpy.typing import ArrayLike
+
 from ..laws import AdaptiveWeightPOILC
 
 #: ‖E_J‖/‖E_0‖ at or below this counts as "converged to zero" / "perfect tracking" within the
@@ -24,6 +27,12 @@ BOUNDED_FACTOR: float = 10.0
 
 #: "reaches the desired output at t = 5" (Fig. 7 / 9) when |e_j(t = 5 s)| ≤ this · peak |q_com|.
 END_POINT_TOLERANCE: float = 1e-2
+
+#: "Monotone" is judged above the rounding floor: a trial counts as an increase only when
+#: ‖E_(j+1)‖ − ‖E_j‖ > ROUNDING_FLOOR_FACTOR · N · ε · ‖E_0‖ (ε the double-precision epsilon,
+#: N the horizon; N ε ‖E_0‖ bounds the rounding of E = r − G u). A run that has converged to
+#: ‖E_j‖ ≈ 1e−13 or stalled at a fixed point wobbles by far less than that.
+ROUNDING_FLOOR_FACTOR: float = 1.0
 
 #: Printed precision test for μ (eqs. 66, 67): |μ − printed| ≤ half a unit of the last digit.
 PAPER_MU_EQ66: tuple[float, float] = (0.2397, 0.5e-4)
@@ -47,14 +56,52 @@ OPEN_CHOICES: list[str] = [
     "counter-based generator seeded with --seed; situation 1 draws one realisation for all trials",
     f"criteria: converged = ||E_J||/||E_0|| <= {CONVERGED_RATIO:g}; beta -> 0 = |beta_J| <= "
     f"{BETA_VANISHED_RATIO:g} max|beta|; bounded = max ||E_j|| <= {BOUNDED_FACTOR:g} ||E_0||; "
-    f"end point reached = |e(5 s)| <= {END_POINT_TOLERANCE:g} peak|q_com|",
+    f"end point reached = |e(5 s)| <= {END_POINT_TOLERANCE:g} peak|q_com|; monotone = no trial raises "
+    "||E_j|| by more than the rounding floor N eps ||E_0||",
     "u_0 = 0, x0 = [0, 0.1] every trial; the lifted output grid is t = dt ... N dt (l = 1)",
 ]
 
 
-def claim(text: str, source: str, measured: str, held: bool | None, open_choice: str) -> dict[str, Any]:
-    """A row of the report: the paper's words (quoted), where they are, and what was measured."""
-    return {"claim": text, "source": source, "measured": measured, "held": held, "open_choice": open_choice}
+def rounding_floor(error_norm: ArrayLike, horizon: int) -> float:
+    """The rounding floor N ε ‖E_0‖ (times :data:`ROUNDING_FLOOR_FACTOR`) of a run's ‖E_j‖."""
+    e = np.asarray(error_norm, dtype=float)
+    return ROUNDING_FLOOR_FACTOR * horizon * float(np.finfo(float).eps) * float(e[0])
+
+
+def rises_above_floor(error_norm: ArrayLike, horizon: int) -> int:
+    """How many trials raised ‖E_j‖ by more than the rounding floor (0 = monotone)."""
+    e = np.asarray(error_norm, dtype=float)
+    return int(np.count_nonzero(np.diff(e) > rounding_floor(e, horizon)))
+
+
+def claim(
+    text: str,
+    source: str,
+    measured: str,
+    held: bool | None,
+    open_choice: str,
+    *,
+    label: str,
+    number: str,
+    decided_by: str,
+) -> dict[str, Any]:
+    """A row of the report: the paper's words (quoted), where they are, and what was measured.
+
+    ``label`` names the claim in a few plain words, ``number`` is the measured number that
+    decided it (with units) and ``decided_by`` the criterion or choice that decided it: these
+    three are REPORT.md's verdict table; ``measured`` and ``open_choice`` are the full record
+    (results.json).
+    """
+    return {
+        "claim": text,
+        "source": source,
+        "measured": measured,
+        "held": held,
+        "open_choice": open_choice,
+        "label": label,
+        "number": number,
+        "decided_by": decided_by,
+    }
 
 
 def preset_choice(preset: str) -> str:
@@ -81,6 +128,9 @@ __all__ = [
     "OPEN_CHOICES",
     "PAPER_MU_EQ66",
     "PAPER_MU_EQ67",
+    "ROUNDING_FLOOR_FACTOR",
     "claim",
     "preset_choice",
+    "rises_above_floor",
+    "rounding_floor",
 ]

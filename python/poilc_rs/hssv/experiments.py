@@ -50,9 +50,10 @@ from .criteria import (
     PAPER_MU_EQ67,
     claim,
     preset_choice,
+    rises_above_floor,
 )
 from .figures import error_axes, new_figure, output_axes
-from .report import format_value
+from .report import format_value, short_value
 
 
 @dataclass(frozen=True)
@@ -100,6 +101,12 @@ class Experiment:
     title: str
     function: ExperimentFunction
     per_preset: bool = True
+    #: What was run, in plain words for REPORT.md (``{trials}``, ``{horizon}``, ``{dt_ms}`` and
+    #: ``{duration_s}`` are filled in from the configuration).
+    setup: str = ""
+    #: The quantities REPORT.md tables for this experiment: (name in words with unit, key of
+    #: the numbers); every other number is in results.json only.
+    quantities: tuple[tuple[str, str], ...] = ()
 
     @property
     def description(self) -> str:
@@ -194,14 +201,31 @@ def _parallel_map(function: Callable, items: Sequence) -> list:
         return list(pool.map(function, items))
 
 
+def _rises(history: Any) -> int:
+    """Trials that raised ‖E_j‖ above the rounding floor (:func:`criteria.rises_above_floor`)."""
+    return rises_above_floor(history.error_norm, int(np.asarray(history.final_output).size))
+
+
+def _monotone(history: Any) -> bool:
+    """Monotone above the rounding floor (a wobble of ‖E_j‖ at 1e−13 is not a rise)."""
+    return _rises(history) == 0
+
+
+def _rises_text(count: int) -> str:
+    return "no rise" if count == 0 else f"{count} rise" + ("" if count == 1 else "s")
+
+
 def _summary(history: Any) -> dict[str, Any]:
-    """The numbers every run reports."""
+    """The numbers every run reports (``monotone`` above the rounding floor,
+    ``strictly_monotone`` as :attr:`TrialHistory.monotone` judges it)."""
     e = np.asarray(history.error_norm)
     out = {
         "initial_error_norm": float(e[0]),
         "final_error_norm": float(e[-1]),
         "final_ratio": float(e[-1] / e[0]) if e[0] > 0 else 0.0,
-        "monotone": bool(history.monotone),
+        "monotone": _monotone(history),
+        "strictly_monotone": bool(history.monotone),
+        "rises_above_floor": _rises(history),
         "theorem_violations": int(np.count_nonzero(~np.asarray(history.theorem_held))),
         "updates": int(history.updates),
         "stop_reason": history.stop_reason,
@@ -286,6 +310,9 @@ def command_figure(preset: str | None, config: ReproduceConfig) -> dict:
             f"peak {format_value(numbers['peak_rad_per_s'])} rad/s at {format_value(numbers['peak_time_s'])} s",
             covers,
             f"horizon N = {config.horizon} at dt = {config.dt} s; output grid starts at l dt with l = 1",
+            label="the command lasts T = 5 s",
+            number=f"output grid ends at {short_value(numbers['last_time_s'])} s",
+            decided_by="horizon N dt (the grid starts at dt: l = 1)",
         ),
         claim(
             "For longer times, according to Eq. (63), desired output is kept constant at zero.",
@@ -295,6 +322,11 @@ def command_figure(preset: str | None, config: ReproduceConfig) -> dict:
             else f"max |q_com| after T = {format_value(numbers['max_abs_after_T_rad_per_s'])}",
             None if numbers["max_abs_after_T_rad_per_s"] is None else numbers["max_abs_after_T_rad_per_s"] == 0.0,
             "q_com = 0 for t > T as printed in eq. 63",
+            label="the command is 0 after T",
+            number="no sample after T"
+            if numbers["max_abs_after_T_rad_per_s"] is None
+            else f"max {short_value(numbers['max_abs_after_T_rad_per_s'])} rad/s",
+            decided_by="testable only when N dt > T",
         ),
     ]
     figure = new_figure(config.figures, figsize=(6, 3.5))
@@ -373,6 +405,9 @@ def model_facts(preset: str | None, config: ReproduceConfig) -> dict:
             f"l = {relative_degree}, g_l = {format_value(numbers['leading_markov_parameter'])}",
             relative_degree == 1,
             f"{choice}; ZOH at dt = {config.dt} s, D = 0",
+            label="relative degree l = 1",
+            number=f"l = {relative_degree}",
+            decided_by="zero-order hold, D = 0",
         ),
         claim(
             "The pitch rate of a supercavitating vehicle has non-minimum phase behavior.",
@@ -380,6 +415,9 @@ def model_facts(preset: str | None, config: ReproduceConfig) -> dict:
             f"zero of q/delta_c at s = {format_value(numbers['zero_q_over_delta_c'])}",
             not numbers["minimum_phase"],
             choice,
+            label="pitch rate is non-minimum phase",
+            number=f"zero at s = {short_value(numbers['zero_q_over_delta_c'])} 1/s",
+            decided_by="the preset (sign of the angle-of-attack-rate forces)",
         ),
         claim(
             "Eigenvalue of G + G^T consists of both positive and negative ones. This declares that "
@@ -388,6 +426,9 @@ def model_facts(preset: str | None, config: ReproduceConfig) -> dict:
             sym_measured,
             None if definiteness == "undetermined" else definiteness == "indefinite",
             f"{choice}; N = {config.horizon}, dt = {config.dt} s",
+            label="G + G^T is sign-indefinite",
+            number=f"min eigenvalue {short_value(numbers['lambda_min'])}",
+            decided_by="the preset; certified bracket at the full horizon",
         ),
         claim(
             "Term F_j != 0 denotes that the maximum Eigenvalue of G + G^T is nonzero.",
@@ -395,6 +436,9 @@ def model_facts(preset: str | None, config: ReproduceConfig) -> dict:
             f"max lambda(G + G^T) = {format_value(numbers.get('lambda_max'))}",
             numbers["lambda_max"] != 0.0,
             f"{choice}; N = {config.horizon}",
+            label="max eigenvalue of G + G^T is nonzero",
+            number=f"max eigenvalue {short_value(numbers['lambda_max'])}",
+            decided_by="none (holds for any g_1 != 0)",
         ),
     ]
     figure = new_figure(config.figures, figsize=(6, 3.5))
@@ -437,6 +481,9 @@ def owens_feng_vs_adaptive_weight(preset: str | None, config: ReproduceConfig) -
             None if facts["definiteness"] != "indefinite" else c["final_ratio"] > CONVERGED_RATIO,
             choice
             + f"; 'fails to converge' = ratio > {CONVERGED_RATIO:g}; n/a when G + G^T is not indefinite (premise)",
+            label="conventional POILC fails to converge",
+            number=f"error ratio {short_value(c['final_ratio'])}",
+            decided_by=f"premise: G + G^T indefinite; fails = ratio > {CONVERGED_RATIO:g}",
         ),
         claim(
             "In contrast, the proposed ILC technique offers a perfect tracking.",
@@ -444,6 +491,9 @@ def owens_feng_vs_adaptive_weight(preset: str | None, config: ReproduceConfig) -
             f"adaptive ||E_J||/||E_0|| = {format_value(a['final_ratio'])}, monotone: {format_value(a['monotone'])}",
             a["final_ratio"] <= CONVERGED_RATIO,
             choice + f"; 'perfect tracking' = ratio <= {CONVERGED_RATIO:g}",
+            label="adaptive-weight POILC tracks perfectly",
+            number=f"error ratio {short_value(a['final_ratio'])}",
+            decided_by=f"perfect = ratio <= {CONVERGED_RATIO:g}; law defaults for F_0, sign rule, Psi",
         ),
         claim(
             "The adaptive-weight POILC tracks better than the conventional one (Fig. 3).",
@@ -451,6 +501,9 @@ def owens_feng_vs_adaptive_weight(preset: str | None, config: ReproduceConfig) -
             f"final ||E_J||: adaptive {format_value(a['final_error_norm'])} vs Owens-Feng {format_value(c['final_error_norm'])}",
             a["final_error_norm"] < c["final_error_norm"],
             choice,
+            label="adaptive tracks better than conventional",
+            number=f"final error {short_value(a['final_error_norm'])} vs {short_value(c['final_error_norm'])} rad/s",
+            decided_by="law defaults for F_0, sign rule, Psi",
         ),
     ]
     figure = new_figure(config.figures, figsize=(10, 4))
@@ -484,9 +537,13 @@ def _lemma_theorem_claims(s: dict[str, Any], history: Any, choice: str, where: s
             "the error norm converges monotonically to zero",
             f"Theorem 1, eqs. 37-38 ({where})",
             f"||E_J||/||E_0|| = {format_value(s['final_ratio'])}; monotone: {format_value(s['monotone'])} "
-            f"({s['theorem_violations']} of {s['updates']} trials with ||E_(j+1)|| >= ||E_j||)",
+            f"({s['rises_above_floor']} of {s['updates']} trials raise ||E_j|| above the rounding floor, "
+            f"{s['theorem_violations']} with ||E_(j+1)|| >= ||E_j||)",
             bool(s["monotone"] and s["final_ratio"] <= CONVERGED_RATIO),
             choice,
+            label="error converges monotonically to zero",
+            number=f"error ratio {short_value(s['final_ratio'])}, {_rises_text(s['rises_above_floor'])}",
+            decided_by=f"converged = ratio <= {CONVERGED_RATIO:g}; rises above the rounding floor",
         ),
         claim(
             "||E_(j+1)|| <= rho_(j+1) ||E_j|| (the Lemma)",
@@ -494,6 +551,9 @@ def _lemma_theorem_claims(s: dict[str, Any], history: Any, choice: str, where: s
             f"{s.get('lemma_violations', 'n/a')} of {s['updates']} trials violate it",
             None if "lemma_violations" not in s else s["lemma_violations"] == 0,
             choice + "; rho of eq. 27 with F_j",
+            label="the Lemma's bound holds every trial",
+            number=f"{s.get('lemma_violations', 'n/a')} of {s['updates']} trials violate it",
+            decided_by="rho of eq. 27 with F_j",
         ),
         claim(
             "beta_j -> 0",
@@ -501,6 +561,9 @@ def _lemma_theorem_claims(s: dict[str, Any], history: Any, choice: str, where: s
             f"|beta_J| = {format_value(beta_final)}, max |beta_j| = {format_value(beta_max)}",
             bool(beta_final <= BETA_VANISHED_RATIO * beta_max),
             choice + f"; '-> 0' = |beta_J| <= {BETA_VANISHED_RATIO:g} max|beta|",
+            label="beta_j tends to 0",
+            number=f"last/largest |beta| {short_value(beta_final / beta_max if beta_max > 0 else 0.0)}",
+            decided_by=f"tends to 0 = last/largest <= {BETA_VANISHED_RATIO:g}",
         ),
         claim(
             "F_j != 0",
@@ -508,6 +571,9 @@ def _lemma_theorem_claims(s: dict[str, Any], history: Any, choice: str, where: s
             f"F_j != 0 in all {f.size} updates: {format_value(f_nonzero)}; stop: {history.stop_reason}",
             f_nonzero,
             choice,
+            label="F_j is never 0",
+            number=f"{int(np.count_nonzero(f != 0.0))} of {f.size} updates nonzero",
+            decided_by="none",
         ),
     ]
 
@@ -556,6 +622,9 @@ def case1_perfect_model(preset: str | None, config: ReproduceConfig) -> dict:
             f"||E_J||/||E_0|| = {format_value(numbers['final_ratio'])}",
             numbers["final_ratio"] <= CONVERGED_RATIO,
             choice,
+            label="the printed beta law drives the error to zero",
+            number=f"error ratio {short_value(numbers['final_ratio'])}, |beta| <= {short_value(numbers['beta_cap_lambda_max'])}",
+            decided_by="F_0, sign rule, Psi at the law defaults (as printed)",
         )
     )
     claims.append(
@@ -565,6 +634,9 @@ def case1_perfect_model(preset: str | None, config: ReproduceConfig) -> dict:
             f"||E_J|| = {format_value(numbers['final_error_norm'])} (||E_0|| = {format_value(numbers['initial_error_norm'])})",
             numbers["final_ratio"] <= CONVERGED_RATIO,
             choice + f"; 'perfect' = ratio <= {CONVERGED_RATIO:g}",
+            label="tracking is perfect",
+            number=f"final error {short_value(numbers['final_error_norm'])} rad/s",
+            decided_by=f"perfect = ratio <= {CONVERGED_RATIO:g}",
         )
     )
     # How much the paper's open choices matter: every (f0, f_sign, psi) of the library.
@@ -577,7 +649,7 @@ def case1_perfect_model(preset: str | None, config: ReproduceConfig) -> dict:
         ratio = float(h.error_norm[-1] / h.error_norm[0]) if h.error_norm[0] > 0 else 0.0
         ratios.append(ratio)
         numbers[f"choice_f0={f0}_f_sign={f_sign}_psi={psi}_final_ratio"] = ratio
-        numbers[f"choice_f0={f0}_f_sign={f_sign}_psi={psi}_monotone"] = bool(h.monotone)
+        numbers[f"choice_f0={f0}_f_sign={f_sign}_psi={psi}_monotone"] = _monotone(h)
     best = int(np.argmin(ratios))
     numbers["choices_best_final_ratio"] = ratios[best]
     numbers["choices_best"] = "f0={}, f_sign={}, psi={}".format(*readings[best])
@@ -588,9 +660,12 @@ def case1_perfect_model(preset: str | None, config: ReproduceConfig) -> dict:
             "Note after eq. 47, eq. 48",
             f"over the {len(readings)} readings (f0, f_sign, psi): ||E_J||/||E_0|| in [{format_value(min(ratios))}, "
             f"{format_value(max(ratios))}], best {numbers['choices_best']}; "
-            f"{sum(int(h.monotone) for h in reading_runs)} of {len(readings)} monotone",
+            f"{sum(int(_monotone(h)) for h in reading_runs)} of {len(readings)} monotone",
             min(ratios) <= CONVERGED_RATIO,
             f"{preset_choice(preset)}; w = 1; held = some reading converges (ratio <= {CONVERGED_RATIO:g})",
+            label="some choice of F_0, sign rule, Psi converges",
+            number=f"best error ratio {short_value(min(ratios))}",
+            decided_by=f"all {len(readings)} readings tried; converged = ratio <= {CONVERGED_RATIO:g}",
         )
     )
     if config.store_outputs and history.outputs is not None:
@@ -683,7 +758,7 @@ def _case2(
         vehicle.sign_vertices(bounds),
     )
     vertex_finals = [float(h.error_norm[-1]) for h in vertex_runs]
-    vertex_monotone = sum(int(h.monotone) for h in vertex_runs)
+    vertex_monotone = sum(int(_monotone(h)) for h in vertex_runs)
     numbers["vertices_final_error_min"] = min(vertex_finals)
     numbers["vertices_final_error_max"] = max(vertex_finals)
     numbers["vertices_monotone"] = vertex_monotone
@@ -704,6 +779,11 @@ def _case2(
             f"mu = {mu_text} (default choice); {mu_range}",
             None if mu_default is None else abs(mu_default - paper_mu[0]) <= paper_mu[1],
             choice + "; mu = ||Delta G G^-1||^2 by its definition, never fitted",
+            label=f"mu = {paper_mu[0]}" + (" <= 1/4" if eq == "66" else ""),
+            number="mu not finite" if mu_default is None else f"mu = {short_value(mu_default)}",
+            decided_by="delta = +bounds on the continuous A, B, C (16 readings: none matches)"
+            if not matches
+            else f"delta = +bounds on the continuous A, B, C ({len(matches)} of 16 readings match)",
         ),
         claim(
             "System (50) is monotonically convergent to zero if mu <= 1/4",
@@ -714,6 +794,9 @@ def _case2(
             if (mu_default is None or mu_default > THEOREM2_MU_BOUND)
             else bool(numbers["monotone"] and numbers["final_ratio"] <= CONVERGED_RATIO),
             choice + "; n/a when mu > 1/4 (the theorem then says nothing)",
+            label="Theorem 2: monotone to zero if mu <= 1/4",
+            number="mu not finite" if mu_default is None else f"mu = {short_value(mu_default)}",
+            decided_by="premise mu <= 1/4",
         ),
         claim(
             "the system converges more slowly in the presence of uncertainty",
@@ -723,6 +806,10 @@ def _case2(
             f"[{format_value(numbers['vertices_final_error_min'])}, {format_value(numbers['vertices_final_error_max'])}]",
             numbers["final_error_norm_at_config_trials"] > numbers["nominal_final_error_norm"],
             choice,
+            label="uncertainty slows convergence",
+            number=f"final error {short_value(numbers['final_error_norm_at_config_trials'])} vs "
+            f"{short_value(numbers['nominal_final_error_norm'])} rad/s",
+            decided_by=f"final error after {config.trials} trials, perturbed vs perfect model",
         ),
     ]
     if eq == "66":
@@ -736,6 +823,9 @@ def _case2(
                 f"||E_J||/||E_0|| = {format_value(numbers['final_ratio'])}; {vertex_monotone} of {len(vertex_runs)} vertices monotone",
                 bool(numbers["monotone"] and numbers["final_ratio"] <= CONVERGED_RATIO),
                 choice,
+                label="Fig. 6 converges monotonically to zero",
+                number=f"error ratio {short_value(numbers['final_ratio'])}, {_rises_text(numbers['rises_above_floor'])}",
+                decided_by=f"converged = ratio <= {CONVERGED_RATIO:g}; rises above the rounding floor",
             ),
         )
     else:
@@ -757,6 +847,10 @@ def _case2(
                 f"vs eq. 66 {format_value(numbers['eq66_final_error_norm'])}",
                 numbers["final_error_norm_at_config_trials"] > numbers["eq66_final_error_norm"],
                 choice,
+                label="eq. 67 converges slower than eq. 66",
+                number=f"final error {short_value(numbers['final_error_norm_at_config_trials'])} vs "
+                f"{short_value(numbers['eq66_final_error_norm'])} rad/s",
+                decided_by=f"final error after {config.trials} trials",
             )
         )
         end_errors = np.abs(np.asarray(setup["reference"])[-1] - history.outputs[:, -1])
@@ -785,6 +879,11 @@ def _case2(
                 + f" (of {history.updates} run)",
                 None if not testable else bool(end_errors[350] <= tolerance),
                 choice + f"; 'reaches' = |e(5 s)| <= {END_POINT_TOLERANCE:g} peak|q_com| at j = 350",
+                label="q reaches q_com at t = 5 s by trial 350",
+                number="fewer than 350 trials or N dt < 5 s"
+                if numbers["end_point_error_j350"] is None
+                else f"|e(5 s)| = {short_value(numbers['end_point_error_j350'])} rad/s",
+                decided_by=f"reaches = within {END_POINT_TOLERANCE:g} x peak q_com = {format_value(tolerance)} rad/s",
             )
         )
     figure = new_figure(config.figures, figsize=(10, 4))
@@ -867,6 +966,9 @@ def case3_measurement_noise(preset: str | None, config: ReproduceConfig) -> dict
             f"max ||E_j|| = {format_value(numbers['situation3_max_error_norm'])}, stop: {fresh.stop_reason}",
             bool(bounded and numbers["situation3_final_ratio"] > CONVERGED_RATIO),
             choice + "; situation 3 (fresh noise every trial)",
+            label="fresh noise: error stays bounded, no convergence",
+            number=f"largest error {short_value(numbers['situation3_max_error_norm'])} rad/s",
+            decided_by=f"bounded = largest <= {BOUNDED_FACTOR:g} x initial error; noise drawn fresh each trial",
         ),
         claim(
             "In case Q_j is the same at any iteration, D_j = 0 and a monotonic convergence to a zero tracking "
@@ -877,6 +979,9 @@ def case3_measurement_noise(preset: str | None, config: ReproduceConfig) -> dict
             f"{format_value(numbers['situation1_true_final_error_norm'])} (the output learns r - Q)",
             bool(numbers["situation1_monotone"] and numbers["situation1_final_ratio"] <= CONVERGED_RATIO),
             choice + "; situation 1 (one realisation every trial); 'zero' = measured error",
+            label="same noise every trial: monotone to zero",
+            number=f"error ratio {short_value(numbers['situation1_final_ratio'])}",
+            decided_by="judged on the measured error; one noise draw for all trials",
         ),
     ]
     figure = new_figure(config.figures, figsize=(10, 4))
@@ -922,7 +1027,7 @@ def weight_effect(preset: str | None, config: ReproduceConfig) -> dict:
     for w, h in runs.items():
         numbers[f"final_error_norm_w={_w_key(w)}"] = float(h.error_norm[-1])
         numbers[f"trials_to_converged_w={_w_key(w)}"] = _trials_to(h, CONVERGED_RATIO)
-        numbers[f"monotone_w={_w_key(w)}"] = bool(h.monotone)
+        numbers[f"monotone_w={_w_key(w)}"] = _monotone(h)
     finals = [float(runs[w].error_norm[-1]) for w in WEIGHT_SWEEP]
     ordered = bool(np.all(np.diff(finals) >= 0) and finals[-1] > finals[0] * (1.0 + WEIGHT_EFFECT_MIN))
     spread = max(finals) / min(finals) if min(finals) > 0 else None
@@ -937,6 +1042,11 @@ def weight_effect(preset: str | None, config: ReproduceConfig) -> dict:
             ordered,
             f"{preset_choice(preset)}; law defaults; held = final ||E_J|| non-decreasing in w and "
             f"{format_value(1 + WEIGHT_EFFECT_MIN)}x larger at the largest w than at the smallest",
+            label="a smaller w converges faster",
+            number="n/a"
+            if spread is None
+            else f"final errors within {short_value(100 * (spread - 1))} % of each other",
+            decided_by=f"needs final error rising with w, by > {100 * WEIGHT_EFFECT_MIN:g} %",
         )
     ]
     figure = new_figure(config.figures, figsize=(6, 4))
@@ -999,6 +1109,7 @@ def gradient_and_noilc_with_limits(preset: str | None, config: ReproduceConfig) 
             s = _summary(h)
             numbers[f"{case}_{name}_final_ratio"] = s["final_ratio"]
             numbers[f"{case}_{name}_monotone"] = s["monotone"]
+            numbers[f"{case}_{name}_strictly_monotone"] = s["strictly_monotone"]
             numbers[f"{case}_{name}_max_abs_input"] = s["max_abs_input"]
             numbers[f"{case}_{name}_stop_reason"] = s["stop_reason"]
             if name == "gradient" and case == "case1":
@@ -1032,6 +1143,9 @@ def gradient_and_noilc_with_limits(preset: str | None, config: ReproduceConfig) 
             f"(stop: {histories[('case2_eq66', 'gradient')].stop_reason} / {histories[('case2_eq67', 'gradient')].stop_reason})",
             monotone_gradient,
             choice,
+            label="gradient POILC is monotone on the perfect model",
+            number=f"error ratio {short_value(numbers['case1_gradient_final_ratio'])}",
+            decided_by="library documentation, not the paper",
         ),
         claim(
             "NOILC (input_weight = 0) converges to zero error on the perfect model",
@@ -1040,6 +1154,9 @@ def gradient_and_noilc_with_limits(preset: str | None, config: ReproduceConfig) 
             f"{format_value(numbers['case2_eq66_noilc_final_ratio'])} / {format_value(numbers['case2_eq67_noilc_final_ratio'])}",
             noilc_ratio <= CONVERGED_RATIO,
             choice,
+            label="NOILC converges to zero on the perfect model",
+            number=f"error ratio {short_value(noilc_ratio)}",
+            decided_by=f"library documentation; converged = ratio <= {CONVERGED_RATIO:g}",
         ),
         claim(
             "the input box |delta_c| <= u_max is respected by the limited laws",
@@ -1047,6 +1164,9 @@ def gradient_and_noilc_with_limits(preset: str | None, config: ReproduceConfig) 
             f"max |delta_c| of the limited runs <= {format_value(u_max)}: {format_value(box_respected)}",
             box_respected,
             choice,
+            label="the limited laws respect the deflection limit",
+            number=f"limit {short_value(u_max)} rad",
+            decided_by=f"limit = {DEFLECTION_LIMIT_FRACTION:g} x the unconstrained NOILC's peak deflection",
         ),
     ]
     figure = new_figure(config.figures, figsize=(10, 4))
@@ -1074,20 +1194,167 @@ def gradient_and_noilc_with_limits(preset: str | None, config: ReproduceConfig) 
     }
 
 
+_ERROR = "(rad/s)"
+_RATIO = "final / initial error"
+
+#: The quantities of the two Case 2 experiments (eq. 67 adds its own).
+_CASE2_QUANTITIES: tuple[tuple[str, str], ...] = (
+    ("mu of the default reading", "mu_default"),
+    ("mu printed in the paper", "mu_paper"),
+    ("mu over the 8 continuous sign vertices, smallest", "mu_continuous_min"),
+    ("mu over the 8 continuous sign vertices, largest", "mu_continuous_max"),
+    (f"final error after the configured trials, perturbed plant {_ERROR}", "final_error_norm_at_config_trials"),
+    (f"final error, perfect model {_ERROR}", "nominal_final_error_norm"),
+    (f"final error over the sign vertices, smallest {_ERROR}", "vertices_final_error_min"),
+    (f"final error over the sign vertices, largest {_ERROR}", "vertices_final_error_max"),
+    ("sign vertices converging monotonically (of 8)", "vertices_monotone"),
+)
+
 #: The experiments of ``poilc-rs reproduce``, in report order.
 EXPERIMENTS: list[Experiment] = [
-    Experiment("fig2_command", "Fig. 2: pitch-rate command (eq. 63)", command_figure, per_preset=False),
-    Experiment("model_facts", "Model facts (Sec. 5)", model_facts),
     Experiment(
-        "fig3_owens_feng_vs_adaptive", "Fig. 3: Owens-Feng vs adaptive-weight POILC", owens_feng_vs_adaptive_weight
+        "fig2_command",
+        "Fig. 2: pitch-rate command (eq. 63)",
+        command_figure,
+        per_preset=False,
+        setup="The command of eq. 63, q_com(t) = 0.2 (1 + sin(2 pi t / T - pi/2)) rad/s for 0 <= t <= T = 5 s: "
+        "a 0.2 rad/s amplitude about a 0.2 rad/s offset, so it peaks at 0.4 rad/s at T/2. It is sampled on "
+        "the lifted output grid t = dt ... N dt ({horizon} samples of {dt_ms} ms).",
+        quantities=(
+            ("first output sample (s)", "first_time_s"),
+            ("last output sample (s)", "last_time_s"),
+            ("peak command (rad/s)", "peak_rad_per_s"),
+            ("time of the peak (s)", "peak_time_s"),
+            ("samples after T", "samples_after_T"),
+        ),
     ),
-    Experiment("fig4_fig5_case1", "Fig. 4-5: Case 1, perfect model", case1_perfect_model),
-    Experiment("fig6_case2_eq66", "Fig. 6: Case 2, uncertainty of eq. 66", case2_uncertainty_eq66),
-    Experiment("fig7_fig9_case2_eq67", "Fig. 7 and 9: Case 2, uncertainty of eq. 67", case2_uncertainty_eq67),
-    Experiment("fig8_case3_noise", "Fig. 8: Case 3, measurement noise", case3_measurement_noise),
-    Experiment("fig10_weight", "Fig. 10: effect of the weight w", weight_effect),
     Experiment(
-        "ext_gradient_noilc_limits", "Extension: gradient POILC and NOILC with limits", gradient_and_noilc_with_limits
+        "model_facts",
+        "Model facts (Sec. 5)",
+        model_facts,
+        setup="The pitch-rate model of each preset: its poles and zero, and, after a zero-order hold at "
+        "{dt_ms} ms, the lifted matrix G of its first {horizon} Markov parameters. The eigenvalues of "
+        "G + G^T and S^2 (the largest eigenvalue of G^T G) are certified brackets; the adaptive law uses them. "
+        "The figure shows the impulse response (G's first column) and the step response.",
+        quantities=(
+            ("poles, real part (1/s)", "pole_real"),
+            ("poles, imaginary part (+/- rad/s)", "pole_imag_abs"),
+            ("zero of pitch rate / cavitator deflection (1/s)", "zero_q_over_delta_c"),
+            ("spectral radius after the hold", "discrete_spectral_radius"),
+            ("first Markov parameter g_1 (rad/s per rad)", "leading_markov_parameter"),
+            ("S^2", "s2"),
+            ("smallest eigenvalue of G + G^T", "lambda_min"),
+            ("largest eigenvalue of G + G^T", "lambda_max"),
+            ("G + G^T is", "sign_definiteness"),
+        ),
+    ),
+    Experiment(
+        "fig3_owens_feng_vs_adaptive",
+        "Fig. 3: Owens-Feng vs adaptive-weight POILC",
+        owens_feng_vs_adaptive_weight,
+        setup="The conventional Owens-Feng POILC (eq. 23) and the adaptive-weight POILC (eqs. 26-30), both "
+        "with w = 1, on the nominal model for {trials} trials from x0 = [0, 0.1] and u_0 = 0.",
+        quantities=(
+            (f"initial error {_ERROR}", "owens_feng_initial_error_norm"),
+            (f"conventional: {_RATIO}", "owens_feng_final_ratio"),
+            ("conventional: largest deflection (rad)", "owens_feng_max_abs_input"),
+            (f"adaptive: {_RATIO}", "adaptive_final_ratio"),
+            ("adaptive: trials that raised the error", "adaptive_rises_above_floor"),
+            ("adaptive: largest deflection (rad)", "adaptive_max_abs_input"),
+        ),
+    ),
+    Experiment(
+        "fig4_fig5_case1",
+        "Fig. 4-5: Case 1, perfect model",
+        case1_perfect_model,
+        setup="The adaptive-weight POILC with w = 1 (eq. 64) on the perfect model for {trials} trials; then "
+        "all 8 readings of the paper's open choices (F_0, the sign rule of eq. 28, Psi of eq. 30 or 48). "
+        "Fig. 5 shows the pitch rate over a thinned set of trials.",
+        quantities=(
+            (f"initial error {_ERROR}", "initial_error_norm"),
+            (f"final error {_ERROR}", "final_error_norm"),
+            ("trials that raised the error", "rises_above_floor"),
+            ("trials violating the Lemma (eq. 31)", "lemma_violations"),
+            ("first beta", "beta_first"),
+            ("last beta, magnitude", "beta_final_abs"),
+            ("sign changes of beta", "beta_sign_changes"),
+            ("error at the first sample, last trial (rad/s)", "first_sample_error_final"),
+            (f"best {_RATIO} over the 8 readings", "choices_best_final_ratio"),
+        ),
+    ),
+    Experiment(
+        "fig6_case2_eq66",
+        "Fig. 6: Case 2, uncertainty of eq. 66",
+        case2_uncertainty_eq66,
+        setup="The plant's continuous A, B, C perturbed by the bounds (0.21, 0.13, 0.11) of eq. 66, the law "
+        "designed on the nominal model, {trials} trials. mu = ||Delta G G^-1||^2 (eqs. 53-55) is computed by "
+        "its definition for 16 readings (8 sign vertices, continuous or discrete matrices), never fitted.",
+        quantities=_CASE2_QUANTITIES,
+    ),
+    Experiment(
+        "fig7_fig9_case2_eq67",
+        "Fig. 7 and 9: Case 2, uncertainty of eq. 67",
+        case2_uncertainty_eq67,
+        setup="As Fig. 6 with the bounds (0.21, 0.23, 0.2) of eq. 67, run to 350 trials (the paper's Fig. 9) "
+        "when 300 or more are configured.",
+        quantities=(
+            *_CASE2_QUANTITIES,
+            (f"final error after the last trial {_ERROR}", "final_error_norm"),
+            ("error at t = 5 s, trial 0 (rad/s)", "end_point_error_initial"),
+            ("error at t = 5 s, trial 350 (rad/s)", "end_point_error_j350"),
+        ),
+    ),
+    Experiment(
+        "fig8_case3_noise",
+        "Fig. 8: Case 3, measurement noise",
+        case3_measurement_noise,
+        setup="The adaptive-weight POILC (w = 1) measuring the pitch rate with zero-mean Gaussian noise of "
+        "variance 0.005 (rad/s)^2, for {trials} trials: fresh noise every trial (the paper's situation 3) "
+        "and, as a contrast, one draw repeated every trial (situation 1). The noise-free error is the plant's "
+        "true error for the same input.",
+        quantities=(
+            ("expected noise norm sqrt(N variance) (rad/s)", "noise_norm_expected"),
+            (f"fresh noise: final measured error {_ERROR}", "situation3_final_error_norm"),
+            (f"fresh noise: final noise-free error {_ERROR}", "situation3_true_final_error_norm"),
+            (f"fresh noise: largest measured error {_ERROR}", "situation3_max_error_norm"),
+            (f"same noise: final measured error {_ERROR}", "situation1_final_error_norm"),
+            (f"same noise: final noise-free error {_ERROR}", "situation1_true_final_error_norm"),
+            (f"no noise: final error {_ERROR}", "nominal_final_error_norm"),
+        ),
+    ),
+    Experiment(
+        "fig10_weight",
+        "Fig. 10: effect of the weight w",
+        weight_effect,
+        setup="The adaptive-weight POILC on the nominal model for w = "
+        + ", ".join(_w_key(w) for w in WEIGHT_SWEEP)
+        + ", {trials} trials each.",
+        quantities=(
+            *tuple((f"final error, w = {_w_key(w)} {_ERROR}", f"final_error_norm_w={_w_key(w)}") for w in WEIGHT_SWEEP),
+            ("largest / smallest final error", "final_error_spread_ratio"),
+        ),
+    ),
+    Experiment(
+        "ext_gradient_noilc_limits",
+        "Extension: gradient POILC and NOILC with limits",
+        gradient_and_noilc_with_limits,
+        setup="Not in the paper: gradient POILC and norm-optimal ILC (NOILC), w = 1, {trials} trials, on the "
+        "perfect model, the eq. 66 and 67 plants and with fresh noise; each also with the cavitator "
+        f"deflection limited to {DEFLECTION_LIMIT_FRACTION:g} x the unconstrained NOILC's peak, and NOILC with "
+        f"an effort penalty {EFFORT_PENALTY:g}. The right panel trades the final error against the largest "
+        "deflection.",
+        quantities=(
+            ("deflection limit (rad)", "u_max"),
+            (f"gradient, perfect model: {_RATIO}", "case1_gradient_final_ratio"),
+            (f"NOILC, perfect model: {_RATIO}", "case1_noilc_final_ratio"),
+            (f"NOILC with the limit, perfect model: {_RATIO}", "case1_noilc_limited_final_ratio"),
+            (f"NOILC with the penalty, perfect model: {_RATIO}", "case1_noilc_penalty_final_ratio"),
+            (f"gradient, eq. 66 plant: {_RATIO}", "case2_eq66_gradient_final_ratio"),
+            (f"gradient with the limit, eq. 66 plant: {_RATIO}", "case2_eq66_gradient_limited_final_ratio"),
+            (f"NOILC, eq. 66 plant: {_RATIO}", "case2_eq66_noilc_final_ratio"),
+            (f"NOILC with the limit, eq. 66 plant: {_RATIO}", "case2_eq66_noilc_limited_final_ratio"),
+            (f"NOILC, fresh noise: {_RATIO}", "case3_noilc_final_ratio"),
+        ),
     ),
 ]
 

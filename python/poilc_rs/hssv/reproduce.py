@@ -69,6 +69,13 @@ def run(
             "title": experiment.title,
             "preset": preset,
             "description": experiment.description,
+            "setup": experiment.setup.format(
+                trials=config.trials,
+                horizon=config.horizon,
+                dt_ms=f"{1e3 * config.dt:g}",
+                duration_s=f"{config.horizon * config.dt:g}",
+            ),
+            "quantities": [list(q) for q in experiment.quantities],
         }
         outcome = experiment.function(preset, config)
         record.update(status="done", numbers=outcome.get("numbers", {}), claims=outcome.get("claims", []))
