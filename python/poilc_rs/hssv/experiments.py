@@ -52,7 +52,7 @@ from .criteria import (
     preset_choice,
     rises_above_floor,
 )
-from .figures import error_axes, new_figure, output_axes
+from .figures import choose_scale, error_axes, new_figure, output_axes
 from .report import format_value, short_value
 
 
@@ -125,6 +125,15 @@ INPUT_LIMIT_FRACTIONS: tuple[float, ...] = (1.0, 0.8, 0.6, 0.4, 0.2)
 #: The deflection limit of the limited runs, as a fraction of that peak; and the penalty used.
 DEFLECTION_LIMIT_FRACTION: float = 0.5
 EFFORT_PENALTY: float = 1e-2
+
+#: The extension's laws in words (figure legends).
+LAW_LABELS: dict[str, str] = {
+    "gradient": "gradient",
+    "gradient_limited": "gradient, |δ_c| limited",
+    "noilc": "NOILC",
+    "noilc_limited": "NOILC, |δ_c| limited",
+    "noilc_penalty": f"NOILC, effort penalty {EFFORT_PENALTY:g}",
+}
 
 #: Trials thinned to for the 3-D view of Fig. 5.
 SURFACE_TRIALS: int = 31
@@ -441,13 +450,20 @@ def model_facts(preset: str | None, config: ReproduceConfig) -> dict:
             decided_by="none (holds for any g_1 != 0)",
         ),
     ]
-    figure = new_figure(config.figures, figsize=(6, 3.5))
+    figure = new_figure(config.figures, figsize=(10, 3.5))
     if figure is not None:
-        axes = figure.add_subplot()
+        axes = figure.add_subplot(121)
         axes.plot(setup["times"], markov)
         axes.set_xlabel("t (s)")
-        axes.set_ylabel("Markov parameter g(t)")
-        axes.set_title(f"Impulse response (first column of G), preset {preset}")
+        axes.set_ylabel("Markov parameter g (rad/s per rad)")
+        axes.set_title(f"Impulse response (G's first column), {preset}")
+        axes.grid(True, alpha=0.3)
+        axes = figure.add_subplot(122)
+        # The response to a unit step of δ_c from x0 = 0: the running sum of the Markov parameters.
+        axes.plot(setup["times"], np.cumsum(markov))
+        axes.set_xlabel("t (s)")
+        axes.set_ylabel("pitch rate (rad/s per rad)")
+        axes.set_title(f"Step response, {preset}: zero at s = {numbers['zero_q_over_delta_c']:.3g}")
         axes.grid(True, alpha=0.3)
         figure.tight_layout()
     return {"numbers": numbers, "claims": claims, "figure": figure}
@@ -695,9 +711,13 @@ def case1_perfect_model(preset: str | None, config: ReproduceConfig) -> dict:
         t = setup["times"][::step]
         for j in rows:
             axes.plot(t, np.full(t.shape, j), outputs[j, ::step], lw=0.7)
+        axes.locator_params(axis="z", nbins=4)
+        axes.locator_params(axis="y", nbins=4)
         axes.set_xlabel("t (s)")
         axes.set_ylabel("trial j")
-        axes.set_zlabel("q (rad/s)")
+        axes.set_zlabel("q (rad/s)", labelpad=14)  # clear of the z tick labels
+        axes.tick_params(axis="z", pad=6)
+        axes.set_box_aspect(None, zoom=0.85)
         axes.set_title("Fig. 5: pitch rate over trials (thinned)")
         figure.tight_layout()
     return {"numbers": numbers, "claims": claims, "figure": figure, "series": {"error_norm": _series(history)}}
@@ -1002,6 +1022,7 @@ def case3_measurement_noise(preset: str | None, config: ReproduceConfig) -> dict
                 "noise-free y_J (situation 3)": setup["reference"] - _true_error(preset, config, fresh.final_input),
             },
             "Fig. 8(b): pitch rate with measurement noise",
+            noisy="measured y_J (situation 3)",
         )
         figure.tight_layout()
     return {
@@ -1174,14 +1195,19 @@ def gradient_and_noilc_with_limits(preset: str | None, config: ReproduceConfig) 
         error_axes(
             figure,
             121,
-            {name: histories[("case1", name)] for name in laws},
+            {LAW_LABELS[name]: histories[("case1", name)] for name in laws},
             f"Extension, case 1: error norm, preset {preset}",
         )
         axes = figure.add_subplot(122)
-        axes.loglog([p[1] for p in trade_q], [max(p[2], 1e-300) for p in trade_q], "o-", label="input_weight sweep")
-        axes.loglog([p[1] for p in trade_box], [max(p[2], 1e-300) for p in trade_box], "s-", label="u_max sweep")
-        axes.set_xlabel("max |delta_c| of u_J (rad)")
-        axes.set_ylabel("final ||E_J||")
+        points = [(p[1], max(p[2], 1e-300)) for p in trade_q + trade_box]
+        choose_scale(axes, "x", [p[0] for p in points])
+        choose_scale(axes, "y", [p[1] for p in points])
+        axes.plot([p[1] for p in trade_q], [max(p[2], 1e-300) for p in trade_q], "o-", label="effort penalty swept")
+        axes.plot(
+            [p[1] for p in trade_box], [max(p[2], 1e-300) for p in trade_box], "s--", label="deflection limit swept"
+        )
+        axes.set_xlabel("largest cavitator deflection |δ_c| (rad)")
+        axes.set_ylabel("final error ||E_J|| (rad/s)")
         axes.set_title("NOILC trade-off: error vs deflection")
         axes.grid(True, which="both", alpha=0.3)
         axes.legend(fontsize=7)
@@ -1365,6 +1391,7 @@ __all__ = [
     "EXPERIMENTS",
     "INPUT_LIMIT_FRACTIONS",
     "INPUT_WEIGHT_SWEEP",
+    "LAW_LABELS",
     "SURFACE_TRIALS",
     "WEIGHT_EFFECT_MIN",
     "WEIGHT_SWEEP",

@@ -32,12 +32,80 @@ def load_pyplot() -> Any:
     return pyplot
 
 
+#: A logarithmic axis only when the data span more than this factor; over a narrower range a
+#: log axis labels its ticks 1.69×10¹, 1.70×10¹, … and hides the change, so the axis is linear.
+LOG_SPAN_MIN: float = 10.0
+
+#: Curves closer than this (relative) are said to lie on each other in the legend.
+SAME_CURVE_RTOL: float = 1e-3
+
+#: Line styles and markers cycled over the curves of one panel, so that curves lying on top of
+#: each other stay distinguishable.
+STYLES: tuple[tuple[Any, str | None], ...] = (
+    ("-", None),
+    ("--", "o"),
+    ("-.", "s"),
+    (":", "^"),
+    ((0, (5, 1, 1, 1)), "v"),
+    ((0, (1, 1)), "D"),
+)
+
+
+def choose_scale(axes: Any, axis: str, values: Any) -> bool:
+    """A log ``axis`` ("x" or "y") when the positive finite ``values`` span more than
+    :data:`LOG_SPAN_MIN`, else a linear one with plain tick labels; returns whether it is log."""
+    from matplotlib.ticker import ScalarFormatter
+
+    v = np.asarray(values, dtype=float).ravel()
+    v = v[np.isfinite(v) & (v > 0)]
+    log = bool(v.size) and float(v.max()) > LOG_SPAN_MIN * float(v.min())
+    (axes.set_yscale if axis == "y" else axes.set_xscale)("log" if log else "linear")
+    if not log:
+        formatter = ScalarFormatter(useOffset=False)
+        formatter.set_scientific(False)
+        (axes.yaxis if axis == "y" else axes.xaxis).set_major_formatter(formatter)
+    return log
+
+
+def styled_curves(axes: Any, curves: dict[str, Any], x: Any = None, **kwargs: Any) -> None:
+    """Plot ``curves`` (label -> y) with distinct styles; a curve that lies on an earlier one
+    (equal, or within :data:`SAME_CURVE_RTOL`) says so in its label."""
+    seen: dict[str, np.ndarray] = {}
+    for index, (label, y) in enumerate(curves.items()):
+        y = np.asarray(y, dtype=float)
+        note = ""
+        for name, other in seen.items():
+            if other.shape == y.shape and np.array_equal(other, y):
+                note = f" (same as {name})"
+                break
+            if other.shape == y.shape and np.allclose(other, y, rtol=SAME_CURVE_RTOL, atol=0.0):
+                note = f" (within {100 * SAME_CURVE_RTOL:g} % of {name})"
+                break
+        seen[label] = y
+        linestyle, marker = STYLES[index % len(STYLES)]
+        xs = np.arange(y.size) if x is None else x
+        axes.plot(
+            xs,
+            y,
+            linestyle=linestyle,
+            marker=marker,
+            markevery=max(1, y.size // 8) if marker else None,
+            markersize=4,
+            label=label + note,
+            **kwargs,
+        )
+
+
 def error_axes(figure: Any, position: Any, curves: dict[str, Any], title: str) -> Any:
+    """||E_j|| per trial of each run in ``curves`` (label -> TrialHistory)."""
     axes = figure.add_subplot(position)
-    for label, history in curves.items():
-        axes.semilogy(np.maximum(np.asarray(history.error_norm), 1e-300), label=label)
+    norms = {label: np.asarray(history.error_norm, dtype=float) for label, history in curves.items()}
+    values = np.concatenate(list(norms.values()))
+    if choose_scale(axes, "y", values):
+        norms = {label: np.maximum(e, 1e-300) for label, e in norms.items()}
+    styled_curves(axes, norms)
     axes.set_xlabel("trial j")
-    axes.set_ylabel("||E_j||")
+    axes.set_ylabel("error norm ||E_j|| (rad/s)")
     axes.set_title(title)
     axes.grid(True, which="both", alpha=0.3)
     axes.legend(fontsize=7)
@@ -51,17 +119,34 @@ def output_axes(
     reference_signal: np.ndarray,
     outputs: dict[str, np.ndarray],
     title: str,
+    noisy: str | None = None,
 ) -> Any:
+    """The pitch rate of the ``outputs`` against q_com; the ``noisy`` one is drawn faint and
+    below the others, the legend above the curves."""
     axes = figure.add_subplot(position)
-    axes.plot(times, reference_signal, "k--", label="q_com (eq. 63)")
-    for label, y in outputs.items():
-        axes.plot(times, y, label=label, lw=1)
+    if noisy is not None:
+        axes.plot(times, outputs[noisy], color="0.6", lw=0.4, alpha=0.6, label=noisy, zorder=1)
+    styled_curves(axes, {k: v for k, v in outputs.items() if k != noisy}, times, lw=1, zorder=2)
+    axes.plot(times, reference_signal, "k--", lw=1.5, label="q_com (eq. 63)", zorder=3)
+    low, high = axes.get_ylim()
+    axes.set_ylim(low, high + 0.35 * (high - low))  # room for the legend above the curves
     axes.set_xlabel("t (s)")
     axes.set_ylabel("pitch rate (rad/s)")
     axes.set_title(title)
     axes.grid(True, alpha=0.3)
-    axes.legend(fontsize=7)
+    axes.legend(fontsize=7, loc="upper center", ncol=2, framealpha=0.9)
     return axes
 
 
-__all__ = ["PLOT_EXTRA_HINT", "error_axes", "load_pyplot", "new_figure", "output_axes"]
+__all__ = [
+    "LOG_SPAN_MIN",
+    "PLOT_EXTRA_HINT",
+    "SAME_CURVE_RTOL",
+    "STYLES",
+    "choose_scale",
+    "error_axes",
+    "load_pyplot",
+    "new_figure",
+    "output_axes",
+    "styled_curves",
+]

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..sweeps.table import MU_COMPUTED, MU_FAILED, STOP_NAMES, SweepResult
 from ..uncertainty import THEOREM2_MU_BOUND
+from .figures import choose_scale, load_pyplot
 
 
 def summarise(result: SweepResult, law_names: Sequence[str], elapsed: float) -> dict[str, Any]:
@@ -59,15 +60,18 @@ def summarise(result: SweepResult, law_names: Sequence[str], elapsed: float) -> 
 
 
 def draw(result: SweepResult, law_names: Sequence[str], bounds: Sequence[float], path: Path) -> None:
+    """:func:`sweep_figure` saved to ``path`` (PNG)."""
+    figure = sweep_figure(result, law_names, bounds)
+    figure.savefig(path, dpi=110)
+    load_pyplot().close(figure)
+
+
+def sweep_figure(result: SweepResult, law_names: Sequence[str], bounds: Sequence[float]) -> Any:
     """Success rate and log10 final relative error over the (δ_a, δ_b) plane, and μ against the
-    ¼ line of Theorem 2, one row per law."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    ¼ line of Theorem 2 (green dots reached tol, red ones did not), one row per law."""
+    plt = load_pyplot()
     rows = len(law_names)
-    figure, axes = plt.subplots(rows, 3, figsize=(13, 3.6 * rows), squeeze=False)
+    figure, axes = plt.subplots(rows, 3, figsize=(14, 3.8 * rows), squeeze=False, layout="constrained")
     bins = 8
     edges_a = np.linspace(-bounds[0], bounds[0], bins + 1) if bounds[0] > 0 else np.array([-1e-9, 1e-9])
     edges_b = np.linspace(-bounds[1], bounds[1], bins + 1) if bounds[1] > 0 else np.array([-1e-9, 1e-9])
@@ -82,33 +86,30 @@ def draw(result: SweepResult, law_names: Sequence[str], bounds: Sequence[float],
         ax = axes[index][0]
         image = ax.pcolormesh(edges_a, edges_b, rate.T, vmin=0, vmax=1, cmap="RdYlGn")
         figure.colorbar(image, ax=ax, label="success rate")
-        ax.set(xlabel="δ_a", ylabel="δ_b", title=f"{name}: success (over δ_c, seeds)")
+        ax.set(xlabel="δ_a", ylabel="δ_b", title=f"{name}: success over δ_c, seeds (white: no run)")
         ax = axes[index][1]
         rel = result.final_relative_error[mask]
         with np.errstate(divide="ignore", invalid="ignore"):
             level = np.log10(np.maximum(rel, 1e-16))
         points = ax.scatter(da, db, c=level, s=12, cmap="viridis")
-        figure.colorbar(points, ax=ax, label="log10 ‖E_K‖/‖E_0‖")
+        figure.colorbar(points, ax=ax, label="log10 final/initial error")
         ax.set(xlabel="δ_a", ylabel="δ_b", title=f"{name}: final error")
         ax = axes[index][2]
         ok = mask & (result.mu_status == MU_COMPUTED)
         if ok.any():
-            ax.scatter(
-                result.mu[ok],
-                np.maximum(result.final_relative_error[ok], 1e-16),
-                s=12,
-                c=np.where(result.trials_to_tol[ok] >= 0, "tab:green", "tab:red"),
-            )
-            ax.set_xscale("log")
-            ax.set_yscale("log")
+            reached = result.trials_to_tol[ok] >= 0
+            errors = np.maximum(result.final_relative_error[ok], 1e-16)
+            for hit, colour, label in ((True, "tab:green", "reached tol"), (False, "tab:red", "did not reach tol")):
+                if np.any(reached == hit):
+                    ax.scatter(result.mu[ok][reached == hit], errors[reached == hit], s=12, c=colour, label=label)
+            choose_scale(ax, "x", result.mu[ok])
+            choose_scale(ax, "y", errors)
         else:
             ax.text(0.5, 0.5, "μ not computed", transform=ax.transAxes, ha="center")
         ax.axvline(THEOREM2_MU_BOUND, color="k", linestyle="--", label="μ = ¼ (Theorem 2)")
-        ax.set(xlabel="μ = ‖ΔG G⁻¹‖² (eq. 55)", ylabel="‖E_K‖/‖E_0‖", title=f"{name}: μ vs final error")
+        ax.set(xlabel="μ = ‖ΔG G⁻¹‖² (eq. 55)", ylabel="final/initial error", title=f"{name}: μ vs final error")
         ax.legend(loc="best", fontsize="small")
-    figure.tight_layout()
-    figure.savefig(path, dpi=110)
-    plt.close(figure)
+    return figure
 
 
-__all__ = ["draw", "summarise"]
+__all__ = ["draw", "summarise", "sweep_figure"]
