@@ -412,3 +412,42 @@ def test_console_script_points_at_main():
 
     (script,) = [e for e in entry_points(group="console_scripts") if e.name == "poilc-rs"]
     assert script.value == "poilc_rs.cli:main"
+
+
+def _listed_files(err: str) -> set[str]:
+    return {line.strip() for line in err.splitlines() if line.startswith("  ")}
+
+
+def _files_in(directory) -> set[str]:
+    return {str(path) for path in directory.rglob("*") if path.is_file()}
+
+
+def test_reproduce_lists_every_file_it_wrote(capsys, tmp_path):
+    # Before issue 18 it named results.json and REPORT.md only, not the figures or outputs.
+    argv = ["--preset", "physical", "--horizon", "40", "--trials", "1", "--store-outputs", "--no-progress"]
+    code, err = run_cli(capsys, "reproduce", "--out", str(tmp_path), *argv)
+    assert code == 0, err
+    assert _listed_files(err) == _files_in(tmp_path)
+    assert f"wrote {len(_files_in(tmp_path))} files to {tmp_path}:" in err
+
+
+def test_sweep_lists_every_file_it_wrote(capsys, tmp_path):
+    pytest.importorskip("matplotlib")
+    argv = ["--horizon", "60", "--trials", "2", "--sample", "vertices", "--no-progress", "--format", "npz"]
+    code, err = run_cli(capsys, "sweep", "--out", str(tmp_path), *argv)
+    assert code == 0, err
+    assert (
+        _listed_files(err)
+        == _files_in(tmp_path)
+        == {str(tmp_path / n) for n in ("sweep.npz", "summary.json", "sweep.png")}
+    )
+
+
+@pytest.mark.parametrize("command", [[], ["reproduce"], ["sweep"]])
+def test_help_is_plain_text(capsys, command):
+    with pytest.raises(SystemExit):
+        main([*command, "--help"])
+    text = capsys.readouterr().out
+    assert "usage: poilc-rs" in text
+    for markup in ("``", ":func:", ":class:", ":mod:", ":data:", ".. "):
+        assert markup not in text, markup

@@ -136,6 +136,7 @@ def add_reproduce_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--store-outputs", action="store_true", help="save every trial's output of Case 1 to outputs/case1-<preset>.npz"
     )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar (default: one on a terminal)")
 
 
 def _check_writable(directory: Path) -> str | None:
@@ -165,12 +166,19 @@ def reproduce_command(args: argparse.Namespace, parser: argparse.ArgumentParser)
         store_outputs=args.store_outputs,
     )
     try:
-        reproduce.run(config)
+        results = reproduce.run(config, progress=False if args.no_progress else None)
     except ImportError as exc:
         print(f"poilc-rs reproduce: error: {exc}", file=sys.stderr)
         return 1
-    print(f"wrote {config.out / 'results.json'} and {config.out / 'REPORT.md'}", file=sys.stderr)
+    _report_files(config.out, reproduce.files_written(results))
     return 0
+
+
+def _report_files(out: Path, files: Sequence[str]) -> None:
+    """Tell the user every file a command wrote (stderr, one a line)."""
+    print(f"wrote {len(files)} files to {out}:", file=sys.stderr)
+    for name in files:
+        print(f"  {out / name}", file=sys.stderr)
 
 
 # --- poilc-rs sweep --------------------------------------------------------------------------
@@ -360,7 +368,8 @@ def sweep_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
         robustness.draw(result, args.laws, args.bounds, args.out / "sweep.png")
         summary["figure"] = "sweep.png"
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    print(f"{len(result)} runs in {elapsed:.1f} s; wrote {table} and {args.out / 'summary.json'}", file=sys.stderr)
+    print(f"{len(result)} runs in {elapsed:.1f} s", file=sys.stderr)
+    _report_files(args.out, [os.path.basename(table), "summary.json", *(["sweep.png"] if not args.no_figures else [])])
     return 0
 
 

@@ -96,6 +96,19 @@ def run(
     return results
 
 
+def files_written(results: dict[str, Any]) -> list[str]:
+    """Every file a run wrote, relative to its output directory: results.json, REPORT.md, the
+    figures and the ``--store-outputs`` archives, in that order."""
+    files = ["results.json", "REPORT.md"]
+    for record in results["experiments"]:
+        if record.get("figure"):
+            files.append(record["figure"])
+    for record in results["experiments"]:
+        if record["numbers"].get("outputs_file"):
+            files.append(record["numbers"]["outputs_file"])
+    return files
+
+
 def _save_figure(figure: Any, experiment: Experiment, preset: str | None, config: ReproduceConfig) -> str | None:
     if figure is None:
         return None
@@ -105,4 +118,4 @@ def _save_figure(figure: Any, experiment: Experiment, preset: str | None, config
     return relative.as_posix()
 
 
-__all__ = ["run"]
+__all__ = ["files_written", "run"]
