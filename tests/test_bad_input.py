@@ -622,6 +622,10 @@ CASES = [
         "measured_output",
         lambda t: poilc_rs.Learner(plant(), np.ones(N), poilc_rs.PTypeILC(gain=1e308)).update(np.full(N, -10.0)),
     ),
+    E("align-unpadded", ValueError, "y", lambda t: poilc_rs.align_measurement(np.ones(N), plant(), horizon=N)),
+    E("align-not-a-plant", TypeError, "model", lambda t: poilc_rs.align_measurement(np.ones(N), "plant")),
+    E("align-horizon-zero", ValueError, "horizon", lambda t: poilc_rs.align_measurement(np.ones(N), 1, horizon=0)),
+    E("align-3d", ValueError, "y", lambda t: poilc_rs.align_measurement(np.ones((N, 2, 2)), 1)),
     E(
         "state-missing-file",
         FileNotFoundError,

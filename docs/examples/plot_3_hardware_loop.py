@@ -45,7 +45,7 @@ def run_hardware_trial(u, aligned=True):
     """
     padded = np.concatenate([u, np.zeros(l)])
     _, y, _ = signal.dlsim((true.A, true.B, true.C, true.D, dt), padded)
-    y = y[l : l + N, 0] if aligned else y[:N, 0]
+    y = poilc_rs.align_measurement(y, true) if aligned else y[:N, 0]
     return y + rng.normal(0.0, 2e-3, N)
 
 
@@ -85,7 +85,10 @@ print("noise floor 2e-3·√N =", round(2e-3 * np.sqrt(N), 4))
 # ------------------------------------------
 # Nothing fails, but the learner now compares :math:`r(k)` with :math:`y(k)` instead of
 # :math:`y(k+l)`: it learns an input whose *true* output is one sample late. The error it
-# reports becomes small; the error that matters does not.
+# reports becomes small; the error that matters does not. The learner checks its measurements
+# for this shift (:meth:`poilc_rs.Learner.update`), but here the noise and the model error hide
+# it: a shift by one sample of 10 ms changes these smooth signals less than they do. Without
+# the noise it would warn (``MisalignedMeasurementWarning``).
 
 misaligned = poilc_rs.Learner(model, r, law)
 reported, actual = [], []

@@ -23,7 +23,7 @@ from .spectral import (
     toeplitz_inertia,
 )
 from .sweeps import SweepResult, sweep
-from .trials import Learner, TrialHistory, run_trials
+from .trials import Learner, MisalignedMeasurementWarning, TrialHistory, align_measurement, run_trials
 from .uncertainty import (
     Perturbations,
     UncertaintyMeasure,
@@ -44,6 +44,7 @@ __all__ = [
     "GradientPOILC",
     "Learner",
     "LiftedOperator",
+    "MisalignedMeasurementWarning",
     "NormBounds",
     "NormOptimalILC",
     "OwensFengPOILC",
@@ -60,6 +61,7 @@ __all__ = [
     "UnstablePlantWarning",
     "__version__",
     "adaptive_f",
+    "align_measurement",
     "box_vertices",
     "grid",
     "hssv",

@@ -9,6 +9,7 @@ they differ in the paper's uncertainty cases (eqs. 49–52).
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
@@ -17,7 +18,7 @@ from . import _core
 from ._history import CERTIFICATE_RTOL, DIVERGENCE_FACTOR, TrialHistory
 from ._learner_file import LearnerFile, model_fingerprint
 from ._trial_signals import TrialShape, flat_signal, trial_shape
-from ._validation import FloatArray, as_signal, check_tol, check_trials
+from ._validation import FloatArray, as_count, as_signal, check_tol, check_trials
 from .laws import AdaptiveWeightPOILC, Constants, as_constants, check_law
 from .lifted import LiftedOperator
 from .noise import as_noise, as_seed, core_noise
@@ -145,6 +146,86 @@ def run_trials(
     )
 
 
+class MisalignedMeasurementWarning(UserWarning):
+    """A :class:`Learner` measurement that looks shifted by the relative degree l: the change of
+    the measured output between two trials matches the model's prediction delayed by l samples
+    much better than the prediction itself, as it does for ``scipy.signal.dlsim``'s unshifted
+    y(0) … y(N−1). Align it with :func:`align_measurement`."""
+
+
+#: :class:`Learner` warns (:class:`MisalignedMeasurementWarning`) when the change of the measured
+#: output from one trial to the next is predicted by the model delayed by l samples at least this
+#: much better (ratio of the residual norms) than by the model itself.
+MISALIGNMENT_RATIO: float = 0.5
+
+#: ... and when the first l measured samples did not change at all between two trials although
+#: the model predicts a change larger than this (relative to their size): dlsim's y(0) … y(l−1)
+#: do not depend on the input, so a noise-free unshifted measurement shows it exactly.
+FIRST_SAMPLES_RTOL: float = 1e-9
+
+
+def align_measurement(y: Any, model: Any, horizon: int | None = None) -> FloatArray:
+    """The lifted output Y = y(l) … y(l+N−1) from a simulated or logged y(0), y(1), …
+
+    ``scipy.signal.dlsim`` and python-control's ``forced_response`` return y(0) … y(T−1) for the
+    inputs u(0) … u(T−1); the lifted convention (eq. 12) starts ``l`` samples later, at y(l),
+    because u(0) first reaches the output there. Simulate the N inputs padded with ``l`` zeros
+    (the padding cannot reach y(l+N−1)) and pass the T = N + l outputs here.
+
+    Parameters
+    ----------
+    y : array_like, shape (T,), (T, 1) or (T, p)
+        Outputs y(0) … y(T−1), one row per sample (dlsim's ``(T, p)`` array as it comes).
+    model : StateSpace, TimeVaryingStateSpace or int
+        The plant (its ``relative_degree`` l is used) or l itself (0 for a plant with a direct
+        feedthrough D != 0: then Y is dlsim's output as it comes).
+    horizon : int, optional
+        N, the samples to keep; default T − l.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N,) or (N, p)
+        y(l) … y(l+N−1): what :meth:`Learner.update` and the lifted operator expect (1-D for
+        one output).
+
+    Raises
+    ------
+    ValueError
+        When ``y`` has fewer than N + l samples (the input was not padded), l is negative or N
+        not a positive integer.
+
+    Examples
+    --------
+    >>> import numpy as np, poilc_rs
+    >>> from scipy import signal
+    >>> plant = poilc_rs.StateSpace([[0.9]], [[1.0]], [[1.0]], [[0.0]], dt=0.1)
+    >>> u = np.ones(5)
+    >>> _, y, _ = signal.dlsim((plant.A, plant.B, plant.C, plant.D, 0.1), np.concatenate([u, [0.0]]))
+    >>> bool(np.allclose(poilc_rs.align_measurement(y, plant), plant.simulate(u)))
+    True
+    """
+    if not isinstance(model, (int, np.integer)) and not hasattr(model, "relative_degree"):
+        raise TypeError(
+            f"model: expected a StateSpace, a TimeVaryingStateSpace or the relative degree l, got {type(model).__name__}"
+        )
+    lag = model if isinstance(model, (int, np.integer)) else model.relative_degree
+    if isinstance(lag, bool) or int(lag) < 0:
+        raise ValueError(f"model: the relative degree must be an integer >= 0, got {lag!r}")
+    lag = int(lag)
+    array = np.asarray(y, dtype=float)
+    if array.ndim == 2 and array.shape[1] == 1:
+        array = array[:, 0]
+    if array.ndim not in (1, 2):
+        raise ValueError(f"y: has shape {array.shape}, expected (T,) or (T, p), one row per sample")
+    n = array.shape[0] - lag if horizon is None else as_count(horizon, "horizon")
+    if n < 1 or array.shape[0] < n + lag:
+        raise ValueError(
+            f"y: has {array.shape[0]} samples, but the lifted output of N = {max(n, 1)} samples needs "
+            f"N + l = {max(n, 1) + lag} (l = {lag}): simulate {lag} more sample(s), padding the input with zeros"
+        )
+    return array[lag : lag + n].copy()
+
+
 class Learner(LearnerFile):
     """Trial-by-trial learning for hardware: apply :meth:`next_input` (U_j) to the real system,
     hand the measured Y_j to :meth:`update`, repeat. The state (trial index, U_j, F_j) can be
@@ -152,6 +233,9 @@ class Learner(LearnerFile):
 
     ``Learner(model, reference, law, bounds=None, u0=None)``; ``model`` a StateSpace or a
     LiftedOperator, as in :func:`run_trials`. Its twin is :class:`poilc_rs.reference.Learner`.
+
+    The measurements must follow the lifted convention, Y_j = y(l) … y(l+N−1) (see
+    :meth:`update` and :func:`align_measurement`).
     """
 
     def __init__(self, model: Any, reference: Any, law: Any, bounds: Any = None, u0: Any = None):
@@ -164,6 +248,10 @@ class Learner(LearnerFile):
         core_law, self._constants = _core_law(self._law, self._model, bounds)
         u0 = flat_signal(u0, "u0", self._shape, output=False)
         self._core = _core.Learner(self._model._core, self._reference.ravel(), core_law, u0)
+        # The alignment check (update): l of a state-space model, the previous (U, Y).
+        self._lag = None if isinstance(model, LiftedOperator) else int(model.relative_degree)
+        self._previous: tuple[FloatArray, FloatArray] | None = None
+        self._misalignment_warned = False
 
     @property
     def trial(self) -> int:
@@ -178,9 +266,67 @@ class Learner(LearnerFile):
         """Takes the measured Y_j ((N,) or (N, p)), forms E_j = r − Y_j and moves to U_{j+1}.
         Returns ‖E_j‖ and the law's β_{j+1}, ρ²_{j+1}, J (eq. 26, adaptive law only), F_j, Ψ_j,
         Φ_j (None where undefined) and ``f_zero`` (True when F_j = 0 stopped the adaptive law:
-        the input did not change). At E_j = 0 the input and the trial index stay."""
+        the input did not change). At E_j = 0 the input and the trial index stay.
+
+        The measurement is the lifted output Y_j = y(l) … y(l+N−1) of the input U_j = u(0) …
+        u(N−1), l the relative degree: ``scipy.signal.dlsim`` and ``control.forced_response``
+        return y(0) … y(N−1), l samples early, and a learner fed that converges to the wrong
+        input without an error. Simulate l more samples and use :func:`align_measurement`.
+
+        From the second update on, a state-space model checks the alignment and issues a
+        :class:`MisalignedMeasurementWarning` (once per learner) when the first l samples of Y
+        did not change at all although the model predicts that U_j − U_(j−1) changes them (a
+        noise-free unshifted measurement, whatever the model error), or when Y_j − Y_(j−1)
+        matches the model's G (U_j − U_(j−1)) delayed by l samples at least
+        1/:data:`MISALIGNMENT_RATIO` times better than undelayed. It costs one product with G per
+        update. It cannot see everything: with measurement noise, a shift that changes the output
+        less than the noise or the model error does (smooth signals sampled finely, where the
+        shift also matters little) goes unnoticed, and a quantised sensor whose first sample
+        stays within one step can raise it falsely; a LiftedOperator model (whose l is unknown)
+        is not checked.
+        """
         y = as_signal(measured_output, "measured_output", self._shape.outputs, self._shape.horizon, what="outputs")
+        self._check_alignment(self.next_input(), y)
         return dict(self._core.update(y.ravel()))
+
+    def _check_alignment(self, u: FloatArray, y: FloatArray) -> None:
+        """Warns when Y_j − Y_(j−1) looks like G (U_j − U_(j−1)) delayed by l samples."""
+        previous, self._previous = self._previous, (u, y)
+        lag = self._lag
+        # l = 0 (D != 0): the lifted output is dlsim's own, nothing can be shifted.
+        if previous is None or not lag or self._misalignment_warned or lag >= self._shape.horizon:
+            return
+        du = np.reshape(u - previous[0], (self._shape.horizon, -1))
+        if not np.any(du):
+            return
+        with np.errstate(all="ignore"):  # a non-finite measurement is the core's to refuse
+            dy = y - previous[1]
+            predicted = np.reshape(self._model @ du, dy.shape)
+            delayed = np.zeros_like(predicted)
+            delayed[lag:] = predicted[:-lag]
+            aligned_fit, delayed_fit = float(np.linalg.norm(dy - predicted)), float(np.linalg.norm(dy - delayed))
+            head, head_change = y[:lag], predicted[:lag]
+            scale = float(np.max(np.abs(head))) + float(np.max(np.abs(head_change)))
+        if np.array_equal(head, previous[1][:lag]) and float(np.max(np.abs(head_change))) > FIRST_SAMPLES_RTOL * scale:
+            evidence = (
+                f"its first {lag} sample(s) did not change at all since the last trial, although the input's did "
+                f"and the model predicts a change of up to {float(np.max(np.abs(head_change))):.3g} there"
+            )
+        elif delayed_fit < MISALIGNMENT_RATIO * aligned_fit:
+            evidence = (
+                f"its change since the last trial matches the model's prediction delayed by {lag} sample(s) "
+                f"(residual {delayed_fit:.3g}) better than undelayed ({aligned_fit:.3g})"
+            )
+        else:
+            return
+        self._misalignment_warned = True
+        warnings.warn(
+            f"measured_output: looks shifted by the relative degree l = {lag}: {evidence}. The lifted output "
+            "is y(l) … y(l+N−1); scipy.signal.dlsim returns y(0) … y(N−1): simulate l more samples and pass "
+            "the result through poilc_rs.align_measurement",
+            MisalignedMeasurementWarning,
+            stacklevel=3,
+        )
 
     def _model_markov(self) -> FloatArray:
         return model_fingerprint(self._model)
@@ -192,4 +338,14 @@ class Learner(LearnerFile):
         self._core.restore(trial, np.ravel(u), f_current)
 
 
-__all__ = ["CERTIFICATE_RTOL", "DIVERGENCE_FACTOR", "Learner", "TrialHistory", "run_trials"]
+__all__ = [
+    "CERTIFICATE_RTOL",
+    "DIVERGENCE_FACTOR",
+    "FIRST_SAMPLES_RTOL",
+    "MISALIGNMENT_RATIO",
+    "Learner",
+    "MisalignedMeasurementWarning",
+    "TrialHistory",
+    "align_measurement",
+    "run_trials",
+]
