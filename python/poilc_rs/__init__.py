@@ -8,6 +8,8 @@ parameters using novel parameter-optimal iterative learning control", Robotica (
 
 from . import hssv, reference, sweeps, uncertainty
 from ._core import __version__
+from ._history import StopReason
+from ._types import SystemLike, TransferFunctionLike
 from .laws import AdaptiveWeightPOILC, GradientPOILC, NormOptimalILC, OwensFengPOILC, PTypeILC, adaptive_f
 from .lifted import DENSE_MAX_DIM, LiftedOperator, UnstablePlantWarning
 from .noise import FixedNoise, GaussianNoise, SinusoidNoise, TrialNoise
@@ -53,8 +55,11 @@ __all__ = [
     "SinusoidNoise",
     "SpectralBounds",
     "StateSpace",
+    "StopReason",
     "SweepResult",
+    "SystemLike",
     "TimeVaryingStateSpace",
+    "TransferFunctionLike",
     "TrialHistory",
     "TrialNoise",
     "UncertaintyMeasure",

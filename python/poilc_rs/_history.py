@@ -4,6 +4,7 @@ constants of the loop (read from the core)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, Literal, get_args
 
 import numpy as np
 
@@ -21,6 +22,17 @@ STOP_REASONS: tuple[str, ...] = _core.STOP_REASONS
 core's order: the updates ran out, ‖E_j‖ ≤ tol, ‖E_j‖ = 0, F_j = 0, diverged)."""
 
 STOP_TRIALS, STOP_TOL, STOP_ZERO_ERROR, STOP_F_ZERO, STOP_DIVERGED = STOP_REASONS
+
+StopReason = Literal["trials", "tol", "zero_error", "f_zero", "diverged"]
+"""The type of ``TrialHistory.stop_reason``: one of :data:`STOP_REASONS`."""
+
+if get_args(StopReason) != STOP_REASONS:  # the core names them; the type must follow
+    raise ImportError(f"StopReason {get_args(StopReason)} differs from the core's {STOP_REASONS}")
+
+#: The error text when TrialHistory.plot finds no matplotlib.
+PLOT_EXTRA_HINT: str = (
+    "TrialHistory.plot needs matplotlib: install the plotting extra with `pip install poilc_rs[plot]`"
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -48,7 +60,7 @@ class TrialHistory:
     ratio: FloatArray
     lemma_held: np.ndarray | None
     theorem_held: np.ndarray
-    stop_reason: str
+    stop_reason: StopReason
     final_input: FloatArray
     final_output: FloatArray
     final_error: FloatArray
@@ -69,6 +81,73 @@ class TrialHistory:
         """True when ‖E_{j+1}‖ < ‖E_j‖ in every update (Theorem 1, eq. 37)."""
         return bool(np.all(self.theorem_held))
 
+    def plot(self, reference: Any = None, axes: Any = None, title: str | None = None) -> Any:
+        """Draws the run: ‖E_j‖ per trial (log axis when it spans more than a decade) and, with
+        ``reference``, the last trial's output against it (one panel per output channel).
+
+        Parameters
+        ----------
+        reference : array_like, optional
+            r, shape (N,) or (N, p), drawn with the final output Y_K.
+        axes : matplotlib Axes or sequence of Axes, optional
+            Where to draw (one for the error norm, then one per output channel); a new figure
+            when omitted.
+        title : str, optional
+            The figure's title.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure drawn on.
+
+        Raises
+        ------
+        ImportError
+            Without matplotlib, naming the ``plot`` extra.
+
+        Examples
+        --------
+        >>> import numpy as np, poilc_rs
+        >>> plant = poilc_rs.StateSpace([[0.5]], [[1.0]], [[1.0]], [[0.0]])
+        >>> history = poilc_rs.run_trials(plant, np.ones(20), poilc_rs.NormOptimalILC(w=1.0), 5)
+        >>> figure = history.plot(np.ones(20))
+        >>> len(figure.axes)
+        2
+        """
+        try:
+            import matplotlib.pyplot as pyplot
+        except ImportError as exc:
+            raise ImportError(PLOT_EXTRA_HINT) from exc
+        from ._plotting import choose_scale
+
+        outputs = 0 if reference is None else (1 if np.ndim(reference) == 1 else int(np.shape(reference)[1]))
+        if axes is None:
+            figure, created = pyplot.subplots(1, 1 + outputs, figsize=(5 * (1 + outputs), 3.6), squeeze=False)
+            panels = list(created[0])
+        else:
+            panels = list(np.atleast_1d(axes).ravel())
+            if len(panels) < 1 + outputs:
+                raise ValueError(f"axes: {len(panels)} given, {1 + outputs} needed (error norm + one per output)")
+            figure = panels[0].figure
+        e = np.asarray(self.error_norm, dtype=float)
+        if choose_scale(panels[0], "y", e):
+            e = np.maximum(e, np.finfo(float).tiny)
+        panels[0].plot(np.arange(e.size), e, marker="o" if e.size <= 30 else None)
+        panels[0].set(xlabel="trial j", ylabel="‖E_j‖", title=f"error norm (stop: {self.stop_reason})")
+        panels[0].grid(True, which="both", alpha=0.3)
+        if reference is not None:
+            r = np.asarray(reference, dtype=float).reshape(self.final_output.shape[0], -1)
+            y = np.asarray(self.final_output, dtype=float).reshape(r.shape)
+            for channel, panel in enumerate(panels[1 : 1 + outputs]):
+                panel.plot(r[:, channel], "k--", label="reference r")
+                panel.plot(y[:, channel], label=f"Y after {self.updates} updates")
+                panel.set(xlabel="lifted sample k", ylabel=f"output {channel}" if outputs > 1 else "output")
+                panel.grid(True, alpha=0.3)
+                panel.legend(fontsize="small")
+        if title is not None:
+            figure.suptitle(title)
+        return figure
+
     def __repr__(self) -> str:
         return (
             f"TrialHistory(updates={self.updates}, stop_reason={self.stop_reason!r}, "
@@ -79,11 +158,13 @@ class TrialHistory:
 __all__ = [
     "CERTIFICATE_RTOL",
     "DIVERGENCE_FACTOR",
+    "PLOT_EXTRA_HINT",
     "STOP_DIVERGED",
     "STOP_F_ZERO",
     "STOP_REASONS",
     "STOP_TOL",
     "STOP_TRIALS",
     "STOP_ZERO_ERROR",
+    "StopReason",
     "TrialHistory",
 ]

@@ -7,13 +7,16 @@ from __future__ import annotations
 
 import json
 import os
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from typing_extensions import Self
 
 from ._validation import FloatArray
 from .laws import LAW_TYPES, AdaptiveWeightPOILC
+
+if TYPE_CHECKING:
+    from ._types import System
 
 LEARNER_FORMAT = "poilc_rs.Learner"
 LEARNER_VERSION = 1
@@ -73,7 +76,7 @@ class LearnerFile:
         )
 
     @classmethod
-    def load(cls, path: str | os.PathLike, model: Any = None) -> Self:
+    def load(cls, path: str | os.PathLike, model: System | None = None) -> Self:
         """Restores a learner saved by :meth:`save` for the same ``model`` (checked by
         :func:`model_fingerprint`: its Markov parameters, or a time-varying G's first block
         column). Raises ``TypeError`` naming ``model`` when none is given, ``ValueError`` naming

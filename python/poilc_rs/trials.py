@@ -10,9 +10,10 @@ they differ in the paper's uncertainty cases (eqs. 49–52).
 from __future__ import annotations
 
 import warnings
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _core
 from ._history import CERTIFICATE_RTOL, DIVERGENCE_FACTOR, TrialHistory
@@ -24,6 +25,11 @@ from .lifted import LiftedOperator
 from .noise import as_noise, as_seed, core_noise
 from .plant import Plant, TimeVaryingStateSpace, as_plant
 from .spectral import spectral_bounds
+
+if TYPE_CHECKING:
+    from ._history import StopReason
+    from ._types import Bounds, Law, Noise
+    from ._types import System as SystemInput
 
 System = LiftedOperator | Plant
 
@@ -78,19 +84,19 @@ def _array(value: Any) -> FloatArray | None:
 
 
 def run_trials(
-    model: Any,
-    reference: Any,
-    law: Any,
+    model: SystemInput,
+    reference: ArrayLike,
+    law: Law,
     trials: int,
-    x0: Any = None,
-    plant: Any = None,
-    noise: Any = None,
+    x0: ArrayLike | None = None,
+    plant: SystemInput | None = None,
+    noise: Noise | None = None,
     tol: float | None = None,
     seed: int = 0,
-    bounds: Any = None,
-    u0: Any = None,
+    bounds: Bounds | None = None,
+    u0: ArrayLike | None = None,
     record_outputs: bool = False,
-    disturbance: Any = None,
+    disturbance: ArrayLike | None = None,
 ) -> TrialHistory:
     """Runs up to ``trials`` learning updates (trials + 1 measured trials) in Rust with the GIL
     released, and returns a :class:`TrialHistory`.
@@ -122,10 +128,12 @@ def run_trials(
     shape, r = trial_shape(model, plant, reference)
     G, Gp = _operator(model, shape.horizon), _operator(plant, shape.horizon)
     d = _measured_offset(plant, x0, disturbance, shape)
-    noise = core_noise(as_noise(noise), seed)  # its shapes are checked by the core's run
+    noise_core = core_noise(as_noise(noise), seed)  # its shapes are checked by the core's run
     u0 = flat_signal(u0, "u0", shape, output=False)
     core_law, _ = _core_law(law, G, bounds)
-    out = _core.run_trials_core(G._core, Gp._core, d, r.ravel(), core_law, trials, u0, noise, tol, bool(record_outputs))
+    out = _core.run_trials_core(
+        G._core, Gp._core, d, r.ravel(), core_law, trials, u0, noise_core, tol, bool(record_outputs)
+    )
     outputs = out["outputs"]
     return TrialHistory(
         error_norm=out["error_norm"],
@@ -138,7 +146,7 @@ def run_trials(
         ratio=out["ratio"],
         lemma_held=None if out["lemma_held"] is None else np.asarray(out["lemma_held"], dtype=bool),
         theorem_held=np.asarray(out["theorem_held"], dtype=bool),
-        stop_reason=str(out["stop"]),
+        stop_reason=cast("StopReason", str(out["stop"])),
         final_input=shape.input_signal(out["final_input"]),
         final_output=shape.output_signal(out["final_output"]),
         final_error=shape.output_signal(out["final_error"]),
@@ -164,7 +172,7 @@ MISALIGNMENT_RATIO: float = 0.5
 FIRST_SAMPLES_RTOL: float = 1e-9
 
 
-def align_measurement(y: Any, model: Any, horizon: int | None = None) -> FloatArray:
+def align_measurement(y: ArrayLike, model: SystemInput | int, horizon: int | None = None) -> FloatArray:
     """The lifted output Y = y(l) … y(l+N−1) from a simulated or logged y(0), y(1), …
 
     ``scipy.signal.dlsim`` and python-control's ``forced_response`` return y(0) … y(T−1) for the
@@ -238,7 +246,14 @@ class Learner(LearnerFile):
     :meth:`update` and :func:`align_measurement`).
     """
 
-    def __init__(self, model: Any, reference: Any, law: Any, bounds: Any = None, u0: Any = None):
+    def __init__(
+        self,
+        model: SystemInput,
+        reference: ArrayLike,
+        law: Law,
+        bounds: Bounds | None = None,
+        u0: ArrayLike | None = None,
+    ):
         self._law = check_law(law)
         model = _system(model, "model")
         self._shape, self._reference = trial_shape(model, model, reference)
@@ -262,7 +277,7 @@ class Learner(LearnerFile):
         """U_j, the input to apply in the coming trial: (N,) or (N, m)."""
         return self._shape.input_signal(self._core.next_input())
 
-    def update(self, measured_output: Any) -> dict[str, Any]:
+    def update(self, measured_output: ArrayLike) -> dict[str, Any]:
         """Takes the measured Y_j ((N,) or (N, p)), forms E_j = r − Y_j and moves to U_{j+1}.
         Returns ‖E_j‖ and the law's β_{j+1}, ρ²_{j+1}, J (eq. 26, adaptive law only), F_j, Ψ_j,
         Φ_j (None where undefined) and ``f_zero`` (True when F_j = 0 stopped the adaptive law:

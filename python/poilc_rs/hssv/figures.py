@@ -6,6 +6,8 @@ from typing import Any
 
 import numpy as np
 
+from .._plotting import LOG_SPAN_MIN, choose_scale
+
 #: The error text when matplotlib is missing.
 PLOT_EXTRA_HINT: str = (
     "the figures need matplotlib: install the plotting extra with `pip install poilc_rs[plot]` (or pass --no-figures)"
@@ -32,10 +34,6 @@ def load_pyplot() -> Any:
     return pyplot
 
 
-#: A logarithmic axis only when the data span more than this factor; over a narrower range a
-#: log axis labels its ticks 1.69×10¹, 1.70×10¹, … and hides the change, so the axis is linear.
-LOG_SPAN_MIN: float = 10.0
-
 #: Curves closer than this (relative) are said to lie on each other in the legend.
 SAME_CURVE_RTOL: float = 1e-3
 
@@ -49,22 +47,6 @@ STYLES: tuple[tuple[Any, str | None], ...] = (
     ((0, (5, 1, 1, 1)), "v"),
     ((0, (1, 1)), "D"),
 )
-
-
-def choose_scale(axes: Any, axis: str, values: Any) -> bool:
-    """A log ``axis`` ("x" or "y") when the positive finite ``values`` span more than
-    :data:`LOG_SPAN_MIN`, else a linear one with plain tick labels; returns whether it is log."""
-    from matplotlib.ticker import ScalarFormatter
-
-    v = np.asarray(values, dtype=float).ravel()
-    v = v[np.isfinite(v) & (v > 0)]
-    log = bool(v.size) and float(v.max()) > LOG_SPAN_MIN * float(v.min())
-    (axes.set_yscale if axis == "y" else axes.set_xscale)("log" if log else "linear")
-    if not log:
-        formatter = ScalarFormatter(useOffset=False)
-        formatter.set_scientific(False)
-        (axes.yaxis if axis == "y" else axes.xaxis).set_major_formatter(formatter)
-    return log
 
 
 def styled_curves(axes: Any, curves: dict[str, Any], x: Any = None, **kwargs: Any) -> None:

@@ -6,7 +6,7 @@ Same signature and semantics as :func:`poilc_rs.run_trials`; see there and
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -38,6 +38,9 @@ from ..laws import (
 from ..noise import FixedNoise, GaussianNoise, SinusoidNoise, TrialNoise, as_noise, as_seed, check_noise
 from .laws import LawState
 from .plant import StateSpace, TimeVaryingStateSpace
+
+if TYPE_CHECKING:
+    from .._history import StopReason
 
 _M64 = np.uint64(0xFFFFFFFFFFFFFFFF)
 
@@ -226,7 +229,7 @@ def run_trials(
         ratio=np.asarray(ratio, dtype=np.float64),
         lemma_held=np.asarray(lemma, dtype=bool) if adaptive else None,
         theorem_held=np.asarray(theorem, dtype=bool),
-        stop_reason=stop,
+        stop_reason=cast("StopReason", stop),
         final_input=shape.input_signal(u),
         final_output=shape.output_signal(y),
         final_error=shape.output_signal(e),
