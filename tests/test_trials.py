@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import poilc_rs
 import pytest
@@ -375,3 +377,12 @@ def test_learner_agrees_with_the_reference_learner(seed, order, n, law, tmp_path
             else:
                 atol = RTOL * beta_scale if key == "beta" else 0.0
                 assert a[key] == pytest.approx(value, rel=RTOL, abs=atol), key
+
+
+def test_an_unstable_plant_is_warned_about_once_per_run():
+    # The model doubles as the plant: its lifted operator is built (and judged) once.
+    plant = poilc_rs.StateSpace([[1.05]], [[1.0]], [[1.0]], [[0.0]])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        poilc_rs.run_trials(plant, np.ones(50), poilc_rs.OwensFengPOILC(w=1.0), 2)
+    assert [w.category for w in caught] == [poilc_rs.UnstablePlantWarning]

@@ -126,7 +126,8 @@ def run_trials(
     model = _system(model, "model")
     plant = model if plant is None else _system(plant, "plant")
     shape, r = trial_shape(model, plant, reference)
-    G, Gp = _operator(model, shape.horizon), _operator(plant, shape.horizon)
+    G = _operator(model, shape.horizon)
+    Gp = G if plant is model else _operator(plant, shape.horizon)  # one realisation, one warning
     d = _measured_offset(plant, x0, disturbance, shape)
     noise_core = core_noise(as_noise(noise), seed)  # its shapes are checked by the core's run
     u0 = flat_signal(u0, "u0", shape, output=False)
