@@ -7,16 +7,14 @@ from __future__ import annotations
 
 import json
 import os
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from typing_extensions import Self
 
+from ._types import System
 from ._validation import FloatArray
 from .laws import LAW_TYPES, AdaptiveWeightPOILC
-
-if TYPE_CHECKING:
-    from ._types import System
 
 LEARNER_FORMAT = "poilc_rs.Learner"
 LEARNER_VERSION = 1

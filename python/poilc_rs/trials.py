@@ -19,6 +19,8 @@ from . import _core
 from ._history import CERTIFICATE_RTOL, DIVERGENCE_FACTOR, TrialHistory
 from ._learner_file import LearnerFile, model_fingerprint
 from ._trial_signals import TrialShape, flat_signal, trial_shape
+from ._types import Bounds, Law, Noise
+from ._types import System as SystemInput
 from ._validation import FloatArray, as_count, as_signal, check_tol, check_trials
 from .laws import AdaptiveWeightPOILC, Constants, as_constants, check_law
 from .lifted import LiftedOperator
@@ -28,8 +30,6 @@ from .spectral import spectral_bounds
 
 if TYPE_CHECKING:
     from ._history import StopReason
-    from ._types import Bounds, Law, Noise
-    from ._types import System as SystemInput
 
 System = LiftedOperator | Plant
 
