@@ -58,6 +58,12 @@ def bounds_run(bounds: Any) -> poilc_rs.TrialHistory:
     return run(law=poilc_rs.AdaptiveWeightPOILC(w=1.0), bounds=bounds)
 
 
+def plot_axes() -> Any:
+    """One matplotlib Axes on a new figure (the plot extra; the refused call draws nothing on it)."""
+    pyplot = pytest.importorskip("matplotlib.pyplot")
+    return pyplot.figure().add_subplot()
+
+
 class Duck:
     """A duck-typed system (scipy/python-control style)."""
 
@@ -626,6 +632,9 @@ CASES = [
     E("align-not-a-plant", TypeError, "model", lambda t: poilc_rs.align_measurement(np.ones(N), "plant")),
     E("align-horizon-zero", ValueError, "horizon", lambda t: poilc_rs.align_measurement(np.ones(N), 1, horizon=0)),
     E("align-3d", ValueError, "y", lambda t: poilc_rs.align_measurement(np.ones((N, 2, 2)), 1)),
+    E("align-nan", ValueError, "y", lambda t: poilc_rs.align_measurement(np.full(N, np.nan), 1)),
+    E("history-plot-reference-wrong-length", ValueError, "reference", lambda t: run().plot(np.ones(3))),
+    E("history-plot-too-few-axes", ValueError, "axes", lambda t: run().plot(np.ones(N), axes=[plot_axes()])),
     E(
         "state-missing-file",
         FileNotFoundError,

@@ -9,7 +9,7 @@ from typing import Any, Literal, get_args
 import numpy as np
 
 from . import _core
-from ._validation import FloatArray
+from ._validation import FloatArray, as_signal
 
 DIVERGENCE_FACTOR: float = _core.DIVERGENCE_FACTOR
 """A run stops as "diverged" when ‖E_j‖ > DIVERGENCE_FACTOR · ‖E_0‖ (or an output is not finite)."""
@@ -120,7 +120,10 @@ class TrialHistory:
             raise ImportError(PLOT_EXTRA_HINT) from exc
         from ._plotting import choose_scale
 
-        outputs = 0 if reference is None else (1 if np.ndim(reference) == 1 else int(np.shape(reference)[1]))
+        channels = 1 if self.final_output.ndim == 1 else int(self.final_output.shape[1])
+        samples = int(self.final_output.shape[0])
+        r = None if reference is None else as_signal(reference, "reference", channels, samples, what="outputs")
+        outputs = 0 if r is None else channels
         if axes is None:
             figure, created = pyplot.subplots(1, 1 + outputs, figsize=(5 * (1 + outputs), 3.6), squeeze=False)
             panels = list(created[0])
@@ -135,8 +138,7 @@ class TrialHistory:
         panels[0].plot(np.arange(e.size), e, marker="o" if e.size <= 30 else None)
         panels[0].set(xlabel="trial j", ylabel="‖E_j‖", title=f"error norm (stop: {self.stop_reason})")
         panels[0].grid(True, which="both", alpha=0.3)
-        if reference is not None:
-            r = np.asarray(reference, dtype=float).reshape(self.final_output.shape[0], -1)
+        if r is not None:
             y = np.asarray(self.final_output, dtype=float).reshape(r.shape)
             for channel, panel in enumerate(panels[1 : 1 + outputs]):
                 panel.plot(r[:, channel], "k--", label="reference r")

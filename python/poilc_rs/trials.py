@@ -21,7 +21,7 @@ from ._learner_file import LearnerFile, model_fingerprint
 from ._trial_signals import TrialShape, flat_signal, trial_shape
 from ._types import Bounds, Law, Noise
 from ._types import System as SystemInput
-from ._validation import FloatArray, as_count, as_signal, check_tol, check_trials
+from ._validation import FloatArray, as_count, as_float_array, as_signal, check_tol, check_trials
 from .laws import AdaptiveWeightPOILC, Constants, as_constants, check_law
 from .lifted import LiftedOperator
 from .noise import as_noise, as_seed, core_noise
@@ -156,10 +156,11 @@ def run_trials(
 
 
 class MisalignedMeasurementWarning(UserWarning):
-    """A :class:`Learner` measurement that looks shifted by the relative degree l: the change of
-    the measured output between two trials matches the model's prediction delayed by l samples
-    much better than the prediction itself, as it does for ``scipy.signal.dlsim``'s unshifted
-    y(0) … y(N−1). Align it with :func:`align_measurement`."""
+    """A :class:`Learner` measurement that looks shifted by the relative degree l, as
+    ``scipy.signal.dlsim``'s unshifted y(0) … y(N−1) is: its first l samples did not move
+    although the input's change moves them, or its change between two trials matches the model's
+    prediction delayed by l samples much better than the prediction itself (see
+    :meth:`Learner.update`). Align it with :func:`align_measurement`."""
 
 
 #: :class:`Learner` warns (:class:`MisalignedMeasurementWarning`) when the change of the measured
@@ -221,7 +222,7 @@ def align_measurement(y: ArrayLike, model: SystemInput | int, horizon: int | Non
     if isinstance(lag, bool) or int(lag) < 0:
         raise ValueError(f"model: the relative degree must be an integer >= 0, got {lag!r}")
     lag = int(lag)
-    array = np.asarray(y, dtype=float)
+    array = as_float_array(y, "y")
     if array.ndim == 2 and array.shape[1] == 1:
         array = array[:, 0]
     if array.ndim not in (1, 2):
