@@ -447,7 +447,8 @@ def model_facts(preset: str | None, config: ReproduceConfig) -> dict:
             f"{choice}; N = {config.horizon}",
             label="max eigenvalue of G + G^T is nonzero",
             number=f"max eigenvalue {short_value(numbers['lambda_max'])}",
-            decided_by="none (holds for any g_1 != 0)",
+            decided_by="none: it is at least the diagonal 2 g_1"
+            + (" > 0" if numbers["leading_markov_parameter"] > 0 else ""),
         ),
     ]
     figure = new_figure(config.figures, figsize=(10, 3.5))
@@ -717,7 +718,6 @@ def case1_perfect_model(preset: str | None, config: ReproduceConfig) -> dict:
         axes.set_ylabel("trial j")
         axes.set_zlabel("q (rad/s)", labelpad=14)  # clear of the z tick labels
         axes.tick_params(axis="z", pad=6)
-        axes.set_box_aspect(None, zoom=0.85)
         axes.set_title("Fig. 5: pitch rate over trials (thinned)")
         figure.tight_layout()
     return {"numbers": numbers, "claims": claims, "figure": figure, "series": {"error_norm": _series(history)}}
@@ -801,9 +801,7 @@ def _case2(
             choice + "; mu = ||Delta G G^-1||^2 by its definition, never fitted",
             label=f"mu = {paper_mu[0]}" + (" <= 1/4" if eq == "66" else ""),
             number="mu not finite" if mu_default is None else f"mu = {short_value(mu_default)}",
-            decided_by="delta = +bounds on the continuous A, B, C (16 readings: none matches)"
-            if not matches
-            else f"delta = +bounds on the continuous A, B, C ({len(matches)} of 16 readings match)",
+            decided_by=f"delta = +bounds on the continuous A, B, C ({len(matches)} of {len(choices)} readings match)",
         ),
         claim(
             "System (50) is monotonically convergent to zero if mu <= 1/4",
