@@ -27,6 +27,15 @@ print("Theorem 1 held in", int(history.theorem_held.sum()), "of", history.update
 print("Lemma (eq. 31) held in", int(history.lemma_held.sum()), "of", history.updates, "updates")
 
 # %%
+# The quick look
+# --------------
+# :meth:`poilc_rs.TrialHistory.plot` draws the error norm per trial and, given the reference,
+# the last trial's output against it (the ``plot`` extra).
+
+history.plot(r, title="adaptive-weight POILC, paper-consistent model")
+plt.show()
+
+# %%
 # The error norm, the law's quantities and the certificate
 # --------------------------------------------------------
 # ``error_norm`` has one entry per measured trial (K + 1), the per-update arrays one per update

@@ -125,7 +125,9 @@ class TrialHistory:
         r = None if reference is None else as_signal(reference, "reference", channels, samples, what="outputs")
         outputs = 0 if r is None else channels
         if axes is None:
-            figure, created = pyplot.subplots(1, 1 + outputs, figsize=(5 * (1 + outputs), 3.6), squeeze=False)
+            figure, created = pyplot.subplots(
+                1, 1 + outputs, figsize=(5 * (1 + outputs), 3.6), squeeze=False, layout="constrained"
+            )
             panels = list(created[0])
         else:
             panels = list(np.atleast_1d(axes).ravel())
