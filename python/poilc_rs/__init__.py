@@ -8,6 +8,8 @@ parameters using novel parameter-optimal iterative learning control", Robotica (
 
 from . import hssv, reference, sweeps, uncertainty
 from ._core import __version__
+from ._history import StopReason
+from ._types import SystemLike, TransferFunctionLike
 from .laws import (
     AdaptiveWeightPOILC,
     FilteredILC,
@@ -33,7 +35,7 @@ from .spectral import (
     toeplitz_inertia,
 )
 from .sweeps import SweepResult, sweep
-from .trials import Learner, TrialHistory, run_trials
+from .trials import Learner, MisalignedMeasurementWarning, TrialHistory, align_measurement, run_trials
 from .uncertainty import (
     Perturbations,
     UncertaintyMeasure,
@@ -57,6 +59,7 @@ __all__ = [
     "InverseModelILC",
     "Learner",
     "LiftedOperator",
+    "MisalignedMeasurementWarning",
     "NormBounds",
     "NormOptimalILC",
     "OwensFengPOILC",
@@ -65,14 +68,18 @@ __all__ = [
     "SinusoidNoise",
     "SpectralBounds",
     "StateSpace",
+    "StopReason",
     "SweepResult",
+    "SystemLike",
     "TimeVaryingStateSpace",
+    "TransferFunctionLike",
     "TrialHistory",
     "TrialNoise",
     "UncertaintyMeasure",
     "UnstablePlantWarning",
     "__version__",
     "adaptive_f",
+    "align_measurement",
     "box_vertices",
     "grid",
     "hssv",

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 from typing_extensions import Self
 
+from ._types import System
 from ._validation import FloatArray
 from .laws import LAW_TYPES, AdaptiveWeightPOILC
 
@@ -73,7 +74,7 @@ class LearnerFile:
         )
 
     @classmethod
-    def load(cls, path: str | os.PathLike, model: Any = None) -> Self:
+    def load(cls, path: str | os.PathLike, model: System | None = None) -> Self:
         """Restores a learner saved by :meth:`save` for the same ``model`` (checked by
         :func:`model_fingerprint`: its Markov parameters, or a time-varying G's first block
         column). Raises ``TypeError`` naming ``model`` when none is given, ``ValueError`` naming
