@@ -48,7 +48,7 @@
 //! Lemma (eq. 31) and Theorem 1 (eq. 37) held.
 
 use crate::error::{ensure_finite, Error, Result};
-use crate::filters::{q_operator, Filter, FilterMode, FilterOperator, FilteredUpdate};
+use crate::filters::{q_operator, Filter, FilterMode, FilterOperator, FilteredUpdate, ModelFreeMethod, ModelFreeState};
 use crate::lifted::{LiftedOperator, LinearOperator};
 use crate::norm_optimal::{NormOptimalUpdate, NormOptimalWeights};
 use crate::plant::dot;
@@ -178,6 +178,9 @@ pub enum LawKind {
     /// [`crate::filters`]) with Q = I or a filter applied in `q_mode`: causal (`Lead(0)`,
     /// eq. L1) or zero-phase in either order (eqs. L3, L3′).
     Filtered { learning: Learning, q: Option<Filter>, q_mode: FilterMode },
+    /// Model-free ILC (eqs. M1–M3 of [`crate::filters::model_free`]): Gᵀ E_j and G p measured by
+    /// experiments on the plant; a fixed step or `None` for the optimal one.
+    ModelFree { step: Option<f64>, method: ModelFreeMethod },
 }
 
 impl LawKind {
@@ -192,6 +195,7 @@ impl LawKind {
             LawKind::Filtered { learning: Learning::Filter { .. }, .. } => "FilteredILC",
             LawKind::Filtered { learning: Learning::Inverse { .. }, .. } => "InverseModelILC",
             LawKind::Filtered { learning: Learning::Gradient { .. }, .. } => "GradientILC",
+            LawKind::ModelFree { .. } => "ModelFreeILC",
         }
     }
 
@@ -274,6 +278,9 @@ impl Law {
             LawKind::Filtered { learning: Learning::Inverse { gain }, .. } => check_positive("gain", *gain)?,
             LawKind::Filtered { learning: Learning::Gradient { step }, .. } => check_positive("step", *step)?,
             LawKind::Filtered { learning: Learning::Filter { .. }, .. } => {}
+            LawKind::ModelFree { step, method } => {
+                ModelFreeState::new(*step, *method, 1)?;
+            }
         }
         check_input_limit(input_limit)?;
         Ok(Law { kind, input_limit })
@@ -290,6 +297,11 @@ impl Law {
     /// True for the laws whose cost is eq. 10, ‖E_{j+1}‖² + w β², known only after the next trial.
     pub fn cost_after_next_trial(&self) -> bool {
         matches!(self.kind, LawKind::OwensFeng { .. } | LawKind::Gradient { .. })
+    }
+
+    /// True for the laws that measure on the plant instead of computing with the model.
+    pub fn is_model_free(&self) -> bool {
+        matches!(self.kind, LawKind::ModelFree { .. })
     }
 
     /// True when the law defines ρ_{j+1} (and so the Lemma of eq. 31 can be checked).
@@ -376,6 +388,8 @@ pub struct LawRunner {
     filtered: Option<FilteredUpdate>,
     /// The Q filter of the fixed-step gradient law, whose L = β Gᵀ runs on the model.
     gradient_q: Option<FilterOperator>,
+    /// The state of a model-free law (ModelFree only).
+    model_free: Option<ModelFreeState>,
 }
 
 impl LawRunner {
@@ -427,12 +441,31 @@ impl LawRunner {
             LawKind::Filtered { learning, q, q_mode } => filter_law(model, law.kind.name(), learning, q, *q_mode)?,
             _ => (None, None),
         };
-        let needs_scratch = !matches!(law.kind, LawKind::PType { .. });
+        let model_free = match law.kind {
+            LawKind::ModelFree { step, method } => {
+                if model.inputs() != 1 || model.outputs() != 1 {
+                    return Err(Error::argument(
+                        "plant",
+                        format!(
+                            "has {} inputs and {} outputs; ModelFreeILC measures Gᵀ E as the time reversal \
+                             of the plant's response to the reversed error, which holds for a \
+                             single-input single-output plant",
+                            model.inputs(),
+                            model.outputs()
+                        ),
+                    ));
+                }
+                Some(ModelFreeState::new(step, method, cols)?)
+            }
+            _ => None,
+        };
+        let needs_scratch = !matches!(law.kind, LawKind::PType { .. } | LawKind::ModelFree { .. });
         let learns_through_g = !matches!(
             law.kind,
             LawKind::PType { .. }
                 | LawKind::PTypeMatrix { .. }
                 | LawKind::Filtered { learning: Learning::Filter { .. }, .. }
+                | LawKind::ModelFree { .. }
         );
         if learns_through_g && model.markov_blocks().is_some_and(|g| g.iter().all(|&g| g == 0.0)) {
             // Every law but P-type learns through G: with G = 0 it would never change U.
@@ -471,6 +504,7 @@ impl LawRunner {
             noilc,
             filtered,
             gradient_q,
+            model_free,
         })
     }
 
@@ -646,6 +680,9 @@ impl LawRunner {
                     }
                 }
             }
+            LawKind::ModelFree { .. } => {
+                unreachable!("run_trials plans a model-free law with LawRunner::plan_model_free")
+            }
             LawKind::Filtered { ref learning, .. } => {
                 let update = self.filtered.as_ref().expect("LawRunner::new builds the filter law");
                 if update.step(u, e, u_next).is_err() {
@@ -710,6 +747,26 @@ fn filter_law(
             let update = FilteredUpdate::inverse_model(realization, *gain, q.clone(), q_mode, dim)?;
             Ok((Some(update), None))
         }
+    }
+}
+
+impl LawRunner {
+    /// The update of a model-free law (eqs. M1–M3): `experiment(δ, out)` writes the plant's
+    /// measured zero-state response G_plant δ; the record's β is the step taken, and the second
+    /// value the number of experiments the update cost. `u_next` is written
+    /// ([`InputUpdate::Written`]: [`Self::apply`] clamps it).
+    pub fn plan_model_free(
+        &mut self,
+        experiment: impl FnMut(&[f64], &mut [f64]),
+        u: &[f64],
+        e: &[f64],
+        u_next: &mut [f64],
+    ) -> std::result::Result<(StepRecord, u32), Step> {
+        let state = self.model_free.as_mut().expect("LawRunner::new builds the model-free state");
+        let done = state
+            .step(experiment, u, e, u_next)
+            .ok_or(Step::NonFinite("the measured gradient Gᵀ E_j or the model-free step overflowed"))?;
+        Ok((StepRecord { beta: Some(done.step), ..Default::default() }, done.experiments))
     }
 }
 

@@ -92,6 +92,8 @@ pub struct TrialHistory {
     pub final_error: Vec<f64>,
     /// Row-major (K+1)×N outputs when asked.
     pub outputs: Option<Vec<f64>>,
+    /// Plant experiments each update cost besides the trial itself (model-free laws only).
+    pub experiments: Option<Vec<u32>>,
 }
 
 /// The plant that produces the output: Y = G_plant U + d (+ noise).
@@ -150,6 +152,10 @@ pub fn run_trials(
         }
     }
     noise.validate_channels(n, model.outputs(), options.trials)?;
+    let model_free = law.is_model_free();
+    if model_free {
+        check_model_free(plant, noise)?;
+    }
     let mut runner = LawRunner::new(law, model)?;
     let record_outputs = options.record_outputs;
     if record_outputs {
@@ -187,6 +193,7 @@ pub fn run_trials(
         lemma: try_with_capacity("trials", if has_rho { k } else { 0 })?,
         theorem: try_with_capacity("trials", k)?,
     };
+    let mut experiments: Vec<u32> = try_with_capacity("trials", if model_free { k } else { 0 })?;
 
     let sensor = Sensor { free_response: plant.free_response, noise, reference };
     // Measures trial j with input u into y, e; returns ‖E_j‖² (non-finite on overflow).
@@ -231,7 +238,18 @@ pub fn run_trials(
         }
         let nxt = 1 - cur;
         let (u_cur, u_next) = split_pair(&mut u, cur);
-        let (record, update) = match runner.plan(model, u_cur, &e[cur], e2, u_next) {
+        let planned = if model_free {
+            // The experiments run on the plant: its zero-state response G_plant δ (eq. M1–M3).
+            runner.plan_model_free(|x, out| plant.operator.apply(x, out), u_cur, &e[cur], u_next).map(
+                |(record, count)| {
+                    experiments.push(count);
+                    (record, InputUpdate::Written)
+                },
+            )
+        } else {
+            runner.plan(model, u_cur, &e[cur], e2, u_next)
+        };
+        let (record, update) = match planned {
             Ok(planned) => planned,
             Err(Step::FZero) => {
                 stop = StopReason::FZero;
@@ -345,7 +363,34 @@ pub fn run_trials(
         final_output,
         final_error,
         outputs,
+        experiments: model_free.then(|| {
+            experiments.truncate(j); // an update whose trial diverged is not recorded
+            experiments
+        }),
     })
+}
+
+/// What the model-free laws need of the plant and the noise: Gᵀ E = R G R E (eq. G2) holds for a
+/// time-invariant plant, and a noise that changes between runs would enter the measured
+/// gradient, which the trial loop does not model yet (a repeating noise cancels in the
+/// experiment's difference y(u_j + δ) − y(u_j)).
+fn check_model_free(plant: &Plant<'_>, noise: &MeasurementNoise) -> Result<()> {
+    if plant.operator.realization().is_some_and(|r| r.horizon().is_some()) {
+        return Err(Error::argument(
+            "plant",
+            "is time-varying; ModelFreeILC measures Gᵀ E as the time reversal of the plant's response to \
+             the reversed error, which holds for a time-invariant plant only",
+        ));
+    }
+    match noise {
+        MeasurementNoise::None | MeasurementNoise::Fixed(_) => Ok(()),
+        _ => Err(Error::argument(
+            "noise",
+            "ModelFreeILC in run_trials takes no noise or a FixedNoise (which cancels in each \
+             experiment's difference); a noise that changes between runs would need its own draws \
+             for every experiment, which the trial loop does not make yet",
+        )),
+    }
 }
 
 /// What turns the plant's G U into the measured error: d, the noise and the reference.
@@ -456,6 +501,13 @@ impl Learner {
     /// Starts at trial 0 with U_0 = `u0` (zeros when `None`).
     /// The model is not owned: pass the same one to [`Learner::update`].
     pub fn new(model: &LiftedOperator, reference: &[f64], law: &Law, u0: Option<&[f64]>) -> Result<Self> {
+        if law.is_model_free() {
+            return Err(Error::argument(
+                "law",
+                "ModelFreeILC needs plant experiments between trials, which the Learner does not ask \
+                 for yet; run it with run_trials(model, reference, law, trials, plant=...)",
+            ));
+        }
         let (n, cols) = (model.rows(), model.cols());
         ensure_len("reference", reference, n)?;
         ensure_finite("reference", reference)?;

@@ -42,6 +42,13 @@ def mimo() -> poilc_rs.StateSpace:
     return poilc_rs.StateSpace(0.5 * np.eye(2), np.eye(2), np.eye(2), np.zeros((2, 2)))
 
 
+def time_varying() -> poilc_rs.TimeVaryingStateSpace:
+    """A first-order plant whose pole moves over N + 1 samples (lifted horizon N)."""
+    return poilc_rs.TimeVaryingStateSpace(
+        np.linspace(0.3, 0.6, N + 1)[:, None, None], np.ones((N + 1, 1, 1)), np.ones((N + 1, 1, 1))
+    )
+
+
 def scipy_tf(num: Any, den: Any, dt: float | None = None) -> Any:
     import scipy.signal
 
@@ -494,6 +501,34 @@ CASES = [
     E("input-weight-negative", ValueError, "input_weight", lambda t: poilc_rs.NormOptimalILC(input_weight=-0.1)),
     E("noilc-both-weights-zero", ValueError, "w", lambda t: poilc_rs.NormOptimalILC(w=0.0, input_weight=0.0)),
     E("law-unknown-option", TypeError, "foo", lambda t: poilc_rs.OwensFengPOILC(w=1.0, foo=2), names="'foo'"),
+    # model-free laws (issue 15)
+    E("model-free-step-zero", ValueError, "step", lambda t: poilc_rs.ModelFreeILC(0.0)),
+    E("model-free-cg-with-step", ValueError, "step", lambda t: poilc_rs.ModelFreeILC(0.1, method="conjugate-gradient")),
+    E("model-free-method-unknown", ValueError, "method", lambda t: poilc_rs.ModelFreeILC(method="newton")),
+    E(
+        "model-free-gaussian-noise",
+        ValueError,
+        "noise",
+        lambda t: run(law=poilc_rs.ModelFreeILC(), noise=poilc_rs.GaussianNoise(1e-4)),
+    ),
+    E(
+        "model-free-mimo-plant",
+        ValueError,
+        "plant",
+        lambda t: run(model=mimo(), reference=np.ones((N, 2)), law=poilc_rs.ModelFreeILC()),
+    ),
+    E(
+        "model-free-time-varying-plant",
+        ValueError,
+        "plant",
+        lambda t: run(model=time_varying(), reference=np.ones(N), law=poilc_rs.ModelFreeILC()),
+    ),
+    E(
+        "model-free-learner",
+        ValueError,
+        "law",
+        lambda t: poilc_rs.Learner(plant(), np.ones(N), poilc_rs.ModelFreeILC()),
+    ),
     # filter laws (issue 15)
     E("filter-l-improper", ValueError, "L", lambda t: poilc_rs.FilteredILC(([1.0, 0.0, 0.0], [1.0, 0.5]))),
     E("filter-q-improper", ValueError, "Q", lambda t: poilc_rs.FilteredILC(1.0, ([1.0, 2.0], [1.0]))),

@@ -11,7 +11,7 @@ import numpy as np
 import poilc_rs
 import pytest
 import scipy.signal as sig
-from helpers.histories import assert_histories_agree
+from helpers.histories import assert_agrees_within_conditioning
 from helpers.systems import random_stable_system, stable_systems
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -79,8 +79,11 @@ def test_filter_laws_match_the_dense_reference(system: Any, n: int, data: Any) -
                 poilc_rs.run_trials(plant, r, law, TRIALS)
         return
     history = poilc_rs.run_trials(plant, r, law, TRIALS)
-    expected = reference.run_trials(reference.StateSpace(plant), r, law, TRIALS)
-    assert_histories_agree(history, expected)
+
+    def run_reference(data: dict[str, Any]) -> Any:
+        return reference.run_trials(reference.StateSpace(*data["plant"]), data["r"], law, TRIALS)
+
+    assert_agrees_within_conditioning(history, run_reference, {"r": r, "plant": system})
 
 
 def _plant() -> poilc_rs.StateSpace:

@@ -265,7 +265,6 @@ def test_poilc_rs_gradient_reproduces_peer(bench: Benchmark, systems: tuple[poil
     np.testing.assert_allclose(history.error_norm, expected, rtol=AXES_RTOL)
 
 
-@pytest.mark.skip(reason="needs ModelFreeILC (issue 15)")
 def test_poilc_rs_model_free_reproduces_peer(bench: Benchmark, systems: tuple[poilc_rs.StateSpace, ...]) -> None:
     """ModelFreeILC(step = 500): the gradient law with Gᵀ E measured on the plant (the peer's
     α = 1 is a perturbation scale, irrelevant noise-free); 10 trials; peer: ‖e‖ ≈

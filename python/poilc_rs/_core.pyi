@@ -30,6 +30,7 @@ _InertiaMethod: TypeAlias = Literal["state-space", "levinson", "none"]
 _StopReason: TypeAlias = Literal["trials", "tol", "zero_error", "f_zero", "diverged"]
 _Domain: TypeAlias = Literal["continuous", "discrete"]
 _QMode: TypeAlias = Literal["causal", "forward-backward", "backward-forward"]
+_ModelFreeMethod: TypeAlias = Literal["gradient", "conjugate-gradient"]
 
 __all__ = [
     "AUTO_DENSE_MAX_DIM",
@@ -45,6 +46,7 @@ __all__ = [
     "INERTIA_METHODS",
     "MARKOV_METHODS",
     "MAX_PERTURBATIONS",
+    "MODEL_FREE_METHODS",
     "MU_COMPUTED",
     "MU_FAILED",
     "MU_NOT_REQUESTED",
@@ -111,6 +113,7 @@ INERTIA_METHODS: tuple[_InertiaMethod, ...]
 STOP_REASONS: tuple[_StopReason, ...]
 PERTURBATION_DOMAINS: tuple[_Domain, ...]
 Q_MODES: tuple[_QMode, ...]
+MODEL_FREE_METHODS: tuple[_ModelFreeMethod, ...]
 
 # rust/python/spectral.rs
 AUTO_DENSE_MAX_DIM: int
@@ -362,6 +365,9 @@ class Law:
         u_max: float | None = None,
     ) -> Law: ...
     @staticmethod
+    def model_free(step: float | None, method: _ModelFreeMethod, u_max: float | None = None) -> Law:
+        """Gᵀ E_j (and G p) measured on the plant (eqs. M1–M3)."""
+    @staticmethod
     def check_adaptive(
         w: float, psi: _Psi, f0: _F0Rule | float, f_sign: _FSign, u_max: float | None = None
     ) -> None: ...
@@ -412,6 +418,7 @@ class _TrialsResult(TypedDict):
     final_output: _F
     final_error: _F
     outputs: _F | None
+    experiments: list[int] | None
 
 def run_trials_core(
     model: LiftedOperator,

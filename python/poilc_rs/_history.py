@@ -47,7 +47,8 @@ class TrialHistory:
     ‖E_{j+1}‖ ≤ ρ_{j+1}‖E_j‖, laws with ρ only) and ``theorem_held`` (eq. 37: ‖E_{j+1}‖ <
     ‖E_j‖). Arrays a law does not define are ``None``. ``stop_reason`` is one of "trials",
     "tol", "zero_error", "f_zero" (F_j = 0) or "diverged". ``final_*`` are the signals of the
-    last recorded trial, ``outputs`` (K+1, N) every Y_j when asked.
+    last recorded trial, ``outputs`` (K+1, N) every Y_j when asked. ``experiments`` (model-free
+    laws only) counts, per update, the plant experiments it cost besides the trial itself.
     """
 
     error_norm: FloatArray
@@ -65,6 +66,7 @@ class TrialHistory:
     final_output: FloatArray
     final_error: FloatArray
     outputs: FloatArray | None = None
+    experiments: np.ndarray | None = None
 
     @property
     def rho(self) -> FloatArray | None:

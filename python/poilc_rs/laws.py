@@ -433,6 +433,44 @@ class GradientILC(_QFiltered):
         return _core.Law.gradient_fixed(self.step, self.Q, self._q_mode(), self.u_max)
 
 
+ModelFreeMethodName = Literal["gradient", "conjugate-gradient"]
+"""The search of :class:`ModelFreeILC` (``_core.MODEL_FREE_METHODS``)."""
+
+
+@dataclass(frozen=True)
+class ModelFreeILC:
+    """Model-free (experiment-based) ILC (eqs. M1–M3 of ``rust/filters/model_free.rs``): the
+    gradient g_j = Gᵀ E_j is *measured*, as the time reversal of the plant's response to the
+    time-reversed error (Gᵀ = R G R for a time-invariant plant, eq. G2), by an extra experiment:
+
+    * ``method="gradient"``, ``step=β``: U_{j+1} = U_j + β g_j (1 experiment; with the plant as
+      model, :class:`GradientILC` (β));
+    * ``method="gradient"``, ``step=None``: the optimal step α = ‖g_j‖² / ‖G g_j‖², G g_j measured
+      by a second experiment (with the plant as model, :class:`GradientPOILC` (w = 0));
+    * ``method="conjugate-gradient"`` (``step=None``): Owens' conjugate-gradient ILC,
+      p_j = g_j + (‖g_j‖²/‖g_{j−1}‖²) p_{j−1}, α = ⟨g_j, p_j⟩ / ‖G p_j‖² (2 experiments).
+
+    In :func:`poilc_rs.run_trials` the experiments run on ``plant`` (the true system), never on
+    the model, and ``history.experiments`` counts them per update. Each experiment starts from the
+    trials' initial state and has its free response removed (y(u_j + δ) − y(u_j) = G δ for a
+    linear plant). Needs a time-invariant single-input single-output plant; a noise that repeats
+    every trial (:class:`FixedNoise`) cancels in the differences, other noise is refused for now
+    (it would need a draw of its own for every experiment). The :class:`Learner` does not run the
+    experiments yet."""
+
+    step: float | None = None
+    method: ModelFreeMethodName = "gradient"
+    u_max: float | None = None
+
+    def __post_init__(self) -> None:
+        _set(self, "step", as_optional_float(self.step, "step"))
+        _set(self, "u_max", as_optional_float(self.u_max, "u_max"))
+        self._core_law(None)
+
+    def _core_law(self, constants: Constants | None) -> _core.Law:
+        return _core.Law.model_free(self.step, self.method, self.u_max)
+
+
 Law = (
     PTypeILC
     | OwensFengPOILC
@@ -442,6 +480,7 @@ Law = (
     | FilteredILC
     | InverseModelILC
     | GradientILC
+    | ModelFreeILC
 )
 LAW_TYPES = (
     PTypeILC,
@@ -452,6 +491,7 @@ LAW_TYPES = (
     FilteredILC,
     InverseModelILC,
     GradientILC,
+    ModelFreeILC,
 )
 FILTER_LAW_TYPES = (FilteredILC, InverseModelILC, GradientILC)
 """The laws of the form U_{j+1} = Q (U_j + L E_j) (eq. F1)."""
@@ -513,6 +553,7 @@ __all__ = [
     "GradientILC",
     "GradientPOILC",
     "InverseModelILC",
+    "ModelFreeILC",
     "NormOptimalILC",
     "OwensFengPOILC",
     "PTypeILC",

@@ -152,6 +152,7 @@ def run_trials(
         final_output=shape.output_signal(out["final_output"]),
         final_error=shape.output_signal(out["final_error"]),
         outputs=None if outputs is None else shape.output_signals(outputs),
+        experiments=None if out["experiments"] is None else np.asarray(out["experiments"], dtype=np.int64),
     )
 
 

@@ -33,9 +33,11 @@
 pub mod filter;
 pub mod gradient;
 pub mod inverse;
+pub mod model_free;
 pub mod update;
 
 pub use filter::{Filter, FilterMode, FilterOperator};
 pub use gradient::{time_reversed_response, Adjoint, Scaled};
 pub use inverse::{InverseModel, MINIMUM_PHASE_MARGIN};
+pub use model_free::{ModelFreeMethod, ModelFreeState, ModelFreeStep};
 pub use update::{pd_coefficients, q_operator, ErrorMap, FilteredUpdate, InputMap};

@@ -8,7 +8,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyFloat, PyInt, PyString, PyTuple};
 
-use crate::filters::FilterMode;
+use crate::filters::{FilterMode, ModelFreeMethod};
 use crate::laws::{FSign, InitialF, Psi};
 use crate::lifted::Method;
 use crate::spectral::{Definiteness, InertiaMethod, SpectralMethod};
@@ -112,6 +112,17 @@ impl Choice for QMode {
             QMode::Causal => "causal",
             QMode::ForwardBackward => "forward-backward",
             QMode::BackwardForward => "backward-forward",
+        }
+    }
+}
+
+impl Choice for ModelFreeMethod {
+    const ARGUMENT: &'static str = "method";
+    const ALL: &'static [Self] = &[ModelFreeMethod::Gradient, ModelFreeMethod::ConjugateGradient];
+    fn name(self) -> &'static str {
+        match self {
+            ModelFreeMethod::Gradient => "gradient",
+            ModelFreeMethod::ConjugateGradient => "conjugate-gradient",
         }
     }
 }
@@ -249,6 +260,7 @@ pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     add_names::<FSign>(m, "F_SIGN_NAMES")?;
     add_names::<F0Rule>(m, "F0_RULES")?;
     add_names::<QMode>(m, "Q_MODES")?;
+    add_names::<ModelFreeMethod>(m, "MODEL_FREE_METHODS")?;
     add_names::<SpectralMethod>(m, "SPECTRAL_METHODS")?;
     add_names::<MarkovMethod>(m, "MARKOV_METHODS")?;
     add_names::<Method>(m, "OPERATOR_METHODS")?;

@@ -9,7 +9,7 @@ use super::convert::{QMode, Wrap};
 use super::lifted::PyLiftedOperator;
 use super::norm_optimal::weights_from_arrays;
 use super::{to_py, to_py_err, to_vec};
-use crate::filters::{pd_coefficients, Filter};
+use crate::filters::{pd_coefficients, Filter, ModelFreeMethod};
 use crate::laws::{
     adaptive_f, check_adaptive, check_input_limit, FSign, InitialF, Law, LawKind, Learning, PlantConstants, Psi, Step,
     StepRecord,
@@ -181,6 +181,13 @@ impl PyLaw {
         filter_law(Learning::Gradient { step }, q, q_mode, u_max)
     }
 
+    /// ModelFreeILC: Gᵀ E_j (and G p for the optimal step) measured on the plant (eqs. M1–M3).
+    #[staticmethod]
+    #[pyo3(signature = (step, method, u_max=None))]
+    fn model_free(step: Option<f64>, method: Wrap<ModelFreeMethod>, u_max: Option<f64>) -> PyResult<Self> {
+        law(LawKind::ModelFree { step, method: method.0 }, u_max)
+    }
+
     /// Checks the adaptive law's own parameters, before a model gives its constants.
     #[staticmethod]
     #[pyo3(signature = (w, psi, f0, f_sign, u_max=None))]
@@ -308,6 +315,7 @@ fn run_trials_core<'py>(
     out.set_item("final_output", to_py(py, history.final_output))?;
     out.set_item("final_error", to_py(py, history.final_error))?;
     out.set_item("outputs", opt_array(py, history.outputs))?;
+    out.set_item("experiments", history.experiments)?;
     Ok(out)
 }
 

@@ -23,6 +23,7 @@ from ..laws import (
     GradientILC,
     GradientPOILC,
     InverseModelILC,
+    ModelFreeILC,
     NormOptimalILC,
     OwensFengPOILC,
     PTypeILC,
@@ -53,9 +54,15 @@ def _eq28(lmax: float, lmin: float, s: float) -> float:
 class LawState:
     """A law with its state (F_j of the adaptive law) over a dense model matrix G."""
 
-    def __init__(self, law: Any, G: FloatArray, constants: tuple[float, float, float] | None):
+    def __init__(
+        self, law: Any, G: FloatArray, constants: tuple[float, float, float] | None, plant: FloatArray | None = None
+    ):
         self.law = law
         self.G = G
+        # The dense plant G_plant the model-free laws experiment on (default: the model).
+        self.plant = G if plant is None else plant
+        self._direction: FloatArray | None = None  # p_{j−1} of the conjugate-gradient law
+        self._previous_g2 = 0.0
         self.constants = constants
         if isinstance(law, AdaptiveWeightPOILC):
             if constants is None:
@@ -124,6 +131,25 @@ class LawState:
                 rec["beta"] = law.gain
             elif isinstance(law, GradientILC):
                 rec["beta"] = law.step
+        elif isinstance(law, ModelFreeILC):
+            # eqs. M1–M3: g = R G_plant R e measured (eq. G2), then the step.
+            g = (self.plant @ e[::-1])[::-1]
+            g2 = float(g @ g)
+            if law.step is not None:
+                beta, direction, count = law.step, g, 1  # (M1)
+            else:
+                if law.method == "conjugate-gradient":  # (M3)
+                    gamma = g2 / self._previous_g2 if self._direction is not None and self._previous_g2 > 0 else 0.0
+                    direction = g if self._direction is None else g + gamma * self._direction
+                    self._direction, self._previous_g2 = direction, g2
+                else:
+                    direction = g  # (M2)
+                q = self.plant @ direction
+                q2 = float(q @ q)
+                beta = float(g @ direction) / q2 if q2 > 0 else 0.0
+                count = 2
+            u_next = u + beta * direction
+            rec.update(beta=beta, experiments=count)
         elif isinstance(law, AdaptiveWeightPOILC):
             s2, lmax, lmin = self.constants  # type: ignore[misc]
             f = self.f
@@ -157,6 +183,7 @@ __all__ = [
     "GradientPOILC",
     "InverseModelILC",
     "LawState",
+    "ModelFreeILC",
     "NormOptimalILC",
     "OwensFengPOILC",
     "PTypeILC",

@@ -29,6 +29,7 @@ from ..laws import (
     AdaptiveWeightPOILC,
     FilteredILC,
     GradientPOILC,
+    ModelFreeILC,
     NormOptimalILC,
     OwensFengPOILC,
     PTypeILC,
@@ -153,12 +154,14 @@ def run_trials(
     d = _offset(plant, x0, disturbance, shape)
     noise = as_noise(noise)
     check_noise(noise, n, trials, shape.outputs)
+    if isinstance(law, ModelFreeILC) and not (noise is None or isinstance(noise, FixedNoise)):
+        raise ValueError("noise: ModelFreeILC takes no noise or a FixedNoise (which cancels in each experiment)")
     u0_flat = flat_signal(u0, "u0", shape, output=False)
     u = np.zeros(shape.horizon * shape.inputs) if u0_flat is None else u0_flat
     constants = None
     if isinstance(law, AdaptiveWeightPOILC):
         constants = dense_constants(G) if bounds is None else as_constants(bounds)
-    state = LawState(law, G, constants)
+    state = LawState(law, G, constants, plant=Gp)
 
     def measure(j: int, u: FloatArray):
         with np.errstate(over="ignore", invalid="ignore"):
@@ -172,7 +175,7 @@ def run_trials(
     norms = [np.sqrt(e2)]
     outputs = [y] if record_outputs else None
     limit = DIVERGENCE_FACTOR * np.sqrt(e2)
-    recs: dict = {k: [] for k in ("beta", "rho_squared", "cost", "f", "psi", "phi")}
+    recs: dict = {k: [] for k in ("beta", "rho_squared", "cost", "f", "psi", "phi", "experiments")}
     ratio, lemma, theorem = [], [], []
     cost_after = isinstance(law, (OwensFengPOILC, GradientPOILC))
     j = 0
@@ -237,6 +240,7 @@ def run_trials(
         final_output=shape.output_signal(y),
         final_error=shape.output_signal(e),
         outputs=shape.output_signals(np.vstack(outputs)) if outputs is not None else None,
+        experiments=np.asarray(recs["experiments"], dtype=np.int64) if isinstance(law, ModelFreeILC) else None,
     )
 
 
@@ -246,6 +250,10 @@ class Learner(LearnerFile):
 
     def __init__(self, model: Any, reference: Any, law: Any, bounds: Any = None, u0: Any = None):
         self._law = check_law(law)
+        if isinstance(self._law, ModelFreeILC):
+            raise ValueError(
+                "law: ModelFreeILC needs plant experiments between trials, which the Learner does not ask for"
+            )
         model = _reference_system(model, "model")
         self._shape, reference = trial_shape(model, model, reference)
         self._reference = self._shape.output_signal(reference.ravel())

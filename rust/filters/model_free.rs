@@ -1,0 +1,200 @@
+//! Model-free (experiment-based) ILC: the gradient Gᵀ E_j and the plant's response G p to a
+//! search direction are measured on the plant by extra experiments, never computed from a model.
+//!
+//! With g_j = Gᵀ E_j measured by (G2) of [`super::gradient`] (the time reversal of the plant's
+//! zero-state response to the time-reversed error), each update is one of
+//!
+//! ```text
+//! gradient, fixed step β:   U_{j+1} = U_j + β g_j                          1 experiment  (M1)
+//! gradient, optimal step:   q = G g_j,  α = ‖g_j‖² / ‖q‖²,                                (M2)
+//!                           U_{j+1} = U_j + α g_j                          2 experiments
+//! conjugate gradient:       p_j = g_j + γ_j p_{j−1},  γ_j = ‖g_j‖² / ‖g_{j−1}‖²  (p_0 = g_0),
+//!                           q = G p_j,  α = ⟨g_j, p_j⟩ / ‖q‖²,                          (M3)
+//!                           U_{j+1} = U_j + α p_j                          2 experiments
+//! ```
+//!
+//! (M2) is the exact line search of ½‖E‖² along g_j, so ‖E_{j+1}‖ ≤ ‖E_j‖ for the plant the
+//! experiments run on; with a fixed step (M1) that holds for 0 < β < 2/‖G‖². (M3) is the
+//! conjugate-gradient method on the normal equations GᵀG U = Gᵀ (r − d) (CGLS; Hestenes &
+//! Stiefel 1952 with Fletcher–Reeves' γ), the conjugate-gradient ILC of Owens, Chu & Songjun,
+//! "Parameter-optimal iterative learning control using polynomial representations of the
+//! inverse plant" / Owens & Hätönen, "Iterative learning control — an optimization paradigm",
+//! Annual Reviews in Control 29(1), 2005: on an LTI plant it reaches the least-squares input in
+//! at most N updates in exact arithmetic, far sooner than the gradient law when G is
+//! ill-conditioned. α uses ⟨g_j, p_j⟩ (equal to ‖g_j‖² in exact arithmetic) so that the step
+//! stays a descent step when conjugacy is lost to rounding.
+//!
+//! # What the experiments assume
+//!
+//! Each experiment starts from the same initial state as the trials (repeatable initial state)
+//! and its free response d (eq. 12) is removed: the measured y(u_j + δ) − y(u_j) of a linear
+//! plant is G δ whatever d is, and that zero-state response is what [`ModelFreeState::step`]
+//! asks `experiment` for. (G2) needs G lower-triangular Toeplitz, i.e. a time-invariant
+//! single-input single-output plant. A measurement noise that repeats every trial cancels in
+//! the difference; a noise that changes between runs enters g_j (reversed, unfiltered) and q,
+//! and the optimal and conjugate steps lose their guarantees.
+//!
+//! With experiments on the model instead of the plant the iterates are those of the model-based
+//! twins: (M1) is `GradientILC(β)`, (M2) is `GradientPOILC(w = 0)`.
+
+use crate::error::{Error, Result};
+
+use super::gradient::time_reversed_response;
+
+/// The search of a model-free update: (M1)/(M2) or (M3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelFreeMethod {
+    /// The gradient g_j = Gᵀ E_j, with a fixed or the optimal step.
+    Gradient,
+    /// The conjugate direction p_j of (M3).
+    ConjugateGradient,
+}
+
+/// The state a model-free law carries between trials (the previous direction and ‖g‖² of
+/// (M3)) and its scratch, for a horizon of `dim` samples. A step allocates nothing.
+#[derive(Debug, Clone)]
+pub struct ModelFreeState {
+    step: Option<f64>,
+    method: ModelFreeMethod,
+    g: Vec<f64>,
+    p: Vec<f64>,
+    q: Vec<f64>,
+    scratch: Vec<f64>,
+    previous_g2: Option<f64>,
+}
+
+/// What one model-free update did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModelFreeStep {
+    /// β of (M1) or α of (M2)/(M3).
+    pub step: f64,
+    /// Plant experiments the update cost (besides the trial itself): 1 or 2.
+    pub experiments: u32,
+}
+
+impl ModelFreeState {
+    /// A fixed step (M1, gradient only) or `None` for the optimal step (M2/M3); checked finite
+    /// and > 0, named `step`. The conjugate-gradient method computes its own step.
+    pub fn new(step: Option<f64>, method: ModelFreeMethod, dim: usize) -> Result<Self> {
+        if let Some(s) = step {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(Error::argument("step", format!("must be finite and > 0, got {s}")));
+            }
+            if method == ModelFreeMethod::ConjugateGradient {
+                return Err(Error::argument(
+                    "step",
+                    "the conjugate-gradient method chooses its own step (α of its line search); give \
+                     step=None",
+                ));
+            }
+        }
+        let q_len = if step.is_some() { 0 } else { dim };
+        let p_len = if method == ModelFreeMethod::ConjugateGradient { dim } else { 0 };
+        Ok(ModelFreeState {
+            step,
+            method,
+            g: vec![0.0; dim],
+            p: vec![0.0; p_len],
+            q: vec![0.0; q_len],
+            scratch: vec![0.0; dim],
+            previous_g2: None,
+        })
+    }
+
+    /// Writes U_{j+1} into `u_next` from U_j = `u` and E_j = `e` by (M1)–(M3), with
+    /// `experiment(δ, out)` writing the plant's measured zero-state response G δ. `None` when a
+    /// quantity is not finite or the line search is undefined (‖q‖ = 0 with g ≠ 0 cannot happen
+    /// for a nonsingular G; g = 0 gives a zero step).
+    pub fn step(
+        &mut self,
+        mut experiment: impl FnMut(&[f64], &mut [f64]),
+        u: &[f64],
+        e: &[f64],
+        u_next: &mut [f64],
+    ) -> Option<ModelFreeStep> {
+        time_reversed_response(&mut experiment, e, &mut self.scratch, &mut self.g).ok()?; // (G2)
+        let g2: f64 = self.g.iter().map(|v| v * v).sum();
+        if !g2.is_finite() {
+            return None;
+        }
+        if let Some(beta) = self.step {
+            axpy(u, beta, &self.g, u_next); // (M1)
+            return Some(ModelFreeStep { step: beta, experiments: 1 });
+        }
+        let direction: &[f64] = match self.method {
+            ModelFreeMethod::Gradient => &self.g,
+            ModelFreeMethod::ConjugateGradient => {
+                let gamma = match self.previous_g2 {
+                    Some(previous) if previous > 0.0 => g2 / previous,
+                    _ => 0.0,
+                };
+                self.p.iter_mut().zip(&self.g).for_each(|(p, g)| *p = g + gamma * *p); // (M3)
+                self.previous_g2 = Some(g2);
+                &self.p
+            }
+        };
+        experiment(direction, &mut self.q);
+        let q2: f64 = self.q.iter().map(|v| v * v).sum();
+        let gp: f64 = self.g.iter().zip(direction).map(|(a, b)| a * b).sum();
+        let alpha = if q2 > 0.0 { gp / q2 } else { 0.0 };
+        if !alpha.is_finite() {
+            return None;
+        }
+        axpy(u, alpha, direction, u_next);
+        Some(ModelFreeStep { step: alpha, experiments: 2 })
+    }
+
+    /// The search method.
+    pub fn method(&self) -> ModelFreeMethod {
+        self.method
+    }
+}
+
+fn axpy(u: &[f64], a: f64, d: &[f64], out: &mut [f64]) {
+    out.iter_mut().zip(u).zip(d).for_each(|((o, ui), di)| *o = ui + a * di);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lifted::{LiftedOperator, LinearOperator};
+    use crate::plant::random_stable_plant;
+
+    /// CG on an LTI plant with the plant as the experiment reaches the least-squares input of
+    /// GᵀG U = Gᵀ r in at most N updates (exact arithmetic; here to rounding at small N).
+    #[test]
+    fn conjugate_gradient_solves_the_normal_equations_in_n_steps() {
+        let plant = random_stable_plant(3, 11, 0.0);
+        let n = 8;
+        let g = LiftedOperator::from_plant(&plant, n).unwrap();
+        let r: Vec<f64> = (0..n).map(|k| (k as f64 * 0.7).sin() + 0.3).collect();
+        let mut state = ModelFreeState::new(None, ModelFreeMethod::ConjugateGradient, n).unwrap();
+        let mut u = vec![0.0; n];
+        let mut next = vec![0.0; n];
+        let mut y = vec![0.0; n];
+        for _ in 0..n {
+            g.apply(&u, &mut y);
+            let e: Vec<f64> = r.iter().zip(&y).map(|(a, b)| a - b).collect();
+            let step = state.step(|x, out| g.apply(x, out), &u, &e, &mut next).unwrap();
+            assert_eq!(step.experiments, 2);
+            std::mem::swap(&mut u, &mut next);
+        }
+        g.apply(&u, &mut y);
+        let e: Vec<f64> = r.iter().zip(&y).map(|(a, b)| a - b).collect();
+        let mut gte = vec![0.0; n];
+        g.apply_transpose(&e, &mut gte);
+        let residual = gte.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let scale = r.iter().map(|v| v * v).sum::<f64>().sqrt();
+        assert!(residual <= 1e-8 * scale, "Gᵀ e = {residual:e} after N steps");
+    }
+
+    #[test]
+    fn bad_steps_are_named() {
+        for step in [0.0, -1.0, f64::NAN] {
+            let err = ModelFreeState::new(Some(step), ModelFreeMethod::Gradient, 4).unwrap_err();
+            assert!(err.to_string().starts_with("step:"), "{err}");
+        }
+        let err = ModelFreeState::new(Some(0.1), ModelFreeMethod::ConjugateGradient, 4).unwrap_err();
+        assert!(err.to_string().starts_with("step:"), "{err}");
+    }
+}
