@@ -47,6 +47,7 @@
 //! The law is implemented as printed; the trial loop's certificate reports per trial whether the
 //! Lemma (eq. 31) and Theorem 1 (eq. 37) held.
 
+use crate::constrained::{ConstrainedSpec, ConstrainedUpdate, Limit, Outcome};
 use crate::error::{ensure_finite, Error, Result};
 use crate::lifted::{LiftedOperator, LinearOperator};
 use crate::norm_optimal::{NormOptimalUpdate, NormOptimalWeights};
@@ -161,6 +162,10 @@ pub enum LawKind {
     /// Norm-optimal ILC with weight matrices: (GᵀQG + R + ρI) U_{j+1} = (GᵀQG + R) U_j + GᵀQ E_j
     /// (eq. N2 of [`crate::norm_optimal`]), any m, p.
     NormOptimalWeighted { weights: NormOptimalWeights },
+    /// Constrained ILC: U_{j+1} = U_j + Δ with Δ the minimiser of the QP (C1) of
+    /// [`crate::constrained`] (weights Q, R, q and input, rate and predicted-output limits), one
+    /// [`ConstrainedUpdate`] per run (SISO state-space models).
+    Constrained { spec: ConstrainedSpec },
 }
 
 impl LawKind {
@@ -172,6 +177,7 @@ impl LawKind {
             LawKind::Adaptive { .. } => "AdaptiveWeightPOILC",
             LawKind::Gradient { .. } => "GradientPOILC",
             LawKind::NormOptimal { .. } | LawKind::NormOptimalWeighted { .. } => "NormOptimalILC",
+            LawKind::Constrained { .. } => "ConstrainedILC",
         }
     }
 
@@ -243,6 +249,16 @@ impl Law {
             LawKind::NormOptimal { w, input_weight } => crate::norm_optimal::check_weights(*w, *input_weight)?,
             LawKind::PTypeMatrix { gain, inputs, outputs } => check_gain_matrix(gain, *inputs, *outputs)?,
             LawKind::NormOptimalWeighted { weights } => weights.check()?,
+            LawKind::Constrained { spec } => {
+                check_constrained(spec)?;
+                if input_limit.is_some() {
+                    return Err(Error::argument(
+                        "u_max",
+                        "ConstrainedILC keeps its limits in the QP (its own u_min, u_max); it takes no \
+                         clipping input box",
+                    ));
+                }
+            }
         }
         check_input_limit(input_limit)?;
         Ok(Law { kind, input_limit })
@@ -254,6 +270,11 @@ impl Law {
             LawKind::OwensFeng { w } | LawKind::Gradient { w } | LawKind::Adaptive { w, .. } => Some(w),
             _ => None,
         }
+    }
+
+    /// True when the history records a cost J per update (eq. 26, eq. 10 or (C1)).
+    pub fn records_cost(&self) -> bool {
+        self.has_rho() || self.cost_after_next_trial() || matches!(self.kind, LawKind::Constrained { .. })
     }
 
     /// True for the laws whose cost is eq. 10, ‖E_{j+1}‖² + w β², known only after the next trial.
@@ -270,9 +291,34 @@ impl Law {
     pub fn has_beta(&self) -> bool {
         !matches!(
             self.kind,
-            LawKind::NormOptimal { .. } | LawKind::NormOptimalWeighted { .. } | LawKind::PTypeMatrix { .. }
+            LawKind::NormOptimal { .. }
+                | LawKind::NormOptimalWeighted { .. }
+                | LawKind::PTypeMatrix { .. }
+                | LawKind::Constrained { .. }
         )
     }
+}
+
+/// Checks a [`ConstrainedSpec`] before any model is known: the weights and limits as
+/// [`ConstrainedUpdate::new`] checks them (signs, u_min ≤ u_max, y_min ≤ y_max, du_max ≥ 0, R + q
+/// > 0), at the horizon its per-sample entries imply (2 when all are constants; a per-sample
+/// entry of another length than the others is named). The run checks them again against the
+/// model's horizon.
+pub fn check_constrained(spec: &ConstrainedSpec) -> Result<()> {
+    let per_sample = |limit: &Option<&Limit>, extra: usize| match limit {
+        Some(Limit::PerSample(values)) => Some(values.len() + extra),
+        _ => None,
+    };
+    let full = [&spec.u_min, &spec.u_max, &spec.y_min, &spec.y_max];
+    let dim = per_sample(&Some(&spec.error_weight), 0)
+        .or_else(|| per_sample(&Some(&spec.change_weight), 0))
+        .or_else(|| full.iter().find_map(|l| per_sample(&l.as_ref(), 0)))
+        .or_else(|| per_sample(&spec.du_max.as_ref(), 1))
+        .unwrap_or(2)
+        .max(1);
+    // The horizon-free checks need a plant only for the layout: a first-order one will do.
+    let plant = crate::plant::StateSpace::siso(&[0.5], &[1.0], &[1.0], 0.0, None)?;
+    ConstrainedUpdate::new(&plant.lifted_realization()?, dim, spec).map(|_| ())
 }
 
 /// What one update computed; `None` where the law does not define the quantity.
@@ -302,6 +348,12 @@ pub enum Step {
     /// A quantity of the update (EᵀGE, ‖GE‖², β, …) overflowed or is undefined (w + Ψ_j = 0 in
     /// eq. 29); the message says which. `u_next` must not be used.
     NonFinite(&'static str),
+    /// The constrained law's limits cannot all be met (the QP is infeasible); `u_next` = U_j and
+    /// [`LawRunner::message`] says which limits the certificate involves.
+    Infeasible,
+    /// The constrained law's solver stopped without an answer (iteration limit, numerical
+    /// trouble); `u_next` = U_j and [`LawRunner::message`] says why.
+    Failed,
 }
 
 /// How U_{j+1} follows from U_j (eq. 8 and its variants), as planned by
@@ -337,6 +389,10 @@ pub struct LawRunner {
     f_current: f64,
     /// The precomputed norm-optimal solver (NormOptimal only).
     noilc: Option<NormOptimalUpdate>,
+    /// The constrained QP with its solver kept between trials (Constrained only).
+    constrained: Option<ConstrainedUpdate>,
+    /// Why the last [`Self::plan`] returned [`Step::Infeasible`] or [`Step::Failed`].
+    message: Option<String>,
 }
 
 impl LawRunner {
@@ -351,6 +407,7 @@ impl LawRunner {
                 | LawKind::NormOptimal { .. }
                 | LawKind::NormOptimalWeighted { .. }
                 | LawKind::PTypeMatrix { .. }
+                | LawKind::Constrained { .. }
         );
         if !any_shape && model.inputs() != model.outputs() {
             return Err(Error::argument(
@@ -383,7 +440,7 @@ impl LawRunner {
                 ));
             }
         }
-        let needs_scratch = !matches!(law.kind, LawKind::PType { .. });
+        let needs_scratch = !matches!(law.kind, LawKind::PType { .. } | LawKind::Constrained { .. });
         let learns_through_g = !matches!(law.kind, LawKind::PType { .. } | LawKind::PTypeMatrix { .. });
         if learns_through_g && model.markov_blocks().is_some_and(|g| g.iter().all(|&g| g == 0.0)) {
             // Every law but P-type learns through G: with G = 0 it would never change U.
@@ -397,6 +454,20 @@ impl LawRunner {
         let noilc_weights = match &law.kind {
             LawKind::NormOptimal { w, input_weight } => Some(NormOptimalWeights::scalar(*w, *input_weight)),
             LawKind::NormOptimalWeighted { weights } => Some(weights.clone()),
+            _ => None,
+        };
+        let constrained = match &law.kind {
+            LawKind::Constrained { spec } => {
+                let realization = model.realization().ok_or_else(|| {
+                    Error::argument(
+                        "model",
+                        "ConstrainedILC needs a state-space model (LiftedOperator.from_plant or a \
+                         StateSpace); this one was built from Markov parameters",
+                    )
+                })?;
+                realization.siso_matrices("model", "ConstrainedILC")?;
+                Some(ConstrainedUpdate::new(realization, model.horizon(), spec)?)
+            }
             _ => None,
         };
         let noilc = match noilc_weights {
@@ -420,7 +491,14 @@ impl LawRunner {
             scratch2: if needs_two { vec![0.0; rows] } else { Vec::new() },
             f_current,
             noilc,
+            constrained,
+            message: None,
         })
+    }
+
+    /// The message of the last [`Step::Infeasible`] or [`Step::Failed`].
+    pub fn message(&self) -> Option<&str> {
+        self.message.as_deref()
     }
 
     /// The law.
@@ -438,10 +516,19 @@ impl LawRunner {
         self.f_current = f;
     }
 
-    /// Writes U_{j+1} into `u_next` from U_j = `u` and E_j = `e` (with ‖E_j‖² = `e_norm2`),
-    /// using the model G. Slices have length N; `u` and `u_next` must not alias.
-    pub fn step(&mut self, model: &LiftedOperator, u: &[f64], e: &[f64], e_norm2: f64, u_next: &mut [f64]) -> Step {
-        match self.plan(model, u, e, e_norm2, u_next) {
+    /// Writes U_{j+1} into `u_next` from U_j = `u`, the measured Y_j = `y` and E_j = `e` (with
+    /// ‖E_j‖² = `e_norm2`), using the model G. Slices have length N; `u` and `u_next` must not
+    /// alias. Only the constrained law reads `y` (its output limits bound Y_j + G Δ).
+    pub fn step(
+        &mut self,
+        model: &LiftedOperator,
+        u: &[f64],
+        y: &[f64],
+        e: &[f64],
+        e_norm2: f64,
+        u_next: &mut [f64],
+    ) -> Step {
+        match self.plan(model, u, y, e, e_norm2, u_next) {
             Ok((record, update)) => {
                 self.apply(update, u, e, u_next);
                 Step::Updated(record)
@@ -478,12 +565,15 @@ impl LawRunner {
     }
 
     /// Computes the update from U_j = `u` and E_j = `e` (‖E_j‖² = `e_norm2`): its record and
-    /// how U_{j+1} follows ([`Self::apply`] writes it). Only norm-optimal ILC writes `u_next`
-    /// here. `Err` carries [`Step::FZero`] or [`Step::NonFinite`].
+    /// how U_{j+1} follows ([`Self::apply`] writes it). Only norm-optimal and constrained ILC
+    /// write `u_next` here (`y` = Y_j is read by the constrained law only). `Err` carries
+    /// [`Step::FZero`], [`Step::NonFinite`], [`Step::Infeasible`] or [`Step::Failed`] (the last
+    /// two with [`Self::message`]).
     pub fn plan(
         &mut self,
         model: &LiftedOperator,
         u: &[f64],
+        y: &[f64],
         e: &[f64],
         e_norm2: f64,
         u_next: &mut [f64],
@@ -578,6 +668,25 @@ impl LawRunner {
                 noilc.update_with_scratch(u_next, e, &mut self.scratch);
                 (StepRecord::default(), InputUpdate::Written)
             }
+            LawKind::Constrained { .. } => {
+                u_next.copy_from_slice(u);
+                let qp = self.constrained.as_mut().expect("LawRunner::new builds the QP");
+                match qp.update(u_next, e, y) {
+                    Ok(Outcome::Solved(step)) => {
+                        self.message = None;
+                        (StepRecord { cost: Some(step.cost), ..Default::default() }, InputUpdate::Written)
+                    }
+                    // The QP leaves its input (U_j) unchanged in both cases.
+                    Ok(Outcome::Infeasible(why)) => {
+                        self.message = Some(why.message());
+                        return Err(Step::Infeasible);
+                    }
+                    Err(err) => {
+                        self.message = Some(err.to_string());
+                        return Err(Step::Failed);
+                    }
+                }
+            }
         };
         Ok(planned)
     }
@@ -634,7 +743,7 @@ mod tests {
         let w = 0.7;
         let law = Law::new(LawKind::OwensFeng { w }, None).unwrap();
         let mut r = LawRunner::new(&law, &model).unwrap();
-        let Step::Updated(rec) = r.step(&model, &u, &e, e2, &mut next) else { panic!() };
+        let Step::Updated(rec) = r.step(&model, &u, &e, &e, e2, &mut next) else { panic!() };
         let beta = g * e2 / (w + g * g * e2);
         assert!((rec.beta.unwrap() - beta).abs() < 1e-15);
         for i in 0..n {
@@ -648,7 +757,7 @@ mod tests {
         )
         .unwrap();
         let mut r = LawRunner::new(&law, &model).unwrap();
-        let Step::Updated(rec) = r.step(&model, &u, &e, e2, &mut next) else { panic!() };
+        let Step::Updated(rec) = r.step(&model, &u, &e, &e, e2, &mut next) else { panic!() };
         let f0 = -2.0 * g;
         let beta = -(e2 * f0) / (2.0 * (w + e2 * g * g));
         assert!((rec.beta.unwrap() - beta).abs() < 1e-15);
@@ -693,7 +802,7 @@ mod tests {
         let u: Vec<f64> = (0..samples * 2).map(|k| (k as f64 * 0.3).sin()).collect();
         let e: Vec<f64> = (0..samples * 3).map(|k| (k as f64 * 0.7).cos()).collect();
         let mut next = vec![0.0; samples * 2];
-        let Step::Updated(record) = runner.step(&model, &u, &e, dot(&e, &e), &mut next) else { panic!() };
+        let Step::Updated(record) = runner.step(&model, &u, &e, &e, dot(&e, &e), &mut next) else { panic!() };
         assert_eq!(record.beta, None);
         for t in 0..samples {
             for r in 0..2 {
@@ -720,7 +829,7 @@ mod tests {
         };
         let law = Law::new(LawKind::NormOptimalWeighted { weights: weights.clone() }, None).unwrap();
         let mut runner = LawRunner::new(&law, &model).unwrap();
-        runner.step(&model, &u, &e, dot(&e, &e), &mut next);
+        runner.step(&model, &u, &e, &e, dot(&e, &e), &mut next);
         let mut expected = u.clone();
         NormOptimalUpdate::with_weights(model.realization().unwrap(), samples, &weights)
             .unwrap()

@@ -56,17 +56,18 @@ use crate::uncertainty::{
 };
 
 /// Stop codes of the `stop` column: the [`StopReason`]s, then [`STOP_ERROR`].
-pub const STOP_NAMES: [&str; 6] = [
+pub const STOP_NAMES: [&str; 7] = [
     StopReason::ALL[0].name(),
     StopReason::ALL[1].name(),
     StopReason::ALL[2].name(),
     StopReason::ALL[3].name(),
     StopReason::ALL[4].name(),
+    StopReason::ALL[5].name(),
     "error",
 ];
 
 /// Stop code of a run that could not be carried out (see the module documentation).
-pub const STOP_ERROR: u8 = 5;
+pub const STOP_ERROR: u8 = 6;
 
 /// `mu_status`: μ was computed.
 pub const MU_COMPUTED: u8 = 0;
@@ -95,6 +96,7 @@ pub fn stop_code(reason: StopReason) -> u8 {
         StopReason::ZeroError => 2,
         StopReason::FZero => 3,
         StopReason::Diverged => 4,
+        StopReason::Infeasible => 5,
     }
 }
 

@@ -17,7 +17,9 @@
 //! Stopping ([`StopReason`]): after `trials` updates; when ‖E_j‖ ≤ tol; when ‖E_j‖ = 0; when the
 //! adaptive law's F_j = 0; or when ‖E_j‖ > [`DIVERGENCE_FACTOR`]·‖E_0‖ or a measured output is
 //! not finite ("diverged"; a non-finite trial is not recorded, and the final signals are those of
-//! the last finite trial). Buffers are allocated once; a trial does one plant product, the law's
+//! the last finite trial); or when the constrained law's limits cannot all be met ("infeasible":
+//! the final signals are those of the last trial, whose input met every limit, and
+//! [`TrialHistory::message`] names the limits involved). Buffers are allocated once; a trial does one plant product, the law's
 //! model products and a few O(N) passes, with no copies (inputs, outputs and errors are
 //! double-buffered and swapped).
 
@@ -41,12 +43,20 @@ pub enum StopReason {
     ZeroError,
     FZero,
     Diverged,
+    /// The constrained law's QP (C1) has no feasible point (see [`crate::constrained`]).
+    Infeasible,
 }
 
 impl StopReason {
     /// Every reason, in the order of their codes in a sweep's `stop` column.
-    pub const ALL: [StopReason; 5] =
-        [StopReason::Trials, StopReason::Tolerance, StopReason::ZeroError, StopReason::FZero, StopReason::Diverged];
+    pub const ALL: [StopReason; 6] = [
+        StopReason::Trials,
+        StopReason::Tolerance,
+        StopReason::ZeroError,
+        StopReason::FZero,
+        StopReason::Diverged,
+        StopReason::Infeasible,
+    ];
 
     /// The name used by the Python API (the one place each name is spelled).
     pub const fn name(self) -> &'static str {
@@ -56,6 +66,7 @@ impl StopReason {
             StopReason::ZeroError => "zero_error",
             StopReason::FZero => "f_zero",
             StopReason::Diverged => "diverged",
+            StopReason::Infeasible => "infeasible", // = crate::constrained::Infeasibility::NAME (tested)
         }
     }
 }
@@ -92,6 +103,9 @@ pub struct TrialHistory {
     pub final_error: Vec<f64>,
     /// Row-major (K+1)×N outputs when asked.
     pub outputs: Option<Vec<f64>>,
+    /// Why the run stopped, in words, when the reason needs them ("infeasible": the limits
+    /// the certificate of infeasibility involves).
+    pub message: Option<String>,
 }
 
 /// The plant that produces the output: Y = G_plant U + d (+ noise).
@@ -172,6 +186,7 @@ pub fn run_trials(
     let cost_after = law.cost_after_next_trial();
     let has_rho = law.has_rho();
     let has_beta = law.has_beta();
+    let has_cost = law.records_cost();
     // The whole history is reserved up front, fallibly: an absurd `trials` is an error here,
     // not an abort halfway through the run.
     let history = |defined: bool| try_with_capacity::<f64>("trials", if defined { k } else { 0 });
@@ -179,7 +194,7 @@ pub fn run_trials(
         error_norm: try_with_capacity("trials", k.saturating_add(1))?,
         beta: history(has_beta)?,
         rho_squared: history(has_rho)?,
-        cost: history(has_rho || cost_after)?,
+        cost: history(has_cost)?,
         f: history(has_rho)?,
         psi: history(has_rho)?,
         phi: history(has_rho)?,
@@ -210,6 +225,7 @@ pub fn run_trials(
     }
     let limit = DIVERGENCE_FACTOR * e2.sqrt();
     let stop;
+    let mut message = None;
     let mut j = 0usize;
     loop {
         let norm = e2.sqrt();
@@ -231,11 +247,23 @@ pub fn run_trials(
         }
         let nxt = 1 - cur;
         let (u_cur, u_next) = split_pair(&mut u, cur);
-        let (record, update) = match runner.plan(model, u_cur, &e[cur], e2, u_next) {
+        let (record, update) = match runner.plan(model, u_cur, &y[cur], &e[cur], e2, u_next) {
             Ok(planned) => planned,
             Err(Step::FZero) => {
                 stop = StopReason::FZero;
                 break;
+            }
+            // U_j met every limit; it stays the final input, and nothing is clipped.
+            Err(Step::Infeasible) => {
+                stop = StopReason::Infeasible;
+                message = runner.message().map(str::to_string);
+                break;
+            }
+            Err(Step::Failed) => {
+                return Err(Error::Numerical(format!(
+                    "update {j}: {}",
+                    runner.message().unwrap_or("the constrained law's solver failed")
+                )))
             }
             // An overflow in the first update is a scale problem of the input, not a run that
             // diverged; later it ends the run like a non-finite output.
@@ -333,7 +361,7 @@ pub fn run_trials(
         error_norm: rec.error_norm,
         beta: some(rec.beta, has_beta),
         rho_squared: some(rec.rho_squared, has_rho),
-        cost: some(rec.cost, is_adaptive || cost_after),
+        cost: some(rec.cost, has_cost),
         f: some(rec.f, is_adaptive),
         psi: some(rec.psi, is_adaptive),
         phi: some(rec.phi, is_adaptive),
@@ -345,6 +373,7 @@ pub fn run_trials(
         final_output,
         final_error,
         outputs,
+        message,
     })
 }
 
@@ -503,6 +532,11 @@ impl Learner {
         self.runner.f_current()
     }
 
+    /// Why the last update returned [`Step::Infeasible`].
+    pub fn message(&self) -> Option<&str> {
+        self.runner.message()
+    }
+
     /// Restores a saved state (trial index, U_j, F_j).
     pub fn restore(&mut self, trial: usize, input: &[f64], f_current: f64) -> Result<()> {
         ensure_len("input", input, self.input.len())?;
@@ -515,7 +549,8 @@ impl Learner {
     }
 
     /// Takes the measured Y_j of the input from [`Learner::next_input`], forms E_j and moves to
-    /// U_{j+1}. Returns ‖E_j‖ and what the law computed; on F_j = 0 or E_j = 0 the input stays.
+    /// U_{j+1}. Returns ‖E_j‖ and what the law computed; on F_j = 0, E_j = 0 or infeasible
+    /// limits ([`Step::Infeasible`], [`Learner::message`] says which) the input stays.
     pub fn update(&mut self, model: &LiftedOperator, measured_output: &[f64]) -> Result<(f64, Step)> {
         if (model.rows(), model.cols()) != (self.error.len(), self.input.len()) {
             return Err(Error::argument("model", "has a different N, m or p from the learner's"));
@@ -535,7 +570,13 @@ impl Learner {
         if e2 == 0.0 {
             return Ok((0.0, Step::Updated(Default::default())));
         }
-        let step = self.runner.step(model, &self.input, &self.error, e2, &mut self.next);
+        let step = self.runner.step(model, &self.input, measured_output, &self.error, e2, &mut self.next);
+        if let Step::Failed = step {
+            return Err(Error::Numerical(format!(
+                "measured_output: {}; the input is left unchanged",
+                self.runner.message().unwrap_or("the constrained law's solver failed")
+            )));
+        }
         if let Step::NonFinite(what) = step {
             return Err(Error::Numerical(format!(
                 "measured_output: the update from this output is not finite: {what} (‖E_j‖ = {:e})",
@@ -720,6 +761,47 @@ mod tests {
         assert!(h.error_norm.iter().all(|v| v.is_finite()));
         assert!(*h.error_norm.last().unwrap() > DIVERGENCE_FACTOR * h.error_norm[0]);
         assert_eq!(h.ratio.len(), h.error_norm.len() - 1);
+    }
+
+    #[test]
+    fn constrained_law_is_its_qp_trial_by_trial_and_stops_when_infeasible() {
+        use crate::constrained::{ConstrainedSpec, ConstrainedUpdate, Infeasibility, Limit, Outcome};
+        assert_eq!(StopReason::Infeasible.name(), Infeasibility::NAME);
+        let n = 40;
+        let plant = crate::plant::StateSpace::siso(&[0.8], &[1.0], &[1.0], 0.0, None).unwrap();
+        let model = LiftedOperator::from_plant(&plant, n).unwrap();
+        let r: Vec<f64> = (0..n).map(|i| (i as f64 * 0.2).sin()).collect();
+        let mut spec = ConstrainedSpec::new(1.0, 0.1);
+        spec.u_max = Some(Limit::Constant(0.3));
+        spec.u_min = Some(Limit::Constant(-0.3));
+        spec.du_max = Some(Limit::Constant(0.1));
+        let law = Law::new(LawKind::Constrained { spec: spec.clone() }, None).unwrap();
+        let h = run(&model, &model, &r, &law, 4);
+        assert_eq!(h.stop, StopReason::Trials);
+        assert!(h.beta.is_none() && h.cost.as_ref().is_some_and(|c| c.len() == 4));
+        // The same trials by hand with one ConstrainedUpdate (the loop's warm structure).
+        let mut qp = ConstrainedUpdate::new(model.realization().unwrap(), n, &spec).unwrap();
+        let mut u = vec![0.0; n];
+        for j in 0..4 {
+            let mut y = vec![0.0; n];
+            model.apply(&u, &mut y);
+            let e: Vec<f64> = r.iter().zip(&y).map(|(a, b)| a - b).collect();
+            assert!((norm2(&e).sqrt() - h.error_norm[j]).abs() <= 1e-12 * h.error_norm[0]);
+            let Outcome::Solved(step) = qp.update(&mut u, &e, &y).unwrap() else { panic!() };
+            assert_eq!(step.cost, h.cost.as_ref().unwrap()[j]);
+        }
+        assert_eq!(u, h.final_input);
+        assert!(h.final_input.iter().all(|v| v.abs() <= 0.3 + 1e-9));
+        // An output limit the input limits cannot reach: stop at once, U_0 kept, a message.
+        spec.y_min = Some(Limit::Constant(0.5 * 0.3 / (1.0 - 0.8) + 1.0));
+        let law = Law::new(LawKind::Constrained { spec }, None).unwrap();
+        let h = run(&model, &model, &r, &law, 4);
+        assert_eq!(h.stop, StopReason::Infeasible);
+        assert_eq!(h.final_input, vec![0.0; n]);
+        assert!(h.message.as_deref().is_some_and(|m| m.contains("y_min")), "{:?}", h.message);
+        // The law takes no clipping box.
+        let clip = Law::new(LawKind::Constrained { spec: ConstrainedSpec::new(1.0, 1.0) }, Some(1.0));
+        assert!(matches!(clip, Err(Error::Argument { argument, .. }) if argument == "u_max"));
     }
 
     #[test]

@@ -8,7 +8,15 @@ parameters using novel parameter-optimal iterative learning control", Robotica (
 
 from . import hssv, reference, sweeps, uncertainty
 from ._core import __version__
-from .laws import AdaptiveWeightPOILC, GradientPOILC, NormOptimalILC, OwensFengPOILC, PTypeILC, adaptive_f
+from .laws import (
+    AdaptiveWeightPOILC,
+    ConstrainedILC,
+    GradientPOILC,
+    NormOptimalILC,
+    OwensFengPOILC,
+    PTypeILC,
+    adaptive_f,
+)
 from .lifted import DENSE_MAX_DIM, LiftedOperator, UnstablePlantWarning
 from .noise import FixedNoise, GaussianNoise, SinusoidNoise, TrialNoise
 from .plant import StateSpace, TimeVaryingStateSpace
@@ -39,6 +47,7 @@ __all__ = [
     "DENSE_MAX_DIM",
     "AdaptiveWeightPOILC",
     "Bracket",
+    "ConstrainedILC",
     "FixedNoise",
     "GaussianNoise",
     "GradientPOILC",

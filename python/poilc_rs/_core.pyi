@@ -27,7 +27,7 @@ _OperatorMethod: TypeAlias = Literal["recursion", "fft", "dense"]
 _TimeVaryingMethod: TypeAlias = Literal["recursion", "dense"]
 _Definiteness: TypeAlias = Literal["positive", "negative", "indefinite", "undetermined"]
 _InertiaMethod: TypeAlias = Literal["state-space", "levinson", "none"]
-_StopReason: TypeAlias = Literal["trials", "tol", "zero_error", "f_zero", "diverged"]
+_StopReason: TypeAlias = Literal["trials", "tol", "zero_error", "f_zero", "diverged", "infeasible"]
 _Domain: TypeAlias = Literal["continuous", "discrete"]
 
 __all__ = [
@@ -349,6 +349,18 @@ class Law:
     ) -> Law:
         """Q (error) and R (change) as 0-D, (N,), (k, k) or (N, k, k) arrays; None: Q = I, R = w I."""
     @staticmethod
+    def constrained(
+        Q: float | _F,
+        R: float | _F,
+        input_weight: float = 0.0,
+        u_min: float | _F | None = None,
+        u_max: float | _F | None = None,
+        du_max: float | _F | None = None,
+        y_min: float | _F | None = None,
+        y_max: float | _F | None = None,
+    ) -> Law:
+        """Constrained ILC (eq. C1): weights and limits floats or per-sample arrays."""
+    @staticmethod
     def adaptive(
         w: float,
         psi: _Psi,
@@ -397,6 +409,7 @@ class _TrialsResult(TypedDict):
     final_output: _F
     final_error: _F
     outputs: _F | None
+    message: str | None
 
 def run_trials_core(
     model: LiftedOperator,
@@ -416,6 +429,8 @@ def adaptive_f_core(lambda_max: float, lambda_min: float, phi: float) -> float:
 class _StepRecord(TypedDict):
     error_norm: float
     f_zero: bool
+    limits_infeasible: bool
+    message: str | None
     beta: float | None
     rho_squared: float | None
     cost: float | None

@@ -18,9 +18,10 @@ CERTIFICATE_RTOL: float = _core.CERTIFICATE_RTOL
 
 STOP_REASONS: tuple[str, ...] = _core.STOP_REASONS
 """Why a run stopped, as ``TrialHistory.stop_reason`` spells it (the core's names, in the
-core's order: the updates ran out, ‖E_j‖ ≤ tol, ‖E_j‖ = 0, F_j = 0, diverged)."""
+core's order: the updates ran out, ‖E_j‖ ≤ tol, ‖E_j‖ = 0, F_j = 0, diverged, the constrained
+law's limits cannot all be met)."""
 
-STOP_TRIALS, STOP_TOL, STOP_ZERO_ERROR, STOP_F_ZERO, STOP_DIVERGED = STOP_REASONS
+STOP_TRIALS, STOP_TOL, STOP_ZERO_ERROR, STOP_F_ZERO, STOP_DIVERGED, STOP_INFEASIBLE = STOP_REASONS
 
 
 @dataclass(frozen=True, eq=False)
@@ -34,8 +35,12 @@ class TrialHistory:
     ``psi`` = Ψ_j, ``phi`` = Φ_j, ``ratio`` = ‖E_{j+1}‖/‖E_j‖, ``lemma_held`` (eq. 31:
     ‖E_{j+1}‖ ≤ ρ_{j+1}‖E_j‖, laws with ρ only) and ``theorem_held`` (eq. 37: ‖E_{j+1}‖ <
     ‖E_j‖). Arrays a law does not define are ``None``. ``stop_reason`` is one of "trials",
-    "tol", "zero_error", "f_zero" (F_j = 0) or "diverged". ``final_*`` are the signals of the
-    last recorded trial, ``outputs`` (K+1, N) every Y_j when asked.
+    "tol", "zero_error", "f_zero" (F_j = 0), "diverged" or "infeasible" (the QP of
+    :class:`~poilc_rs.ConstrainedILC` has no input meeting every limit; ``message`` names the
+    limits involved, and the final input is the last one, which met them). ``final_*`` are the
+    signals of the last recorded trial, ``outputs`` (K+1, N) every Y_j when asked. For
+    ``ConstrainedILC`` ``cost`` is J of its update (eq. C1) at the new input, from the model's
+    prediction.
     """
 
     error_norm: FloatArray
@@ -53,6 +58,7 @@ class TrialHistory:
     final_output: FloatArray
     final_error: FloatArray
     outputs: FloatArray | None = None
+    message: str | None = None
 
     @property
     def rho(self) -> FloatArray | None:
@@ -81,6 +87,7 @@ __all__ = [
     "DIVERGENCE_FACTOR",
     "STOP_DIVERGED",
     "STOP_F_ZERO",
+    "STOP_INFEASIBLE",
     "STOP_REASONS",
     "STOP_TOL",
     "STOP_TRIALS",

@@ -18,7 +18,7 @@ from .laws import LAW_TYPES, AdaptiveWeightPOILC
 LEARNER_FORMAT = "poilc_rs.Learner"
 LEARNER_VERSION = 1
 
-RECORD_KEYS = ("error_norm", "f_zero", "beta", "rho_squared", "cost", "f", "psi", "phi")
+RECORD_KEYS = ("error_norm", "f_zero", "limits_infeasible", "message", "beta", "rho_squared", "cost", "f", "psi", "phi")
 """The keys of the record :meth:`update` returns."""
 
 

@@ -1,8 +1,13 @@
 """Learning laws: how U_{j+1} is made from U_j and E_j = r − Y_j (paper §2.3–3).
 
 Each law is a small frozen dataclass holding only its parameters; :func:`poilc_rs.run_trials`
-(Rust) and :func:`poilc_rs.reference.run_trials` (NumPy) run the same objects. Every law takes
-an optional input box ``u_max``: after each update ``u ← clip(u, −u_max, u_max)`` (projection).
+(Rust) and :func:`poilc_rs.reference.run_trials` (NumPy) run the same objects. Every law but
+:class:`ConstrainedILC` takes an optional input box ``u_max``: after each update
+``u ← clip(u, −u_max, u_max)`` (projection of the unconstrained update, which is not the
+constrained optimum and can stall). :class:`ConstrainedILC` instead solves its update as a
+quadratic program with the limits as constraints (its ``u_min``/``u_max`` are constraints of the
+QP, not a clip): the input meets them because it is optimal among the inputs that do, and when no
+input meets them the run stops as "infeasible".
 
 The adaptive law needs the plant constants S² = λ_max(GᵀG) and λ_max, λ_min of G + Gᵀ. They are
 passed to ``run_trials``/``Learner`` as ``bounds=`` — a tuple ``(s2, lambda_max, lambda_min)`` or an
@@ -256,8 +261,104 @@ class NormOptimalILC(_ArrayFields):
         return _core.Law.norm_optimal_weighted(self.w, self.input_weight, q, r, self.u_max)
 
 
-Law = PTypeILC | OwensFengPOILC | AdaptiveWeightPOILC | GradientPOILC | NormOptimalILC
-LAW_TYPES = (PTypeILC, OwensFengPOILC, AdaptiveWeightPOILC, GradientPOILC, NormOptimalILC)
+def _limit(value: Any, name: str) -> float | FloatArray | None:
+    """A weight or limit of :class:`ConstrainedILC`: None, a number, or a read-only 1-D float64
+    array (one value per sample; ±inf allowed for "no limit here"). ``TypeError`` naming
+    ``name`` for non-real data, ``ValueError`` for another shape; the values are the core's to
+    check."""
+    if value is None:
+        return None
+    if np.ndim(value) == 0:
+        return as_float(value, name)
+    if isinstance(value, (str, bytes)):
+        raise TypeError(f"{name}: expected a number or an array of real numbers, got a string")
+    array = np.asarray(value)
+    if array.dtype.kind not in "fiu":
+        raise TypeError(f"{name}: expected real numbers, got dtype {array.dtype}")
+    if array.ndim != 1 or array.size == 0:
+        raise ValueError(f"{name}: expected a number or a non-empty 1-D array (one value per sample), got shape {array.shape}")
+    array = np.array(array, dtype=np.float64)
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True, eq=False)
+class ConstrainedILC(_ArrayFields):
+    """Constrained ILC: U_{j+1} = U_j + Δ with Δ the minimiser of
+
+    J(Δ) = ‖E_j − G Δ‖²_Q + ‖Δ‖²_R + q ‖U_j + Δ‖²   (eq. C1 of ``rust/constrained/mod.rs``)
+
+    subject to ``u_min`` ≤ U_{j+1} ≤ ``u_max``, |U_{j+1}(t+1) − U_{j+1}(t)| ≤ ``du_max`` and
+    ``y_min`` ≤ Y_j + G Δ ≤ ``y_max`` (the model's prediction of the next output from the
+    measured Y_j), q = ``input_weight``. Solved exactly each trial by the Rust core's
+    interior-point method (Clarabel) on the sparse state-space form of the model (issue 16), its
+    structure built once per run; with every limit inactive it is :class:`NormOptimalILC`'s
+    update with Q, R.
+
+    Parameters
+    ----------
+    Q : float or (N,) array, default 1.0
+        Error weight Q_t ≥ 0 per sample (a run-in window may be 0).
+    R : float or (N,) array, default 1.0
+        Change weight R_t ≥ 0 per sample; R_t + ``input_weight`` > 0 at every sample.
+    input_weight : float, default 0.0
+        q ≥ 0, the weight of ‖U_{j+1}‖².
+    u_min, u_max : float, (N,) array or None, default None
+        Input limits (None, or ∓inf entries, for none); u_min ≤ u_max.
+    du_max : float, (N − 1,) array or None, default None
+        Rate limit ≥ 0 on |U_{j+1}(t+1) − U_{j+1}(t)|.
+    y_min, y_max : float, (N,) array or None, default None
+        Limits of the predicted output Y_j + G Δ.
+
+    Notes
+    -----
+    Unlike the ``u_max`` of the other laws, which clips the unconstrained update, nothing is
+    clipped here: the limits are constraints of the QP. When they cannot all be met (output
+    limits the input limits cannot reach, say) the run stops with reason ``"infeasible"``,
+    ``TrialHistory.message`` names the limits involved and the last input, which met them, is
+    kept; the :class:`~poilc_rs.Learner` leaves its input unchanged and says so in its record.
+    The output limits hold for the model's prediction; with plant mismatch or noise the measured
+    output may still cross them. Single-input single-output, time-invariant state-space models
+    only (a StateSpace or ``LiftedOperator.from_plant``); lengths are checked against the
+    horizon when the law runs. ``history.cost`` is J of (C1) at each new input.
+    """
+
+    Q: float | FloatArray = 1.0
+    R: float | FloatArray = 1.0
+    input_weight: float = field(default=0.0, kw_only=True)
+    u_min: float | FloatArray | None = field(default=None, kw_only=True)
+    u_max: float | FloatArray | None = field(default=None, kw_only=True)
+    du_max: float | FloatArray | None = field(default=None, kw_only=True)
+    y_min: float | FloatArray | None = field(default=None, kw_only=True)
+    y_max: float | FloatArray | None = field(default=None, kw_only=True)
+
+    def __post_init__(self) -> None:
+        for name in ("Q", "R"):
+            if getattr(self, name) is None:
+                raise TypeError(f"{name}: expected a number or an (N,) array, got None")
+        _set(self, "input_weight", as_float(self.input_weight, "input_weight"))
+        for name in ("Q", "R", "u_min", "u_max", "du_max", "y_min", "y_max"):
+            _set(self, name, _limit(getattr(self, name), name))
+        self._core_law(None)
+
+    def _fields(self) -> tuple[Any, ...]:
+        return (self.Q, self.R, self.input_weight, self.u_min, self.u_max, self.du_max, self.y_min, self.y_max)
+
+    def _core_law(self, constants: Constants | None) -> _core.Law:
+        return _core.Law.constrained(
+            self.Q,
+            self.R,
+            self.input_weight,
+            self.u_min,
+            self.u_max,
+            self.du_max,
+            self.y_min,
+            self.y_max,
+        )
+
+
+Law = PTypeILC | OwensFengPOILC | AdaptiveWeightPOILC | GradientPOILC | NormOptimalILC | ConstrainedILC
+LAW_TYPES = (PTypeILC, OwensFengPOILC, AdaptiveWeightPOILC, GradientPOILC, NormOptimalILC, ConstrainedILC)
 
 
 def check_law(law: Any) -> Law:
@@ -311,6 +412,7 @@ def adaptive_f(bounds: Any, phi_sign: Any) -> float:
 
 __all__ = [
     "AdaptiveWeightPOILC",
+    "ConstrainedILC",
     "GradientPOILC",
     "NormOptimalILC",
     "OwensFengPOILC",

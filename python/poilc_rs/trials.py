@@ -104,8 +104,10 @@ def run_trials(
     * ``noise``: None, a :mod:`poilc_rs.noise` object (situations 1–3 of §4.2), or an array (1-D:
       the same every trial, 2-D: row j in trial j). ``seed`` seeds :class:`GaussianNoise`.
     * ``tol``: stop when ‖E_j‖ ≤ tol. The run also stops at ‖E_j‖ = 0, when the adaptive law's
-      F_j = 0, or as "diverged" when ‖E_j‖ > ``DIVERGENCE_FACTOR`` (1e6) · ‖E_0‖ or an output is
-      not finite; the history never holds NaN or inf.
+      F_j = 0, as "infeasible" when :class:`~poilc_rs.ConstrainedILC`'s limits cannot all be met
+      (``TrialHistory.message`` says which; the last input, which met them, is kept), or as
+      "diverged" when ‖E_j‖ > ``DIVERGENCE_FACTOR`` (1e6) · ‖E_0‖ or an output is not finite;
+      the history never holds NaN or inf.
     * ``bounds``: the model's (S², λ_max, λ_min) for the adaptive law (see :mod:`poilc_rs.laws`).
     * ``u0``: U_0, an (N, m) input signal (default zero); ``record_outputs``: keep every Y_j.
 
@@ -142,6 +144,7 @@ def run_trials(
         final_output=shape.output_signal(out["final_output"]),
         final_error=shape.output_signal(out["final_error"]),
         outputs=None if outputs is None else shape.output_signals(outputs),
+        message=out["message"],
     )
 
 
@@ -177,8 +180,11 @@ class Learner(LearnerFile):
     def update(self, measured_output: Any) -> dict[str, Any]:
         """Takes the measured Y_j ((N,) or (N, p)), forms E_j = r − Y_j and moves to U_{j+1}.
         Returns ‖E_j‖ and the law's β_{j+1}, ρ²_{j+1}, J (eq. 26, adaptive law only), F_j, Ψ_j,
-        Φ_j (None where undefined) and ``f_zero`` (True when F_j = 0 stopped the adaptive law:
-        the input did not change). At E_j = 0 the input and the trial index stay."""
+        Φ_j (None where undefined), ``f_zero`` (True when F_j = 0 stopped the adaptive law: the
+        input did not change) and ``limits_infeasible`` with ``message`` (True when the limits of
+        :class:`~poilc_rs.ConstrainedILC` cannot all be met from this output: the input and the
+        trial index stay, nothing is clipped, and ``message`` names the limits involved). At
+        E_j = 0 the input and the trial index stay."""
         y = as_signal(measured_output, "measured_output", self._shape.outputs, self._shape.horizon, what="outputs")
         return dict(self._core.update(y.ravel()))
 

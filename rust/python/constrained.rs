@@ -1,5 +1,6 @@
-//! Binding of [`crate::constrained::ConstrainedUpdate`] as one function (one trial); the trial
-//! loop and the learner do not use it yet.
+//! Binding of [`crate::constrained::ConstrainedUpdate`] as one function (one trial), and the
+//! conversion of its weights and limits that the law `ConstrainedILC` (rust/python/laws.rs)
+//! shares.
 
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::exceptions::PyTypeError;
@@ -23,6 +24,32 @@ fn limit(value: &Bound<'_, PyAny>, argument: &str) -> PyResult<Limit> {
 
 fn optional_limit(value: Option<&Bound<'_, PyAny>>, argument: &str) -> PyResult<Option<Limit>> {
     value.map(|v| limit(v, argument)).transpose()
+}
+
+/// The weights and limits of (C1) from Python (each a float or a 1-D float64 array; a limit may
+/// be None), unchecked: [`ConstrainedUpdate::new`] and [`crate::laws::check_constrained`] check
+/// them.
+#[allow(non_snake_case, clippy::too_many_arguments)]
+pub(super) fn constrained_spec(
+    Q: &Bound<'_, PyAny>,
+    R: &Bound<'_, PyAny>,
+    input_weight: f64,
+    u_min: Option<&Bound<'_, PyAny>>,
+    u_max: Option<&Bound<'_, PyAny>>,
+    du_max: Option<&Bound<'_, PyAny>>,
+    y_min: Option<&Bound<'_, PyAny>>,
+    y_max: Option<&Bound<'_, PyAny>>,
+) -> PyResult<ConstrainedSpec> {
+    Ok(ConstrainedSpec {
+        error_weight: limit(Q, "Q")?,
+        change_weight: limit(R, "R")?,
+        input_weight,
+        u_min: optional_limit(u_min, "u_min")?,
+        u_max: optional_limit(u_max, "u_max")?,
+        du_max: optional_limit(du_max, "du_max")?,
+        y_min: optional_limit(y_min, "y_min")?,
+        y_max: optional_limit(y_max, "y_max")?,
+    })
 }
 
 /// constrained_update(plant, u, e, y, Q, R, input_weight=0.0, u_min=None, u_max=None,
@@ -51,16 +78,7 @@ fn constrained_update<'py>(
     y_max: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (mut u, e, y) = (to_vec(&u, "u")?, to_vec(&e, "e")?, to_vec(&y, "y")?);
-    let spec = ConstrainedSpec {
-        error_weight: limit(Q, "Q")?,
-        change_weight: limit(R, "R")?,
-        input_weight,
-        u_min: optional_limit(u_min, "u_min")?,
-        u_max: optional_limit(u_max, "u_max")?,
-        du_max: optional_limit(du_max, "du_max")?,
-        y_min: optional_limit(y_min, "y_min")?,
-        y_max: optional_limit(y_max, "y_max")?,
-    };
+    let spec = constrained_spec(Q, R, input_weight, u_min, u_max, du_max, y_min, y_max)?;
     let outcome = py
         .detach(|| {
             if u.is_empty() {

@@ -5,6 +5,7 @@ use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn, Py
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use super::constrained::constrained_spec;
 use super::convert::Wrap;
 use super::lifted::PyLiftedOperator;
 use super::norm_optimal::weights_from_arrays;
@@ -106,6 +107,25 @@ impl PyLaw {
     ) -> PyResult<Self> {
         let weights = weights_from_arrays(w, input_weight, q, r)?;
         law(LawKind::NormOptimalWeighted { weights }, u_max)
+    }
+
+    /// Constrained ILC (rust/constrained/, eq. C1): weights Q, R (floats or per-sample arrays),
+    /// q = `input_weight`, and input, rate and predicted-output limits (None for none).
+    #[staticmethod]
+    #[pyo3(signature = (Q, R, input_weight=0.0, u_min=None, u_max=None, du_max=None, y_min=None, y_max=None))]
+    #[allow(non_snake_case, clippy::too_many_arguments)]
+    fn constrained(
+        Q: &Bound<'_, PyAny>,
+        R: &Bound<'_, PyAny>,
+        input_weight: f64,
+        u_min: Option<&Bound<'_, PyAny>>,
+        u_max: Option<&Bound<'_, PyAny>>,
+        du_max: Option<&Bound<'_, PyAny>>,
+        y_min: Option<&Bound<'_, PyAny>>,
+        y_max: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let spec = constrained_spec(Q, R, input_weight, u_min, u_max, du_max, y_min, y_max)?;
+        law(LawKind::Constrained { spec }, None)
     }
 
     /// The adaptive-weight POILC (eqs. 26–30, 48) for a model with the given constants.
@@ -249,6 +269,7 @@ fn run_trials_core<'py>(
     out.set_item("final_output", to_py(py, history.final_output))?;
     out.set_item("final_error", to_py(py, history.final_error))?;
     out.set_item("outputs", opt_array(py, history.outputs))?;
+    out.set_item("message", history.message)?;
     Ok(out)
 }
 
@@ -265,15 +286,18 @@ pub struct PyLearner {
     inner: Learner,
 }
 
-fn record_dict<'py>(py: Python<'py>, norm: f64, step: Step) -> PyResult<Bound<'py, PyDict>> {
+fn record_dict<'py>(py: Python<'py>, norm: f64, step: Step, message: Option<&str>) -> PyResult<Bound<'py, PyDict>> {
     let out = PyDict::new(py);
     out.set_item("error_norm", norm)?;
-    let (record, f_zero) = match step {
-        Step::Updated(r) => (r, false),
-        Step::FZero => (StepRecord::default(), true),
-        Step::NonFinite(_) => unreachable!("Learner::update turns a non-finite step into an error"),
+    let (record, f_zero, infeasible) = match step {
+        Step::Updated(r) => (r, false, false),
+        Step::FZero => (StepRecord::default(), true, false),
+        Step::Infeasible => (StepRecord::default(), false, true),
+        Step::NonFinite(_) | Step::Failed => unreachable!("Learner::update turns these steps into errors"),
     };
     out.set_item("f_zero", f_zero)?;
+    out.set_item("limits_infeasible", infeasible)?;
+    out.set_item("message", if infeasible { message } else { None })?;
     out.set_item("beta", record.beta)?;
     out.set_item("rho_squared", record.rho_squared)?;
     out.set_item("cost", record.cost)?;
@@ -322,7 +346,7 @@ impl PyLearner {
         let model = self.model.clone_ref(py);
         let inner = &mut self.inner;
         let (norm, step) = py.detach(|| inner.update(&model.get().inner, &y)).map_err(to_py_err)?;
-        record_dict(py, norm, step)
+        record_dict(py, norm, step, self.inner.message())
     }
 
     fn restore(&mut self, trial: usize, input: PyReadonlyArray1<'_, f64>, f_current: f64) -> PyResult<()> {

@@ -6,7 +6,15 @@ compiled extension.
 """
 
 from .constrained import constrained_update
-from .laws import AdaptiveWeightPOILC, GradientPOILC, NormOptimalILC, OwensFengPOILC, PTypeILC, adaptive_f
+from .laws import (
+    AdaptiveWeightPOILC,
+    ConstrainedILC,
+    GradientPOILC,
+    NormOptimalILC,
+    OwensFengPOILC,
+    PTypeILC,
+    adaptive_f,
+)
 from .lifted import LiftedOperator
 from .norm_optimal import norm_optimal_update
 from .plant import StateSpace, TimeVaryingStateSpace, block_lower_toeplitz, expm, lower_toeplitz
@@ -17,6 +25,7 @@ from .uncertainty import perturb_plant, uncertainty_column, uncertainty_measure
 
 __all__ = [
     "AdaptiveWeightPOILC",
+    "ConstrainedILC",
     "GradientPOILC",
     "Learner",
     "LiftedOperator",

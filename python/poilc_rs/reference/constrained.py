@@ -21,7 +21,7 @@ import numpy as np
 
 from .._validation import FloatArray, as_float_array, as_real, as_vector
 
-__all__ = ["constrained_update"]
+__all__ = ["constrained_cost", "constrained_update"]
 
 
 def _per_sample(value: Any, name: str, length: int, absent: float) -> FloatArray:
@@ -36,6 +36,14 @@ def _per_sample(value: Any, name: str, length: int, absent: float) -> FloatArray
     if np.isnan(array).any() or (array == -absent).any():
         raise ValueError(f"{name}: every entry must be a number, or {absent} for no limit")
     return array
+
+
+def constrained_cost(G: Any, u: Any, e: Any, delta: Any, Q: Any, R: Any, input_weight: float = 0.0) -> float:
+    """J(Δ) of (C1): ‖e − G Δ‖²_Q + ‖Δ‖²_R + q ‖u + Δ‖² (Q, R numbers or per-sample arrays)."""
+    G, u, e, delta = (np.asarray(v, dtype=float) for v in (G, u, e, delta))
+    error, nxt = e - G @ delta, u + delta
+    Qw, Rw = np.asarray(Q, dtype=float), np.asarray(R, dtype=float)
+    return float(np.sum(Qw * error**2) + np.sum(Rw * delta**2) + input_weight * float(nxt @ nxt))
 
 
 def constrained_update(

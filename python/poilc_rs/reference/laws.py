@@ -7,6 +7,7 @@ Signals are flat and time-major (U has N·m entries, E N·p) and G is the dense 
 lifted matrix, entry (i·p + r, k·m + c). The P-type gain matrix Γ (m×p) acts sample by sample:
 U_{j+1} = U_j + (I_N ⊗ Γ) E_j, formed densely. Norm-optimal ILC with weights solves eq. N2 with
 the dense block-diagonal Q and R of :func:`poilc_rs.reference.norm_optimal.dense_weights`.
+Constrained ILC solves its QP (eq. C1) densely with :func:`poilc_rs.reference.constrained_update`.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import numpy as np
 from .._validation import FloatArray, as_real
 from ..laws import (
     AdaptiveWeightPOILC,
+    ConstrainedILC,
     GradientPOILC,
     NormOptimalILC,
     OwensFengPOILC,
@@ -25,6 +27,7 @@ from ..laws import (
     as_constants,
     dense_constants,
 )
+from .constrained import constrained_cost, constrained_update
 from .norm_optimal import dense_weights
 
 
@@ -61,10 +64,22 @@ class LawState:
         self._noilc: tuple[FloatArray, FloatArray] | None = None
         self._weighted: tuple[FloatArray, FloatArray, FloatArray] | None = None
 
-    def step(self, u: FloatArray, e: FloatArray) -> tuple[FloatArray, dict[str, float]] | None:
-        """(U_{j+1}, record) or None when the adaptive law's F_j = 0."""
+    def step(
+        self, u: FloatArray, e: FloatArray, y: FloatArray | None = None
+    ) -> tuple[FloatArray, dict[str, float]] | None:
+        """(U_{j+1}, record) or None when the adaptive law's F_j = 0. ``y`` is the measured Y_j
+        (read by the constrained law only); when its limits are infeasible the record has
+        ``infeasible`` = True and U_{j+1} = U_j."""
         law, G = self.law, self.G
         rec: dict[str, float] = {}
+        if isinstance(law, ConstrainedILC):
+            assert y is not None
+            limits = {k: getattr(law, k) for k in ("u_min", "u_max", "du_max", "y_min", "y_max")}
+            status, u_next = constrained_update(G, u, e, y, law.Q, law.R, law.input_weight, **limits)
+            if status == "infeasible":
+                return u, {"infeasible": True}
+            rec["cost"] = constrained_cost(G, u, e, u_next - u, law.Q, law.R, law.input_weight)
+            return u_next, rec
         if isinstance(law, PTypeILC) and isinstance(law.gain, np.ndarray):
             m, p = law.gain.shape
             if G.shape[1] % m or G.shape[0] % p or G.shape[1] // m != G.shape[0] // p:
@@ -134,6 +149,7 @@ class LawState:
 
 __all__ = [
     "AdaptiveWeightPOILC",
+    "ConstrainedILC",
     "GradientPOILC",
     "LawState",
     "NormOptimalILC",

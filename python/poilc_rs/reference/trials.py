@@ -15,6 +15,7 @@ from .._history import (
     DIVERGENCE_FACTOR,
     STOP_DIVERGED,
     STOP_F_ZERO,
+    STOP_INFEASIBLE,
     STOP_TOL,
     STOP_TRIALS,
     STOP_ZERO_ERROR,
@@ -27,6 +28,7 @@ from .._trial_signals import TrialShape, flat_signal, trial_shape
 from .._validation import FloatArray, check_tol, check_trials
 from ..laws import (
     AdaptiveWeightPOILC,
+    ConstrainedILC,
     GradientPOILC,
     NormOptimalILC,
     OwensFengPOILC,
@@ -171,6 +173,7 @@ def run_trials(
     recs: dict = {k: [] for k in ("beta", "rho_squared", "cost", "f", "psi", "phi")}
     ratio, lemma, theorem = [], [], []
     cost_after = isinstance(law, (OwensFengPOILC, GradientPOILC))
+    message = None
     j = 0
     while True:
         norm = np.sqrt(e2)
@@ -186,11 +189,15 @@ def run_trials(
         if j == trials:
             stop = STOP_TRIALS
             break
-        out = state.step(u, e)
+        out = state.step(u, e, y)
         if out is None:
             stop = STOP_F_ZERO
             break
         u_next, rec = out
+        if rec.get("infeasible"):
+            stop = STOP_INFEASIBLE
+            message = "the limits cannot all be met (the dense reference QP is primal infeasible)"
+            break
         y_n, e_n, e2_n = measure(j + 1, u_next)
         if not np.isfinite(e2_n):
             stop = STOP_DIVERGED
@@ -210,7 +217,10 @@ def run_trials(
         j += 1
 
     adaptive = isinstance(law, AdaptiveWeightPOILC)
-    has_beta = not (isinstance(law, NormOptimalILC) or (isinstance(law, PTypeILC) and np.ndim(law.gain) > 0))
+    constrained = isinstance(law, ConstrainedILC)
+    has_beta = not (
+        isinstance(law, (NormOptimalILC, ConstrainedILC)) or (isinstance(law, PTypeILC) and np.ndim(law.gain) > 0)
+    )
 
     def arr(key: str, defined: bool):
         return np.asarray(recs[key], dtype=np.float64) if defined else None
@@ -219,7 +229,7 @@ def run_trials(
         error_norm=np.asarray(norms),
         beta=arr("beta", has_beta),
         rho_squared=arr("rho_squared", adaptive),
-        cost=arr("cost", adaptive or cost_after),
+        cost=arr("cost", adaptive or cost_after or constrained),
         f=arr("f", adaptive),
         psi=arr("psi", adaptive),
         phi=arr("phi", adaptive),
@@ -231,6 +241,7 @@ def run_trials(
         final_output=shape.output_signal(y),
         final_error=shape.output_signal(e),
         outputs=shape.output_signals(np.vstack(outputs)) if outputs is not None else None,
+        message=message,
     )
 
 
@@ -265,12 +276,15 @@ class Learner(LearnerFile):
         e = self._reference.ravel() - y
         e2 = float(e @ e)
         record: dict[str, Any] = dict.fromkeys(RECORD_KEYS)
-        record.update(error_norm=np.sqrt(e2), f_zero=False)
+        record.update(error_norm=np.sqrt(e2), f_zero=False, limits_infeasible=False)
         if e2 == 0.0:
             return record
-        out = self._state.step(self._u, e)
+        out = self._state.step(self._u, e, y)
         if out is None:
             record["f_zero"] = True
+            return record
+        if out[1].get("infeasible"):
+            record.update(limits_infeasible=True, message="the limits cannot all be met (dense reference QP)")
             return record
         self._u, rec = out
         record.update(rec)
