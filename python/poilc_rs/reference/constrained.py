@@ -115,7 +115,10 @@ def constrained_update(
     b = np.concatenate([r for _, r in rows] + [np.zeros(0)])
     settings = clarabel.DefaultSettings()
     settings.verbose = False
-    settings.tol_gap_abs = settings.tol_gap_rel = 1e-12
+    # The gap bounds the excess cost J(Δ) − J(Δ*); along a direction of curvature c it leaves
+    # √(gap / c) in Δ: at 1e-12 that was 1.5e-6 (c ≈ 0.1, found by the law's hypothesis test,
+    # tests/test_constrained_law.py), at 1e-15 about 5e-8.
+    settings.tol_gap_abs = settings.tol_gap_rel = 1e-15
     settings.tol_feas = 1e-12
     solver = clarabel.DefaultSolver(
         sparse.csc_matrix(np.triu(P)),
