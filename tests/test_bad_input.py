@@ -135,6 +135,12 @@ def stops_on_f_zero(h: poilc_rs.TrialHistory) -> None:
     assert np.all(np.isfinite(h.error_norm)) and np.all(np.isfinite(h.final_input))
 
 
+def stops_infeasible_with_u0(h: poilc_rs.TrialHistory) -> None:
+    assert h.stop_reason == "infeasible" and h.updates == 0
+    assert h.message is not None and "y_min" in h.message
+    assert np.array_equal(h.final_input, np.zeros(N))
+
+
 def finite_beta_without_progress(h: poilc_rs.TrialHistory) -> None:
     assert h.stop_reason == "trials" and np.all(h.beta == 0.0) and np.all(np.isfinite(h.error_norm))
 
@@ -477,6 +483,21 @@ CASES = [
     E("f0-zero", ValueError, "f0", lambda t: poilc_rs.AdaptiveWeightPOILC(f0=0.0)),
     E("input-weight-negative", ValueError, "input_weight", lambda t: poilc_rs.NormOptimalILC(input_weight=-0.1)),
     E("noilc-both-weights-zero", ValueError, "w", lambda t: poilc_rs.NormOptimalILC(w=0.0, input_weight=0.0)),
+    E("constrained-u-min-above-u-max", ValueError, "u_min", lambda t: poilc_rs.ConstrainedILC(u_min=1.0, u_max=0.5)),
+    E(
+        "constrained-y-min-above-y-max",
+        ValueError,
+        "y_min",
+        lambda t: poilc_rs.ConstrainedILC(y_min=np.array([0.0, 2.0]), y_max=np.ones(2)),
+    ),
+    E("constrained-du-max-negative", ValueError, "du_max", lambda t: poilc_rs.ConstrainedILC(du_max=-0.1)),
+    E("constrained-q-negative", ValueError, "Q", lambda t: poilc_rs.ConstrainedILC(Q=-1.0)),
+    E("constrained-r-negative", ValueError, "R", lambda t: poilc_rs.ConstrainedILC(R=-0.5)),
+    E("constrained-r-zero-no-input-weight", ValueError, "R", lambda t: poilc_rs.ConstrainedILC(R=0.0)),
+    E("constrained-input-weight-negative", ValueError, "input_weight", lambda t: poilc_rs.ConstrainedILC(input_weight=-1.0)),
+    E("constrained-limit-nan", ValueError, "u_max", lambda t: poilc_rs.ConstrainedILC(u_max=np.array([1.0, np.nan]))),
+    E("constrained-limit-string", TypeError, "u_max", lambda t: poilc_rs.ConstrainedILC(u_max="big")),
+    E("constrained-limit-2d", ValueError, "y_max", lambda t: poilc_rs.ConstrainedILC(y_max=np.ones((2, 2)))),
     E("law-unknown-option", TypeError, "foo", lambda t: poilc_rs.OwensFengPOILC(w=1.0, foo=2), names="'foo'"),
     E("adaptive-f-phi-zero", ValueError, "phi", lambda t: poilc_rs.adaptive_f((1.0, 3.0, -2.0), 0.0)),
     E("adaptive-f-phi-nan", ValueError, "phi", lambda t: poilc_rs.adaptive_f((1.0, 3.0, -2.0), np.nan)),
@@ -539,6 +560,20 @@ CASES = [
         "model",
         lambda t: run(model=LO.from_markov(np.ones(N)), law=poilc_rs.NormOptimalILC()),
     ),
+    E(
+        "constrained-needs-state-space",
+        ValueError,
+        "model",
+        lambda t: run(model=LO.from_markov(np.ones(N)), law=poilc_rs.ConstrainedILC()),
+    ),
+    E(
+        "constrained-mimo-model",
+        ValueError,
+        "model",
+        lambda t: run(model=two_input(), reference=np.ones((N, 2)), law=poilc_rs.ConstrainedILC()),
+    ),
+    E("constrained-limit-wrong-length", ValueError, "u_max", lambda t: run(law=poilc_rs.ConstrainedILC(u_max=np.ones(3)))),
+    E("constrained-rate-wrong-length", ValueError, "du_max", lambda t: run(law=poilc_rs.ConstrainedILC(du_max=np.ones(N)))),
     E("run-x0-wrong-size", ValueError, "x0", lambda t: run(x0=[1.0, 2.0])),
     E("run-x0-nan", ValueError, "x0", lambda t: run(x0=[np.nan])),
     E("run-x0-without-state", ValueError, "x0", lambda t: run(model=op(), x0=[1.0])),
@@ -596,6 +631,11 @@ CASES = [
         ends_diverged_and_finite,
     ),
     R("f-zero", lambda t: bounds_run((1.0, 1.0, 0.0)), stops_on_f_zero),
+    R(
+        "constrained-infeasible",
+        lambda t: run(law=poilc_rs.ConstrainedILC(u_min=-0.1, u_max=0.1, y_min=5.0)),
+        stops_infeasible_with_u0,
+    ),
     # Learner
     E("learner-law-not-a-law", TypeError, "law", lambda t: poilc_rs.Learner(plant(), np.ones(N), "law")),
     E(

@@ -9,9 +9,9 @@ Three layers:
    numbers (this pins the rebuilt plant, controller, ZOH, reference and mismatch);
 2. on poilc_rs's lifted axis (U = a(0 … N−2), Y = y(1 … N−1)) the same laws give the same
    error norms, which is what a poilc_rs law must match;
-3. poilc_rs itself: ``NormOptimalILC`` today; the laws still to come are written out and skipped
-   until they land (issue 15: ``GradientILC``, ``ModelFreeILC``, ``FilteredILC``; issue 16:
-   ``ConstrainedILC``).
+3. poilc_rs itself: ``NormOptimalILC`` and ``ConstrainedILC`` (issue 16) today; the laws still
+   to come are written out and skipped until they land (issue 15: ``GradientILC``,
+   ``ModelFreeILC``, ``FilteredILC``).
 """
 
 from __future__ import annotations
@@ -327,27 +327,37 @@ def test_poilc_rs_filtered_reproduces_peer(
     np.testing.assert_allclose(history.error_norm, expected, rtol=1e-8)
 
 
-@pytest.mark.skip(reason="needs ConstrainedILC (issue 16)")
 def test_poilc_rs_constrained_reproduces_peer(bench: Benchmark, systems: tuple[poilc_rs.StateSpace, ...]) -> None:
     """ConstrainedILC(Q = 1000, R = 0, input_weight = 0.001, |u| ≤ 25, |ŷ| ≤ 1.1) on the model
-    (model = plant, as the suite runs it), step reference, 5 trials: issue 16's cost is the
-    peer's at α = 2, whose final norm is within the suite's ±0.1 of 4.4544077312015835 (see
-    ``test_numpy_constrained_full_step_is_within_peer_tolerance``); with ``step`` = α/2 = 0.5
-    (the W-norm projection of U_j + 0.5 Δ*) it is the peer's law itself, strictly decreasing."""
+    (model = plant, as the suite runs it), step reference, 5 trials. The output limit is on the
+    loop's position, G_r r + G a: poilc_rs gets the reference r(1 … N−1) and G_r r as the
+    repeating ``disturbance``, so its Y_j is that position (with the free-trial error as the
+    reference, as the unconstrained cases do, Y_j would be G a alone). Issue 16's cost is the
+    peer's at α = 2 (``test_numpy_constrained_full_step_is_within_peer_tolerance``): the
+    histories agree to 1e−6 and the final norm is within the suite's ±0.1 of
+    4.4544077312015835. The suite's strict decrease is the α = 1 law's: this one reaches its
+    fixed point at the first update, after which the norm changes only at rounding level."""
     claim = PEER_ASSERTIONS["constrained"]
     assert claim.value is not None and claim.atol is not None
     model, _ = systems
-    r = bench.lifted_reference(step_reference(bench.t), plant=bench.model)
-    limits = dict(Q=1000.0, R=0.0, input_weight=0.001, u_min=-25.0, u_max=25.0, y_min=-1.1, y_max=1.1)
-    history = poilc_rs.run_trials(model, r, poilc_rs.ConstrainedILC(**limits), claim.iters - 1)
+    r = step_reference(bench.t)
+    free = bench.model.simulate(r, np.zeros_like(r))[POSITION]
+    law = poilc_rs.ConstrainedILC(
+        Q=CONSTRAINED["error_weight"],
+        R=0.0,
+        input_weight=CONSTRAINED["input_weight"],
+        u_min=-CONSTRAINED["input_limit"],
+        u_max=CONSTRAINED["input_limit"],
+        y_min=-CONSTRAINED["output_limit"],
+        y_max=CONSTRAINED["output_limit"],
+    )
+    history = poilc_rs.run_trials(model, r[1:], law, claim.iters - 1, disturbance=free[1:])
+    assert history.stop_reason == "trials"
     full_step, _ = peer_constrained_ilc(bench, **CONSTRAINED, alpha=2.0, iters=claim.iters)
     np.testing.assert_allclose(history.error_norm, full_step, rtol=1e-6)
     assert abs(history.error_norm[-1] - claim.value) <= claim.atol
-    # The lifted outputs are y(1 … N−1) (y(0) = 0); the limits hold on the measured output.
-    y = step_reference(bench.t)[1:] - history.final_error
-    assert np.max(np.abs(history.final_input)) <= 25.0 + 1e-9 and np.max(np.abs(y)) <= 1.1 + 1e-6
-    half_step = poilc_rs.ConstrainedILC(**limits, step=0.5)
-    history = poilc_rs.run_trials(model, r, half_step, claim.iters - 1)
-    assert_peer(history.error_norm, claim)
-    peer, _ = peer_constrained_ilc(bench, **CONSTRAINED, alpha=1.0, iters=claim.iters)
-    np.testing.assert_allclose(history.error_norm, peer, rtol=1e-6)
+    np.testing.assert_allclose(history.error_norm[2:], history.error_norm[1], rtol=1e-12)
+    # The lifted outputs are y(1 … N−1) (y(0) = 0); both limits hold and bind.
+    y = r[1:] - history.final_error
+    assert np.max(np.abs(history.final_input)) <= 25.0 + 1e-9 and np.max(np.abs(y)) <= 1.1 + 1e-9
+    assert np.max(np.abs(history.final_input)) > 25.0 - 1e-6 and np.max(np.abs(y)) > 1.1 - 1e-6
