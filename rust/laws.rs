@@ -1,8 +1,11 @@
 //! The learning laws: how the next lifted input U_{j+1} is made from U_j and the measured error
-//! E_j = r − Y_j (eqs. 8–10, 19–23, 26–30, 48 of the paper, plus the gradient, norm-optimal and
-//! fixed-gain baselines). Each law is a variant of [`LawKind`]; [`LawRunner`] holds the one piece
-//! of state a law carries between trials (F_j of the adaptive law) and its scratch buffers, so a
-//! step allocates nothing.
+//! E_j = r − Y_j (eqs. 8–10, 19–23, 26–30, 48 of the paper, plus the gradient, norm-optimal,
+//! constrained and fixed-gain baselines). Each law is a variant of [`LawKind`]; [`LawRunner`]
+//! holds the state a law carries between trials (F_j of the adaptive law; the norm-optimal gains;
+//! the constrained law's QP, whose solver structure is built at the first trial and reused) and
+//! its scratch buffers, so a step allocates nothing (the constrained law's interior-point solve
+//! aside). The constrained law (C1 of [`crate::constrained`]) also reads the measured Y_j, which
+//! its output limits bound as Y_j + G Δ.
 //!
 //! # The adaptive law (eqs. 26–30) as printed, and what it implies
 //!
@@ -300,8 +303,8 @@ impl Law {
 }
 
 /// Checks a [`ConstrainedSpec`] before any model is known: the weights and limits as
-/// [`ConstrainedUpdate::new`] checks them (signs, u_min ≤ u_max, y_min ≤ y_max, du_max ≥ 0, R + q
-/// > 0), at the horizon its per-sample entries imply (2 when all are constants; a per-sample
+/// [`ConstrainedUpdate::new`] checks them (signs, u_min ≤ u_max, y_min ≤ y_max, du_max ≥ 0,
+/// R + q > 0), at the horizon its per-sample entries imply (2 when all are constants; a per-sample
 /// entry of another length than the others is named). The run checks them again against the
 /// model's horizon.
 pub fn check_constrained(spec: &ConstrainedSpec) -> Result<()> {
@@ -458,13 +461,7 @@ impl LawRunner {
         };
         let constrained = match &law.kind {
             LawKind::Constrained { spec } => {
-                let realization = model.realization().ok_or_else(|| {
-                    Error::argument(
-                        "model",
-                        "ConstrainedILC needs a state-space model (LiftedOperator.from_plant or a \
-                         StateSpace); this one was built from Markov parameters",
-                    )
-                })?;
+                let realization = state_space(model, law)?;
                 realization.siso_matrices("model", "ConstrainedILC")?;
                 Some(ConstrainedUpdate::new(realization, model.horizon(), spec)?)
             }
@@ -472,13 +469,7 @@ impl LawRunner {
         };
         let noilc = match noilc_weights {
             Some(weights) => {
-                let realization = model.realization().ok_or_else(|| {
-                    Error::argument(
-                        "model",
-                        "NormOptimalILC needs a state-space model (LiftedOperator.from_plant or a \
-                         StateSpace); this one was built from Markov parameters",
-                    )
-                })?;
+                let realization = state_space(model, law)?;
                 Some(NormOptimalUpdate::with_weights(realization, model.horizon(), &weights)?)
             }
             None => None,
@@ -690,6 +681,21 @@ impl LawRunner {
         };
         Ok(planned)
     }
+}
+
+/// The model's realisation, for the laws solved on it (norm-optimal, constrained); an error
+/// naming `model` when it was built from Markov parameters.
+fn state_space<'a>(model: &'a LiftedOperator, law: &Law) -> Result<&'a crate::plant::LiftedRealization> {
+    model.realization().ok_or_else(|| {
+        Error::argument(
+            "model",
+            format!(
+                "{} needs a state-space model (LiftedOperator.from_plant or a StateSpace); this one \
+                 was built from Markov parameters",
+                law.kind.name()
+            ),
+        )
+    })
 }
 
 /// β_{j+1} of eq. 23: E_jᵀ G E_j / (w + E_jᵀ GᵀG E_j); 0 when the denominator is 0.

@@ -208,8 +208,8 @@ def test_limits_of_the_wrong_length_are_named_when_run(kwargs, name):
 def test_a_mimo_or_markov_model_is_named():
     A = np.array([[0.5, 0.0], [0.0, 0.3]])
     mimo = poilc_rs.StateSpace(A, np.eye(2), np.eye(2), np.zeros((2, 2)))
-    with pytest.raises(ValueError, match="^model: ConstrainedILC supports"):
+    with pytest.raises(ValueError, match=r"^model: ConstrainedILC supports"):
         poilc_rs.run_trials(mimo, np.ones((10, 2)), poilc_rs.ConstrainedILC(), 2)
     markov = poilc_rs.LiftedOperator.from_markov(0.5 ** np.arange(10))
-    with pytest.raises(ValueError, match="^model: ConstrainedILC needs a state-space model"):
+    with pytest.raises(ValueError, match=r"^model: ConstrainedILC needs a state-space model"):
         poilc_rs.run_trials(markov, np.ones(10), poilc_rs.ConstrainedILC(), 2)

@@ -276,7 +276,9 @@ def _limit(value: Any, name: str) -> float | FloatArray | None:
     if array.dtype.kind not in "fiu":
         raise TypeError(f"{name}: expected real numbers, got dtype {array.dtype}")
     if array.ndim != 1 or array.size == 0:
-        raise ValueError(f"{name}: expected a number or a non-empty 1-D array (one value per sample), got shape {array.shape}")
+        raise ValueError(
+            f"{name}: expected a number or a non-empty 1-D array (one value per sample), got shape {array.shape}"
+        )
     array = np.array(array, dtype=np.float64)
     array.setflags(write=False)
     return array
