@@ -55,19 +55,20 @@ use crate::uncertainty::{
     perturb_plant, uncertainty_column_from_plants, uncertainty_measure, PerturbationDomain, RelativePerturbation,
 };
 
-/// Stop codes of the `stop` column: the [`StopReason`]s, then [`STOP_ERROR`].
+/// Stop codes of the `stop` column: the first five [`StopReason`]s, [`STOP_ERROR`], then
+/// "infeasible" (added later, after "error", so that tables saved before keep their codes).
 pub const STOP_NAMES: [&str; 7] = [
     StopReason::ALL[0].name(),
     StopReason::ALL[1].name(),
     StopReason::ALL[2].name(),
     StopReason::ALL[3].name(),
     StopReason::ALL[4].name(),
-    StopReason::ALL[5].name(),
     "error",
+    StopReason::ALL[5].name(),
 ];
 
 /// Stop code of a run that could not be carried out (see the module documentation).
-pub const STOP_ERROR: u8 = 6;
+pub const STOP_ERROR: u8 = 5;
 
 /// `mu_status`: μ was computed.
 pub const MU_COMPUTED: u8 = 0;
@@ -96,7 +97,7 @@ pub fn stop_code(reason: StopReason) -> u8 {
         StopReason::ZeroError => 2,
         StopReason::FZero => 3,
         StopReason::Diverged => 4,
-        StopReason::Infeasible => 5,
+        StopReason::Infeasible => 6,
     }
 }
 
@@ -622,6 +623,15 @@ mod tests {
                 .map(|delta| Perturbation { delta, domain: PerturbationDomain::Discrete }),
         );
         out
+    }
+
+    #[test]
+    fn stop_codes_name_their_reasons_and_error_keeps_code_5() {
+        for reason in StopReason::ALL {
+            assert_eq!(STOP_NAMES[stop_code(reason) as usize], reason.name());
+        }
+        assert_eq!(STOP_NAMES[STOP_ERROR as usize], "error");
+        assert_eq!(STOP_ERROR, 5); // the code of tables saved before "infeasible" existed
     }
 
     #[test]
