@@ -1,8 +1,11 @@
 //! The learning laws: how the next lifted input U_{j+1} is made from U_j and the measured error
-//! E_j = r − Y_j (eqs. 8–10, 19–23, 26–30, 48 of the paper, plus the gradient, norm-optimal and
-//! fixed-gain baselines). Each law is a variant of [`LawKind`]; [`LawRunner`] holds the one piece
-//! of state a law carries between trials (F_j of the adaptive law) and its scratch buffers, so a
-//! step allocates nothing.
+//! E_j = r − Y_j (eqs. 8–10, 19–23, 26–30, 48 of the paper, plus the gradient, norm-optimal,
+//! constrained and fixed-gain baselines). Each law is a variant of [`LawKind`]; [`LawRunner`]
+//! holds the state a law carries between trials (F_j of the adaptive law; the norm-optimal gains;
+//! the constrained law's QP, whose solver structure is built at the first trial and reused) and
+//! its scratch buffers, so a step allocates nothing (the constrained law's interior-point solve
+//! aside). The constrained law (C1 of [`crate::constrained`]) also reads the measured Y_j, which
+//! its output limits bound as Y_j + G Δ.
 //!
 //! # The adaptive law (eqs. 26–30) as printed, and what it implies
 //!
@@ -47,6 +50,7 @@
 //! The law is implemented as printed; the trial loop's certificate reports per trial whether the
 //! Lemma (eq. 31) and Theorem 1 (eq. 37) held.
 
+use crate::constrained::{ConstrainedSpec, ConstrainedUpdate, Limit, Outcome};
 use crate::error::{ensure_finite, Error, Result};
 use crate::filters::{q_operator, Filter, FilterMode, FilterOperator, FilteredUpdate, ModelFreeMethod, ModelFreeState};
 use crate::lifted::{LiftedOperator, LinearOperator};
@@ -181,6 +185,10 @@ pub enum LawKind {
     /// Model-free ILC (eqs. M1–M3 of [`crate::filters::model_free`]): Gᵀ E_j and G p measured by
     /// experiments on the plant; a fixed step or `None` for the optimal one.
     ModelFree { step: Option<f64>, method: ModelFreeMethod },
+    /// Constrained ILC: U_{j+1} = U_j + Δ with Δ the minimiser of the QP (C1) of
+    /// [`crate::constrained`] (weights Q, R, q and input, rate and predicted-output limits), one
+    /// [`ConstrainedUpdate`] per run (SISO state-space models).
+    Constrained { spec: ConstrainedSpec },
 }
 
 impl LawKind {
@@ -196,6 +204,7 @@ impl LawKind {
             LawKind::Filtered { learning: Learning::Inverse { .. }, .. } => "InverseModelILC",
             LawKind::Filtered { learning: Learning::Gradient { .. }, .. } => "GradientILC",
             LawKind::ModelFree { .. } => "ModelFreeILC",
+            LawKind::Constrained { .. } => "ConstrainedILC",
         }
     }
 
@@ -281,6 +290,16 @@ impl Law {
             LawKind::ModelFree { step, method } => {
                 ModelFreeState::new(*step, *method, 1)?;
             }
+            LawKind::Constrained { spec } => {
+                check_constrained(spec)?;
+                if input_limit.is_some() {
+                    return Err(Error::argument(
+                        "u_max",
+                        "ConstrainedILC keeps its limits in the QP (its own u_min, u_max); it takes no \
+                         clipping input box",
+                    ));
+                }
+            }
         }
         check_input_limit(input_limit)?;
         Ok(Law { kind, input_limit })
@@ -292,6 +311,11 @@ impl Law {
             LawKind::OwensFeng { w } | LawKind::Gradient { w } | LawKind::Adaptive { w, .. } => Some(w),
             _ => None,
         }
+    }
+
+    /// True when the history records a cost J per update (eq. 26, eq. 10 or (C1)).
+    pub fn records_cost(&self) -> bool {
+        self.has_rho() || self.cost_after_next_trial() || matches!(self.kind, LawKind::Constrained { .. })
     }
 
     /// True for the laws whose cost is eq. 10, ‖E_{j+1}‖² + w β², known only after the next trial.
@@ -318,8 +342,31 @@ impl Law {
                 | LawKind::NormOptimalWeighted { .. }
                 | LawKind::PTypeMatrix { .. }
                 | LawKind::Filtered { learning: Learning::Filter { .. }, .. }
+                | LawKind::Constrained { .. }
         )
     }
+}
+
+/// Checks a [`ConstrainedSpec`] before any model is known: the weights and limits as
+/// [`ConstrainedUpdate::new`] checks them (signs, u_min ≤ u_max, y_min ≤ y_max, du_max ≥ 0,
+/// R + q > 0), at the horizon its per-sample entries imply (2 when all are constants; a per-sample
+/// entry of another length than the others is named). The run checks them again against the
+/// model's horizon.
+pub fn check_constrained(spec: &ConstrainedSpec) -> Result<()> {
+    let per_sample = |limit: &Option<&Limit>, extra: usize| match limit {
+        Some(Limit::PerSample(values)) => Some(values.len() + extra),
+        _ => None,
+    };
+    let full = [&spec.u_min, &spec.u_max, &spec.y_min, &spec.y_max];
+    let dim = per_sample(&Some(&spec.error_weight), 0)
+        .or_else(|| per_sample(&Some(&spec.change_weight), 0))
+        .or_else(|| full.iter().find_map(|l| per_sample(&l.as_ref(), 0)))
+        .or_else(|| per_sample(&spec.du_max.as_ref(), 1))
+        .unwrap_or(2)
+        .max(1);
+    // The horizon-free checks need a plant only for the layout: a first-order one will do.
+    let plant = crate::plant::StateSpace::siso(&[0.5], &[1.0], &[1.0], 0.0, None)?;
+    ConstrainedUpdate::new(&plant.lifted_realization()?, dim, spec).map(|_| ())
 }
 
 /// What one update computed; `None` where the law does not define the quantity.
@@ -349,6 +396,12 @@ pub enum Step {
     /// A quantity of the update (EᵀGE, ‖GE‖², β, …) overflowed or is undefined (w + Ψ_j = 0 in
     /// eq. 29); the message says which. `u_next` must not be used.
     NonFinite(&'static str),
+    /// The constrained law's limits cannot all be met (the QP is infeasible); `u_next` = U_j and
+    /// [`LawRunner::message`] says which limits the certificate involves.
+    Infeasible,
+    /// The constrained law's solver stopped without an answer (iteration limit, numerical
+    /// trouble); `u_next` = U_j and [`LawRunner::message`] says why.
+    Failed,
 }
 
 /// How U_{j+1} follows from U_j (eq. 8 and its variants), as planned by
@@ -390,6 +443,10 @@ pub struct LawRunner {
     gradient_q: Option<FilterOperator>,
     /// The state of a model-free law (ModelFree only).
     model_free: Option<ModelFreeState>,
+    /// The constrained QP with its solver kept between trials (Constrained only).
+    constrained: Option<ConstrainedUpdate>,
+    /// Why the last [`Self::plan`] returned [`Step::Infeasible`] or [`Step::Failed`].
+    message: Option<String>,
 }
 
 impl LawRunner {
@@ -405,12 +462,15 @@ impl LawRunner {
                 | LawKind::NormOptimalWeighted { .. }
                 | LawKind::PTypeMatrix { .. }
                 | LawKind::Filtered { learning: Learning::Gradient { .. }, q: None, .. }
+                | LawKind::Constrained { .. }
         );
         if !any_shape && model.inputs() != model.outputs() {
             return Err(Error::argument(
                 "model",
                 format!(
-                    "has {} inputs and {} outputs; {} adds a multiple of the error to the input (and uses                      G + Gᵀ), so it needs as many inputs as outputs (use GradientPOILC, NormOptimalILC or a PTypeILC with a gain matrix)",
+                    "has {} inputs and {} outputs; {} adds a multiple of the error to the input (and uses \
+                     G + Gᵀ), so it needs as many inputs as outputs (use GradientPOILC, NormOptimalILC \
+                     or a PTypeILC with a gain matrix)",
                     model.inputs(),
                     model.outputs(),
                     law.kind.name()
@@ -438,7 +498,7 @@ impl LawRunner {
             }
         }
         let (filtered, gradient_q) = match &law.kind {
-            LawKind::Filtered { learning, q, q_mode } => filter_law(model, law.kind.name(), learning, q, *q_mode)?,
+            LawKind::Filtered { learning, q, q_mode } => filter_law(model, law, learning, q, *q_mode)?,
             _ => (None, None),
         };
         let model_free = match law.kind {
@@ -459,7 +519,8 @@ impl LawRunner {
             }
             _ => None,
         };
-        let needs_scratch = !matches!(law.kind, LawKind::PType { .. } | LawKind::ModelFree { .. });
+        let needs_scratch =
+            !matches!(law.kind, LawKind::PType { .. } | LawKind::ModelFree { .. } | LawKind::Constrained { .. });
         let learns_through_g = !matches!(
             law.kind,
             LawKind::PType { .. }
@@ -481,15 +542,17 @@ impl LawRunner {
             LawKind::NormOptimalWeighted { weights } => Some(weights.clone()),
             _ => None,
         };
+        let constrained = match &law.kind {
+            LawKind::Constrained { spec } => {
+                let realization = state_space(model, law)?;
+                realization.siso_matrices("model", "ConstrainedILC")?;
+                Some(ConstrainedUpdate::new(realization, model.horizon(), spec)?)
+            }
+            _ => None,
+        };
         let noilc = match noilc_weights {
             Some(weights) => {
-                let realization = model.realization().ok_or_else(|| {
-                    Error::argument(
-                        "model",
-                        "NormOptimalILC needs a state-space model (LiftedOperator.from_plant or a \
-                         StateSpace); this one was built from Markov parameters",
-                    )
-                })?;
+                let realization = state_space(model, law)?;
                 Some(NormOptimalUpdate::with_weights(realization, model.horizon(), &weights)?)
             }
             None => None,
@@ -505,7 +568,14 @@ impl LawRunner {
             filtered,
             gradient_q,
             model_free,
+            constrained,
+            message: None,
         })
+    }
+
+    /// The message of the last [`Step::Infeasible`] or [`Step::Failed`].
+    pub fn message(&self) -> Option<&str> {
+        self.message.as_deref()
     }
 
     /// The law.
@@ -523,10 +593,19 @@ impl LawRunner {
         self.f_current = f;
     }
 
-    /// Writes U_{j+1} into `u_next` from U_j = `u` and E_j = `e` (with ‖E_j‖² = `e_norm2`),
-    /// using the model G. Slices have length N; `u` and `u_next` must not alias.
-    pub fn step(&mut self, model: &LiftedOperator, u: &[f64], e: &[f64], e_norm2: f64, u_next: &mut [f64]) -> Step {
-        match self.plan(model, u, e, e_norm2, u_next) {
+    /// Writes U_{j+1} into `u_next` from U_j = `u`, the measured Y_j = `y` and E_j = `e` (with
+    /// ‖E_j‖² = `e_norm2`), using the model G. Slices have length N; `u` and `u_next` must not
+    /// alias. Only the constrained law reads `y` (its output limits bound Y_j + G Δ).
+    pub fn step(
+        &mut self,
+        model: &LiftedOperator,
+        u: &[f64],
+        y: &[f64],
+        e: &[f64],
+        e_norm2: f64,
+        u_next: &mut [f64],
+    ) -> Step {
+        match self.plan(model, u, y, e, e_norm2, u_next) {
             Ok((record, update)) => {
                 self.apply(update, u, e, u_next);
                 Step::Updated(record)
@@ -563,12 +642,15 @@ impl LawRunner {
     }
 
     /// Computes the update from U_j = `u` and E_j = `e` (‖E_j‖² = `e_norm2`): its record and
-    /// how U_{j+1} follows ([`Self::apply`] writes it). Only norm-optimal ILC writes `u_next`
-    /// here. `Err` carries [`Step::FZero`] or [`Step::NonFinite`].
+    /// how U_{j+1} follows ([`Self::apply`] writes it). Only norm-optimal and constrained ILC
+    /// write `u_next` here (`y` = Y_j is read by the constrained law only). `Err` carries
+    /// [`Step::FZero`], [`Step::NonFinite`], [`Step::Infeasible`] or [`Step::Failed`] (the last
+    /// two with [`Self::message`]).
     pub fn plan(
         &mut self,
         model: &LiftedOperator,
         u: &[f64],
+        y: &[f64],
         e: &[f64],
         e_norm2: f64,
         u_next: &mut [f64],
@@ -694,6 +776,25 @@ impl LawRunner {
                 };
                 (StepRecord { beta, ..Default::default() }, InputUpdate::Written)
             }
+            LawKind::Constrained { .. } => {
+                u_next.copy_from_slice(u);
+                let qp = self.constrained.as_mut().expect("LawRunner::new builds the QP");
+                match qp.update(u_next, e, y) {
+                    Ok(Outcome::Solved(step)) => {
+                        self.message = None;
+                        (StepRecord { cost: Some(step.cost), ..Default::default() }, InputUpdate::Written)
+                    }
+                    // The QP leaves its input (U_j) unchanged in both cases.
+                    Ok(Outcome::Infeasible(why)) => {
+                        self.message = Some(why.message());
+                        return Err(Step::Infeasible);
+                    }
+                    Err(err) => {
+                        self.message = Some(err.to_string());
+                        return Err(Step::Failed);
+                    }
+                }
+            }
         };
         Ok(planned)
     }
@@ -705,7 +806,7 @@ impl LawRunner {
 /// model (errors name `model` or `Q`).
 fn filter_law(
     model: &LiftedOperator,
-    name: &str,
+    law: &Law,
     learning: &Learning,
     q: &Option<Filter>,
     q_mode: FilterMode,
@@ -718,7 +819,8 @@ fn filter_law(
                 return Err(Error::argument(
                     "Q",
                     format!(
-                        "filters one channel, but the model has {} inputs and {} outputs; give no Q for a                          multi-channel plant",
+                        "filters one channel, but the model has {} inputs and {} outputs; give no Q for a \
+                         multi-channel plant",
                         model.inputs(),
                         model.outputs()
                     ),
@@ -729,21 +831,18 @@ fn filter_law(
         _ if !siso => Err(Error::argument(
             "model",
             format!(
-                "has {} inputs and {} outputs; {name} filters one channel, so it needs a single-input                  single-output model (GradientILC, GradientPOILC and NormOptimalILC take any)",
+                "has {} inputs and {} outputs; {} filters one channel, so it needs a single-input \
+                 single-output model (GradientILC, GradientPOILC and NormOptimalILC take any)",
                 model.inputs(),
-                model.outputs()
+                model.outputs(),
+                law.kind.name()
             ),
         )),
         Learning::Filter { filter, lead } => {
             Ok((Some(FilteredUpdate::filtered(filter.clone(), *lead, q.clone(), q_mode, dim)?), None))
         }
         Learning::Inverse { gain } => {
-            let realization = model.realization().ok_or_else(|| {
-                Error::argument(
-                    "model",
-                    "InverseModelILC needs a state-space model (LiftedOperator.from_plant or a StateSpace);                      this one was built from Markov parameters",
-                )
-            })?;
+            let realization = state_space(model, law)?;
             let update = FilteredUpdate::inverse_model(realization, *gain, q.clone(), q_mode, dim)?;
             Ok((Some(update), None))
         }
@@ -768,6 +867,21 @@ impl LawRunner {
             .ok_or(Step::NonFinite("the measured gradient Gᵀ E_j or the model-free step overflowed"))?;
         Ok((StepRecord { beta: Some(done.step), ..Default::default() }, done.experiments))
     }
+}
+
+/// The model's realisation, for the laws solved on it (norm-optimal, constrained); an error
+/// naming `model` when it was built from Markov parameters.
+fn state_space<'a>(model: &'a LiftedOperator, law: &Law) -> Result<&'a crate::plant::LiftedRealization> {
+    model.realization().ok_or_else(|| {
+        Error::argument(
+            "model",
+            format!(
+                "{} needs a state-space model (LiftedOperator.from_plant or a StateSpace); this one \
+                 was built from Markov parameters",
+                law.kind.name()
+            ),
+        )
+    })
 }
 
 /// β_{j+1} of eq. 23: E_jᵀ G E_j / (w + E_jᵀ GᵀG E_j); 0 when the denominator is 0.
@@ -821,7 +935,7 @@ mod tests {
         let w = 0.7;
         let law = Law::new(LawKind::OwensFeng { w }, None).unwrap();
         let mut r = LawRunner::new(&law, &model).unwrap();
-        let Step::Updated(rec) = r.step(&model, &u, &e, e2, &mut next) else { panic!() };
+        let Step::Updated(rec) = r.step(&model, &u, &e, &e, e2, &mut next) else { panic!() };
         let beta = g * e2 / (w + g * g * e2);
         assert!((rec.beta.unwrap() - beta).abs() < 1e-15);
         for i in 0..n {
@@ -835,7 +949,7 @@ mod tests {
         )
         .unwrap();
         let mut r = LawRunner::new(&law, &model).unwrap();
-        let Step::Updated(rec) = r.step(&model, &u, &e, e2, &mut next) else { panic!() };
+        let Step::Updated(rec) = r.step(&model, &u, &e, &e, e2, &mut next) else { panic!() };
         let f0 = -2.0 * g;
         let beta = -(e2 * f0) / (2.0 * (w + e2 * g * g));
         assert!((rec.beta.unwrap() - beta).abs() < 1e-15);
@@ -880,7 +994,7 @@ mod tests {
         let u: Vec<f64> = (0..samples * 2).map(|k| (k as f64 * 0.3).sin()).collect();
         let e: Vec<f64> = (0..samples * 3).map(|k| (k as f64 * 0.7).cos()).collect();
         let mut next = vec![0.0; samples * 2];
-        let Step::Updated(record) = runner.step(&model, &u, &e, dot(&e, &e), &mut next) else { panic!() };
+        let Step::Updated(record) = runner.step(&model, &u, &e, &e, dot(&e, &e), &mut next) else { panic!() };
         assert_eq!(record.beta, None);
         for t in 0..samples {
             for r in 0..2 {
@@ -907,7 +1021,7 @@ mod tests {
         };
         let law = Law::new(LawKind::NormOptimalWeighted { weights: weights.clone() }, None).unwrap();
         let mut runner = LawRunner::new(&law, &model).unwrap();
-        runner.step(&model, &u, &e, dot(&e, &e), &mut next);
+        runner.step(&model, &u, &e, &e, dot(&e, &e), &mut next);
         let mut expected = u.clone();
         NormOptimalUpdate::with_weights(model.realization().unwrap(), samples, &weights)
             .unwrap()

@@ -12,6 +12,7 @@ from ._history import StopReason
 from ._types import SystemLike, TransferFunctionLike
 from .laws import (
     AdaptiveWeightPOILC,
+    ConstrainedILC,
     FilteredILC,
     GradientILC,
     GradientPOILC,
@@ -52,6 +53,7 @@ __all__ = [
     "DENSE_MAX_DIM",
     "AdaptiveWeightPOILC",
     "Bracket",
+    "ConstrainedILC",
     "FilteredILC",
     "FixedNoise",
     "GaussianNoise",

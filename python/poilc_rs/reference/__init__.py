@@ -8,6 +8,7 @@ compiled extension.
 from .constrained import constrained_update
 from .laws import (
     AdaptiveWeightPOILC,
+    ConstrainedILC,
     FilteredILC,
     GradientILC,
     GradientPOILC,
@@ -28,6 +29,7 @@ from .uncertainty import perturb_plant, uncertainty_column, uncertainty_measure
 
 __all__ = [
     "AdaptiveWeightPOILC",
+    "ConstrainedILC",
     "FilteredILC",
     "GradientILC",
     "GradientPOILC",
