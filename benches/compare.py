@@ -267,6 +267,38 @@ def rows_mimo(n: int, repeat: int) -> list[dict[str, object]]:
     ]
 
 
+def rows_laws(n: int, repeat: int) -> list[dict[str, object]]:
+    """One trial of each filter and model-free law on the HSSV (physical preset), per trial and
+    against one plain simulation of the plant (G u from Python); a model-free trial is divided by
+    the plant runs it makes (the trial and its experiments), as issue 15 counts it."""
+    plant, r, x0 = hssv_case(n, "physical")
+    G = poilc_rs.LiftedOperator.from_plant(plant, n)
+    u = np.sin(np.arange(n) * 1e-3)
+    simulation = median_time(lambda: G @ u, repeat)
+    s2 = poilc_rs.spectral_bounds(G).s2.upper
+    gain = 0.5 / float(plant.markov_parameters(1)[0])
+    low_pass = ([0.05], [1.0, -0.95])
+    laws: dict[str, object] = {
+        "FilteredILC.pd_type + zero-phase Q": poilc_rs.FilteredILC.pd_type(gain, 0.1 * gain, Q=low_pass),
+        "InverseModelILC": poilc_rs.InverseModelILC(0.5),
+        "GradientILC": poilc_rs.GradientILC(1.0 / s2),
+        "ModelFreeILC (fixed step)": poilc_rs.ModelFreeILC(1.0 / s2),
+        "ModelFreeILC (conjugate gradient)": poilc_rs.ModelFreeILC(method="conjugate-gradient"),
+    }
+    rows: list[dict[str, object]] = [{"work": "plain simulation G u", "N": n, "poilc_rs": simulation}]
+    for name, law in laws.items():
+        try:
+            history = poilc_rs.run_trials(G, r, law, TRIALS, plant=plant, x0=x0)
+        except ValueError as exc:  # e.g. the inverse of a non-minimum-phase model
+            rows.append({"work": f"{name}: refused ({str(exc)[:40]}…)", "N": n})
+            continue
+        runs = 1 + (int(history.experiments[0]) if history.experiments is not None else 0)
+        trial = median_time(lambda law=law: poilc_rs.run_trials(G, r, law, TRIALS, plant=plant, x0=x0), repeat)
+        per_run = trial / (history.updates + 1) / runs
+        rows.append({"work": f"{name} ({per_run / simulation:.2f}× a simulation)", "N": n, "poilc_rs": per_run})
+    return rows
+
+
 MEMORY_PROBE = """
 import resource, sys, time, numpy as np, poilc_rs
 n = int(sys.argv[1])
@@ -333,8 +365,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--rows",
         nargs="+",
-        default=["operators", "spectral", "trials", "paper", "mimo", "memory"],
-        choices=["operators", "spectral", "trials", "paper", "mimo", "memory"],
+        default=["operators", "spectral", "trials", "paper", "mimo", "laws", "memory"],
+        choices=["operators", "spectral", "trials", "paper", "mimo", "laws", "memory"],
     )
     parser.add_argument("--paper-sizes", type=int, nargs="+", default=[5000, 1_000_000])
     args = parser.parse_args(argv)
@@ -348,6 +380,8 @@ def main(argv: list[str] | None = None) -> None:
             rows += rows_trials(n, args.repeat)
         if "mimo" in args.rows and n <= 100_000:
             rows += rows_mimo(n, args.repeat)
+        if "laws" in args.rows and n <= 100_000:
+            rows += rows_laws(n, args.repeat)
     if "paper" in args.rows:
         for n in args.paper_sizes:
             rows += rows_paper(n, args.repeat)

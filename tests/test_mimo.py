@@ -12,12 +12,9 @@ import poilc_rs
 import pytest
 import scipy.signal as signal
 from helpers.histories import (
-    CONDITIONING_FACTOR,
-    RTOL,
+    assert_agrees_within_conditioning,
     assert_histories_agree,
-    discrepancy_profile,
     laws,
-    rounding_sensitivity,
 )
 from helpers.profiles import examples
 from helpers.systems import mimo_systems, random_stable_mimo, relative_error, time_varying_systems
@@ -271,15 +268,7 @@ def test_every_law_on_square_mimo_and_ltv_plants_equals_the_reference(law, kind,
         return reference.run_trials(plant, data["r"], law, **{**kwargs, "x0": data["x0"]})
 
     problem = {"r": signal_r, "x0": x0, "plant": (A, B, C, D)}
-    theirs = run_reference(problem)
-    profile, names = discrepancy_profile(ours, theirs)
-    if profile.max() <= RTOL:
-        assert_histories_agree(ours, theirs)
-        return
-    sensitivity = rounding_sensitivity(run_reference, problem, seed, profile.size)
-    allowed = np.maximum(RTOL, CONDITIONING_FACTOR * sensitivity)
-    bad = np.flatnonzero(profile > allowed)
-    assert not bad.size, ("trial", bad[0], names[bad[0]], profile[bad[0]], "allowed", allowed[bad[0]])
+    assert_agrees_within_conditioning(ours, run_reference, problem, seed)
 
 
 @pytest.mark.parametrize(

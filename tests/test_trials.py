@@ -8,13 +8,11 @@ import numpy as np
 import poilc_rs
 import pytest
 from helpers.histories import (
-    CONDITIONING_FACTOR,
     FLOOR,
     RTOL,
+    assert_agrees_within_conditioning,
     assert_histories_agree,
-    discrepancy_profile,
     laws,
-    rounding_sensitivity,
     trial_noise,
 )
 from helpers.profiles import examples
@@ -79,17 +77,9 @@ def test_rust_agrees_with_the_reference_over_300_trials(seed, order, radius, dir
         )
 
     problem = {"r": r, "x0": x0, "model": (A, B, C, D), "plant": plant_matrices}
-    slow = run_reference(problem)
     assert np.all(np.isfinite(fast.error_norm))
-    profile, names = discrepancy_profile(fast, slow)
-    if profile.max() <= RTOL:
-        assert_histories_agree(fast, slow)
-        return
-    event("ill-conditioned case")
-    sensitivity = rounding_sensitivity(run_reference, problem, seed, profile.size)
-    allowed = np.maximum(RTOL, CONDITIONING_FACTOR * sensitivity)
-    bad = np.flatnonzero(profile > allowed)
-    assert not bad.size, ("trial", bad[0], names[bad[0]], profile[bad[0]], "allowed", allowed[bad[0]])
+    if not assert_agrees_within_conditioning(fast, run_reference, problem, seed):
+        event("ill-conditioned case")
 
 
 def test_the_history_comparison_can_fail():

@@ -239,16 +239,17 @@ def rounding_sensitivity(
 
 def assert_agrees_within_conditioning(
     history: Any, run_reference: Callable[[Problem], Any], problem: Problem, seed: int = 0
-) -> None:
+) -> bool:
     """``history`` agrees with ``run_reference(problem)`` to RTOL trial by trial, or — in the trials
     where the reference itself is ill-conditioned — to CONDITIONING_FACTOR × its
-    :func:`rounding_sensitivity` (the rule of test_trials)."""
+    :func:`rounding_sensitivity`. True when the plain RTOL comparison sufficed."""
     expected = run_reference(problem)
     profile, names = discrepancy_profile(history, expected)
     if profile.max() <= RTOL:
         assert_histories_agree(history, expected)
-        return
+        return True
     sensitivity = rounding_sensitivity(run_reference, problem, seed, profile.size)
     allowed = np.maximum(RTOL, CONDITIONING_FACTOR * sensitivity)
     bad = np.flatnonzero(profile > allowed)
     assert not bad.size, ("trial", bad[0], names[bad[0]], profile[bad[0]], "allowed", allowed[bad[0]])
+    return False
