@@ -225,14 +225,30 @@ impl Layout {
         }
     }
 
+    /// The number of equality rows (the limit rows follow them).
+    pub fn equalities(&self) -> usize {
+        self.equalities
+    }
+
+    /// The limit rows in row order: their kind and sample.
+    pub fn limit_rows(&self) -> impl Iterator<Item = (LimitKind, usize)> + '_ {
+        LimitKind::ALL.iter().zip(&self.samples).flat_map(|(kind, samples)| samples.iter().map(|&t| (*kind, t)))
+    }
+
+    /// The entries of c of (C3) (from [`Layout::linear_cost`]) on Δ_t and on z_t.
+    pub fn stage_linear(&self, c: &[f64], t: usize) -> (f64, f64) {
+        (c[self.delta(t, 0)], c[self.output(t, 0)])
+    }
+
     /// Δ from a solution x of (C3).
     pub fn input_change(&self, x: &[f64]) -> Vec<f64> {
         (0..self.dim).map(|t| x[self.delta(t, 0)]).collect()
     }
 
-    /// The duals of the limit rows times `factor`, per kind and sample.
+    /// The duals `z` of the limit rows (row order, no equalities) times `factor`, per kind and
+    /// sample.
     pub fn multipliers(&self, z: &[f64], factor: f64) -> PerLimit {
-        let mut row = self.equalities;
+        let mut row = 0;
         let values = std::array::from_fn(|k| {
             let len =
                 if matches!(LimitKind::ALL[k], LimitKind::DuUp | LimitKind::DuDown) { self.dim - 1 } else { self.dim };

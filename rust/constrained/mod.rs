@@ -101,10 +101,12 @@
 //! samples that certificate involves, and leaves the input unchanged. Nothing is clipped.
 
 mod layout;
+mod riccati;
 mod spec;
 #[cfg(test)]
 mod tests;
 
+pub use riccati::{GaveUp, DIVERGENCE, IPM_MAX_ITERATIONS, STALL_STEP, STEP_FRACTION};
 pub use spec::{ConstrainedSpec, Limit};
 
 use clarabel::solver::{DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus};
@@ -112,7 +114,18 @@ use clarabel::solver::{DefaultSettings, DefaultSettingsBuilder, DefaultSolver, I
 use crate::error::{ensure_finite, ensure_len, Error, Result};
 use crate::plant::LiftedRealization;
 use layout::Layout;
+use riccati::StructuredIpm;
 use spec::Expanded;
+
+/// The method that solves (C3) in [`ConstrainedUpdate::update`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Solver {
+    /// The structured interior-point method of `riccati.rs` (the default), handing the trial
+    /// to Clarabel when it gives up (see [`GaveUp`]).
+    Riccati,
+    /// Clarabel on the sparse KKT system of (C3) only.
+    Clarabel,
+}
 
 /// Clarabel's duality-gap tolerances (absolute and relative) for (C3) in the scaled variables x̃
 /// (its defaults are 1e−8). The gap bounds the excess cost J(Δ) − J(Δ*), and a change of Δ along
@@ -263,6 +276,10 @@ pub struct ConstrainedUpdate {
     realization: LiftedRealization,
     spec: Expanded,
     layout: Layout,
+    method: Solver,
+    ipm: StructuredIpm,
+    /// The method that answered the last trial, and why the structured method gave up if it did.
+    answered: Option<(Solver, Option<GaveUp>)>,
     solver: Option<DefaultSolver<f64>>,
     /// Scratch for the linear cost, the right-hand sides and G Δ.
     linear: Vec<f64>,
@@ -287,8 +304,12 @@ impl ConstrainedUpdate {
     pub fn new(realization: &LiftedRealization, dim: usize, spec: &ConstrainedSpec) -> Result<Self> {
         let spec = spec.expand(dim)?;
         let layout = Layout::new(realization, &spec)?;
+        let ipm = StructuredIpm::new(realization, &spec, &layout)?;
         Ok(ConstrainedUpdate {
             realization: realization.clone(),
+            method: Solver::Riccati,
+            ipm,
+            answered: None,
             linear: vec![0.0; layout.variables()],
             rhs: vec![0.0; layout.rows()],
             output_change: vec![0.0; dim],
@@ -296,6 +317,18 @@ impl ConstrainedUpdate {
             layout,
             solver: None,
         })
+    }
+
+    /// The same update solved by `method` ([`Solver::Riccati`] unless set).
+    pub fn with_solver(mut self, method: Solver) -> Self {
+        self.method = method;
+        self
+    }
+
+    /// Which method answered the last trial (`None` before the first), and why the structured
+    /// method gave up when Clarabel answered in its stead.
+    pub fn last_solver(&self) -> Option<(Solver, Option<GaveUp>)> {
+        self.answered
     }
 
     /// The horizon N.
@@ -324,6 +357,44 @@ impl ConstrainedUpdate {
         let sigma = self.layout.step_scale(&self.spec, &self.linear, &self.rhs);
         self.linear.iter_mut().for_each(|v| *v /= sigma);
         self.rhs.iter_mut().for_each(|v| *v /= sigma);
+        let structured = match self.method {
+            Solver::Riccati => Some(self.ipm.solve(&self.realization, &self.layout, &self.linear, &self.rhs)),
+            Solver::Clarabel => None,
+        };
+        let (mut delta, z, iterations) = match structured {
+            Some(Ok(converged)) => {
+                self.answered = Some((Solver::Riccati, None));
+                (self.ipm.v.clone(), self.ipm.lambda.clone(), converged.iterations)
+            }
+            other => {
+                let gave_up = other.and_then(|result| result.err());
+                self.answered = Some((Solver::Clarabel, gave_up.map(|(why, _)| why)));
+                let earlier = gave_up.map_or(0, |(_, iterations)| iterations);
+                match self.solve_clarabel()? {
+                    Ok((x, z, iterations)) => (self.layout.input_change(&x), z, earlier + iterations),
+                    Err(infeasible) => return Ok(Outcome::Infeasible(infeasible)),
+                }
+            }
+        };
+        delta.iter_mut().for_each(|d| *d *= sigma);
+        if !delta.iter().all(|d| d.is_finite()) {
+            return Err(Error::Numerical("constrained ILC: the solver returned a non-finite input change".into()));
+        }
+        let multipliers = self.layout.multipliers(&z, 2.0 * sigma);
+        self.realization.apply(&delta, &mut self.output_change);
+        let max_violation = self.spec.max_violation(u, &delta, y, &self.output_change);
+        let cost = self.spec.cost(u, &delta, e, &self.output_change);
+        let max_change = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        u.iter_mut().zip(&delta).for_each(|(ui, di)| *ui += di);
+        Ok(Outcome::Solved(SolvedStep { cost, max_change, max_violation, multipliers, iterations }))
+    }
+}
+
+impl ConstrainedUpdate {
+    /// (C3) with the scaled data in `linear` and `rhs` by Clarabel: its solution x, the duals of
+    /// the limit rows and the iterations, or the infeasibility it certified.
+    fn solve_clarabel(&mut self) -> Result<std::result::Result<(Vec<f64>, Vec<f64>, u32), Infeasibility>> {
+        let dim = self.spec.dim;
         let solver = match self.solver.as_mut() {
             Some(solver) => {
                 solver.update_q(&self.linear).and_then(|_| solver.update_b(&self.rhs)).map_err(|err| {
@@ -341,35 +412,19 @@ impl ConstrainedUpdate {
         solver.solve();
         let solution = &solver.solution;
         let iterations = solution.iterations;
+        let limits = &solution.z[self.layout.equalities()..];
         match solution.status {
-            SolverStatus::Solved => {}
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-                let involved = self.layout.involved_limits(&solution.z);
-                return Ok(Outcome::Infeasible(Infeasibility {
-                    involved,
-                    certified: solution.status == SolverStatus::PrimalInfeasible,
-                    iterations,
-                }));
-            }
-            status => {
-                return Err(Error::Numerical(format!(
-                    "constrained ILC: the interior-point solver stopped with status {status:?} after \
-                     {iterations} iterations (N = {dim}); the input is left unchanged"
-                )))
-            }
+            SolverStatus::Solved => Ok(Ok((solution.x.clone(), limits.to_vec(), iterations))),
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Ok(Err(Infeasibility {
+                involved: self.layout.involved_limits(&solution.z),
+                certified: solution.status == SolverStatus::PrimalInfeasible,
+                iterations,
+            })),
+            status => Err(Error::Numerical(format!(
+                "constrained ILC: the interior-point solver stopped with status {status:?} after \
+                 {iterations} iterations (N = {dim}); the input is left unchanged"
+            ))),
         }
-        let mut delta = self.layout.input_change(&solution.x);
-        delta.iter_mut().for_each(|d| *d *= sigma);
-        if !delta.iter().all(|d| d.is_finite()) {
-            return Err(Error::Numerical("constrained ILC: the solver returned a non-finite input change".into()));
-        }
-        let multipliers = self.layout.multipliers(&solution.z, 2.0 * sigma);
-        self.realization.apply(&delta, &mut self.output_change);
-        let max_violation = self.spec.max_violation(u, &delta, y, &self.output_change);
-        let cost = self.spec.cost(u, &delta, e, &self.output_change);
-        let max_change = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-        u.iter_mut().zip(&delta).for_each(|(ui, di)| *ui += di);
-        Ok(Outcome::Solved(SolvedStep { cost, max_change, max_violation, multipliers, iterations }))
     }
 }
 

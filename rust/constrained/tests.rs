@@ -40,10 +40,15 @@ fn mat_t_vec(g: &Mat<f64>, x: &[f64]) -> Vec<f64> {
     (0..g.ncols()).map(|j| (0..g.nrows()).map(|i| g[(i, j)] * x[i]).sum()).collect()
 }
 
-/// The Δ of one solved trial (panics on any other outcome).
+/// The Δ of one solved trial (panics on any other outcome, and when the structured method of
+/// riccati.rs gave up on a feasible problem unless the update was set to use Clarabel).
 fn solved(update: &mut ConstrainedUpdate, u: &[f64], e: &[f64], y: &[f64]) -> (Vec<f64>, SolvedStep) {
     let mut next = u.to_vec();
-    match update.update(&mut next, e, y).unwrap() {
+    let outcome = update.update(&mut next, e, y).unwrap();
+    let (answered, gave_up) = update.last_solver().unwrap();
+    assert_eq!(gave_up, None, "the structured interior-point method gave up on a feasible problem");
+    assert_eq!(answered, update.method);
+    match outcome {
         Outcome::Solved(step) => (next.iter().zip(u).map(|(a, b)| a - b).collect(), step),
         Outcome::Infeasible(why) => panic!("unexpectedly infeasible: {}", why.message()),
     }
@@ -253,6 +258,7 @@ fn active_limits_match_the_dense_qp_and_its_kkt_conditions() {
     let mut rng = StdRng::seed_from_u64(1603);
     let mut report = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     let mut binding = 0;
+    let mut iterations = 0;
     for case in 0..24usize {
         let order = 1 + case % 4;
         let dim = [5usize, 40, 120, 300][case % 4];
@@ -281,20 +287,22 @@ fn active_limits_match_the_dense_qp_and_its_kkt_conditions() {
         let expanded = spec.expand(dim).unwrap();
         // The previous input may violate the new limits: the QP must still bring it inside.
         let mut update = ConstrainedUpdate::new(&r, dim, &spec).unwrap();
-        let mut next = u.clone();
-        let step = match update.update(&mut next, &e, &y).unwrap() {
-            Outcome::Solved(step) => step,
-            Outcome::Infeasible(why) => panic!("case {case}: {}", why.message()),
-        };
-        let delta: Vec<f64> = next.iter().zip(&u).map(|(a, b)| a - b).collect();
+        let (delta, step) = solved(&mut update, &u, &e, &y);
+        let mut clarabel = ConstrainedUpdate::new(&r, dim, &spec).unwrap().with_solver(Solver::Clarabel);
+        let (sparse, _) = solved(&mut clarabel, &u, &e, &y);
         let dense = dense_reference(&g, &expanded, &u, &e, &y);
-        let error = relative_difference(&delta, &dense);
+        let error = relative_difference(&delta, &dense).max(relative_difference(&delta, &sparse));
+        iterations = iterations.max(step.iterations);
         let (stationarity, complementarity) = kkt_residuals(&g, &expanded, &u, &e, &y, &delta, &step);
         let active: usize =
             LimitKind::ALL.iter().map(|k| step.multipliers.get(*k).iter().filter(|v| **v > 1e-6).count()).sum();
         let label = format!("case {case}: n={order} N={dim}, {active} active limits");
         binding += usize::from(active > 0);
-        assert!(error <= 1e-6, "{label}: vs dense {error:e}");
+        assert!(
+            error <= 1e-6,
+            "{label}: vs dense and Clarabel {error:e} (vs dense {:e})",
+            relative_difference(&delta, &dense)
+        );
         assert!(step.max_violation <= 1e-9, "{label}: violation {:e}", step.max_violation);
         assert!(stationarity <= 1e-8, "{label}: stationarity {stationarity:e}");
         assert!(complementarity <= 1e-8, "{label}: complementarity {complementarity:e}");
@@ -307,8 +315,64 @@ fn active_limits_match_the_dense_qp_and_its_kkt_conditions() {
     }
     assert!(binding >= 20, "the limits were meant to bind in most cases, bound in {binding} of 24");
     eprintln!(
-        "active limits ({binding} of 24 cases binding): worst vs dense {:.2e}, violation {:.2e}, stationarity {:.2e}, complementarity {:.2e}",
+        "active limits ({binding} of 24 cases binding): worst vs dense and Clarabel {:.2e}, violation {:.2e}, \
+         stationarity {:.2e}, complementarity {:.2e}, at most {iterations} iterations",
         report.0, report.1, report.2, report.3
+    );
+}
+
+#[test]
+fn every_limit_kind_binds_and_the_structured_method_matches_clarabel_and_the_dense_qp() {
+    // From u_j = 0 with a zero free response (Δ = 0 is feasible): a reference beyond the output
+    // envelope on both sides, input and rate limits both ways, per-sample weights with a run-in
+    // window (Q = 0) and q > 0 on some cases.
+    let mut rng = StdRng::seed_from_u64(1604);
+    let mut kinds_binding = [0usize; 6];
+    let (mut worst, mut iterations) = (0.0f64, 0u32);
+    for case in 0..12usize {
+        let order = 1 + case % 4;
+        let dim = [30usize, 100, 300][case % 3];
+        let plant = random_stable_plant(order, 300 + case as u64, if case % 4 == 1 { 0.4 } else { 0.0 });
+        let r = plant.lifted_realization().unwrap();
+        let g = dense_g(&plant, dim);
+        let gain = mat_vec(&g, &vec![1.0; dim]).iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-3);
+        let reference: Vec<f64> = (0..dim).map(|t| if (t / 25) % 2 == 0 { 1.5 } else { -1.5 }).collect();
+        let u = vec![0.0; dim];
+        let y = vec![0.0; dim];
+        let q_w: Vec<f64> = (0..dim).map(|t| if t < 5 { 0.0 } else { rng.random_range(0.5..2.0) }).collect();
+        let r_w: Vec<f64> = (0..dim).map(|_| rng.random_range(0.01..0.2)).collect();
+        let mut spec = ConstrainedSpec::new(q_w, r_w);
+        spec.input_weight = if case % 3 == 1 { 0.02 } else { 0.0 };
+        // The input may reach about 1.2 / gain in steady state, the output ±1.
+        let u_limit = 1.3 / gain;
+        spec.u_max = Some(u_limit.into());
+        spec.u_min = Some((-u_limit).into());
+        spec.du_max = Some((u_limit / 8.0).into());
+        spec.y_max = Some(1.0.into());
+        spec.y_min = Some(Limit::PerSample((0..dim).map(|t| if t < dim / 2 { -1.0 } else { -0.9 }).collect()));
+        let expanded = spec.expand(dim).unwrap();
+        let mut update = ConstrainedUpdate::new(&r, dim, &spec).unwrap();
+        let (delta, step) = solved(&mut update, &u, &reference, &y);
+        let mut clarabel = ConstrainedUpdate::new(&r, dim, &spec).unwrap().with_solver(Solver::Clarabel);
+        let (sparse, _) = solved(&mut clarabel, &u, &reference, &y);
+        let dense = dense_reference(&g, &expanded, &u, &reference, &y);
+        let label = format!("case {case}: n={order} N={dim}");
+        let error = relative_difference(&delta, &dense).max(relative_difference(&delta, &sparse));
+        assert!(error <= 1e-6, "{label}: vs dense and Clarabel {error:e}");
+        assert!(step.max_violation <= 1e-9, "{label}: violation {:e}", step.max_violation);
+        let (stationarity, complementarity) = kkt_residuals(&g, &expanded, &u, &reference, &y, &delta, &step);
+        assert!(stationarity <= 1e-8, "{label}: stationarity {stationarity:e}");
+        assert!(complementarity <= 1e-8, "{label}: complementarity {complementarity:e}");
+        for (k, kind) in LimitKind::ALL.iter().enumerate() {
+            kinds_binding[k] += usize::from(step.multipliers.get(*kind).iter().any(|v| *v > 1e-6));
+        }
+        worst = worst.max(error);
+        iterations = iterations.max(step.iterations);
+    }
+    assert!(kinds_binding.iter().all(|&c| c >= 2), "every limit kind must bind in some cases: {kinds_binding:?}");
+    eprintln!(
+        "every limit kind ({kinds_binding:?} cases binding): worst vs dense and Clarabel {worst:.2e}, at most \
+         {iterations} iterations"
     );
 }
 
@@ -365,6 +429,10 @@ fn infeasible_limits_are_reported_and_the_input_kept() {
         Outcome::Solved(step) => panic!("solved an infeasible problem: {step:?}"),
     };
     assert_eq!(u, u0, "the input must be left unchanged");
+    let (answered, gave_up) = update.last_solver().unwrap();
+    assert_eq!(answered, Solver::Clarabel, "only Clarabel certifies infeasibility");
+    assert!(gave_up.is_some(), "the structured method must have given up first");
+    eprintln!("infeasible: the structured method gave up by {gave_up:?}");
     let kinds: Vec<LimitKind> = why.involved.iter().map(|l| l.kind).collect();
     assert!(kinds.contains(&LimitKind::YMin) && kinds.contains(&LimitKind::UMax), "{kinds:?}");
     let y_min = why.involved.iter().find(|l| l.kind == LimitKind::YMin).unwrap();
