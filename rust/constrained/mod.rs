@@ -1,6 +1,6 @@
 //! Constrained ILC: each trial's input update is the solution of a quadratic program with input,
-//! rate and output limits, solved exactly by an interior-point method on the sparse state-space
-//! form of the plant (issue 16).
+//! rate and output limits, solved exactly by an interior-point method on the state-space form of
+//! the plant (issue 16).
 //!
 //! # The per-trial QP
 //!
@@ -58,15 +58,23 @@
 //!
 //! # Solver, scaling and warm start
 //!
-//! (C3) is solved by the [Clarabel](https://docs.rs/clarabel) interior-point method. Only the
-//! vectors c and the limits' right-hand sides change from trial to trial; P, the constraint
-//! matrix and its sparsity pattern are fixed by (plant, N, weights, which limits are finite). So
-//! [`ConstrainedUpdate`] builds the Clarabel solver once (the equilibration, the AMD ordering and
-//! the symbolic factorisation of the KKT matrix) and every later trial only overwrites c and b.
-//! That structural reuse is the warm start Clarabel offers: its interior-point iterations always
-//! start from its own default point (a primal-dual interior-point method gains little from a
-//! start near the previous solution, whose slacks are nearly zero), so the iterates are not
-//! carried over.
+//! (C3) is solved by the structured primal-dual interior-point method of `riccati.rs`
+//! ([`Solver::Riccati`], the default): Mehrotra's predictor–corrector whose Newton steps are
+//! equality-constrained LQ problems on the plant's recursion, solved by a Riccati recursion in
+//! O(N (n+1)³) time and O(N n) memory (its maths is stated at the top of that module). When it
+//! gives up ([`GaveUp`]: an iteration limit, a stall, divergence of the multipliers, a
+//! non-finite number) the trial is handed to the [Clarabel](https://docs.rs/clarabel)
+//! interior-point method on the sparse KKT system of (C3) ([`Solver::Clarabel`], also
+//! selectable with [`ConstrainedUpdate::with_solver`]), which certifies infeasibility or solves
+//! it; [`ConstrainedUpdate::last_solver`] says which answered.
+//!
+//! Warm start: everything that does not depend on the trial's data is built once per
+//! (plant, N, weights, limits) and reused — the row map of the limits and the O(N) work space
+//! of the structured method, and, once built, Clarabel's solver (equilibration, AMD ordering,
+//! symbolic factorisation; later trials only overwrite c and b). The interior-point iterates
+//! themselves start afresh each trial (v = 0, slacks max(b_i, 1)): the previous trial's
+//! solution has slacks near zero on its active limits, the worst start for a primal-dual
+//! interior-point method, and the cold start takes 10–20 iterations.
 //!
 //! The termination tests of an interior-point method are relative to max(1, ‖data‖), so a
 //! problem whose whole scale is far below 1 (late trials, ‖e_j‖ small) would stop early. Each
@@ -79,23 +87,16 @@
 //!
 //! # Cost (measured, and what is left)
 //!
-//! `benches/constrained.rs` (HSSV, N = 5000, input, rate and output limits all binding, 458
-//! active): 20 interior-point iterations, 1.4–2.5 s per trial on this shared 2-core machine
-//! under a load of about 15 (so perhaps a third of that on an idle core) — above the 200 ms
-//! target of issue 16. The iteration count is moderate; the cost is per iteration (one QDLDL
-//! factorisation of a KKT matrix of dimension ≈ 13 N and up to ten refinement solves each).
-//! Harder limits take more iterations (±0.02 input, 2e−4 rate, ±0.15 output: 53). Next steps:
-//! eliminating z_t (it is C s(t) + D Δ_t, so P gains a 1 + n block per sample and the output
-//! rows use [C D]) shrinks the KKT dimension by 2N; a custom O(N) Riccati-structured Newton
-//! step (the LQ machinery of [`crate::norm_optimal`] with the barrier Hessian on the diagonal)
-//! would replace the general sparse factorisation.
+//! COST_PLACEHOLDER
 //!
 //! # Infeasible limits
 //!
 //! Input and rate limits alone are always feasible (a constant input inside [u_min, u_max]),
 //! given u_min ≤ u_max and du_max ≥ 0, which [`ConstrainedSpec`] checks. Output limits can make
 //! the QP infeasible (a y_max below what the input limits can reach, a limit on the first
-//! samples that the free response already violates). Clarabel then returns a certificate of
+//! samples that the free response already violates). The structured method then fails to
+//! converge (its multipliers diverge along the Farkas ray, or it stalls) and hands the trial to
+//! Clarabel, which returns a certificate of
 //! primal infeasibility (Farkas multipliers z ≥ 0 of the inequality rows with Aᵀz = 0 and
 //! bᵀz < 0); [`ConstrainedUpdate::update`] reports [`Outcome::Infeasible`] naming the limits and
 //! samples that certificate involves, and leaves the input unchanged. Nothing is clipped.
@@ -270,8 +271,9 @@ pub enum Outcome {
     Infeasible(Infeasibility),
 }
 
-/// The constrained ILC update (C1) for one (plant, N, weights, limits), holding the Clarabel
-/// solver of (C3) between trials.
+/// The constrained ILC update (C1) for one (plant, N, weights, limits), holding the structured
+/// interior-point method's work space and (once needed) the Clarabel solver of (C3) between
+/// trials.
 pub struct ConstrainedUpdate {
     realization: LiftedRealization,
     spec: Expanded,
@@ -299,8 +301,9 @@ impl std::fmt::Debug for ConstrainedUpdate {
 }
 
 impl ConstrainedUpdate {
-    /// Checks `spec` against the horizon `dim` and lays out (C3). The Clarabel solver is built
-    /// at the first [`ConstrainedUpdate::update`] (its equilibration uses that trial's data).
+    /// Checks `spec` against the horizon `dim`, lays out (C3) and allocates the structured
+    /// method's O(N) work space. The Clarabel solver is built at the first trial that needs it
+    /// (its equilibration uses that trial's data).
     pub fn new(realization: &LiftedRealization, dim: usize, spec: &ConstrainedSpec) -> Result<Self> {
         let spec = spec.expand(dim)?;
         let layout = Layout::new(realization, &spec)?;
@@ -390,10 +393,14 @@ impl ConstrainedUpdate {
     }
 }
 
+/// Clarabel's solution x of (C3), the duals of the limit rows and its iterations, or the
+/// infeasibility it certified.
+type ClarabelAnswer = std::result::Result<(Vec<f64>, Vec<f64>, u32), Infeasibility>;
+
 impl ConstrainedUpdate {
     /// (C3) with the scaled data in `linear` and `rhs` by Clarabel: its solution x, the duals of
     /// the limit rows and the iterations, or the infeasibility it certified.
-    fn solve_clarabel(&mut self) -> Result<std::result::Result<(Vec<f64>, Vec<f64>, u32), Infeasibility>> {
+    fn solve_clarabel(&mut self) -> Result<ClarabelAnswer> {
         let dim = self.spec.dim;
         let solver = match self.solver.as_mut() {
             Some(solver) => {

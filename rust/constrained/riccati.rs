@@ -59,8 +59,8 @@
 //! q_u = g_v + B̄ᵀ p_{t+1},   k_t = −Q_uu⁻¹ q_u,   p_t = g_x + Āᵀ p_{t+1} + K_tᵀ q_u,            (R7)
 //! ```
 //!
-//! then forwards Δv_t = K_t Δx_t + k_t, Δz_t = c̄ᵀ Δw_t, Δx_{t+1} = Ā Δx_t + B̄ Δv_t. Q_uu ≥ R_t + q
-//! > 0, so every step is defined. (R6) depends on the iterate only through δ, so the predictor
+//! then forwards Δv_t = K_t Δx_t + k_t, Δz_t = c̄ᵀ Δw_t, Δx_{t+1} = Ā Δx_t + B̄ Δv_t. As Q_uu is at
+//! least R_t + q, which is positive, every step is defined. (R6) depends on the iterate only through δ, so the predictor
 //! and the corrector share it; each costs one pass of (R7) and the forward pass.
 //!
 //! # Mehrotra's predictor–corrector
@@ -70,9 +70,11 @@
 //! with μ_i = σ μ − Δs_aff,i Δλ_aff,i, σ = (μ_aff / μ)³, μ = sᵀλ / m (m limit rows). One step
 //! length α = min(1, τ α_max), τ = [`STEP_FRACTION`], moves v, z, s and λ. Start: v = 0 (so
 //! x = z = 0), s_i = max(b_i, 1), λ_i = 1 / s_i: an infeasible start where u_j or Y_j violates a
-//! limit (b_i < 0), with r_p,i = s_i − b_i. Stop when ‖r_p‖∞ ≤ ε_f, ‖r_d‖∞ ≤ ε_f max(1, ‖c‖∞)
-//! and sᵀλ ≤ ε_g max(1, |½ J / σ²|) (ε_f = [`super::FEASIBILITY_TOLERANCE`], ε_g =
-//! [`super::GAP_TOLERANCE`], in the scaled variables of the module docs).
+//! limit (b_i < 0), with r_p,i = s_i − b_i. Stop when ‖r_p‖∞ ≤ ε_f, ‖r_d‖∞ ≤ ε_d · scale
+//! and sᵀλ ≤ ε_g max(1, |½ J / σ²|) (ε_f = [`super::FEASIBILITY_TOLERANCE`], ε_d =
+//! [`IPM_DUAL_TOLERANCE`], ε_g = [`IPM_GAP_TOLERANCE`], in the scaled variables of the module
+//! docs; the scale is that of the terms of r_d), or return the best iterate that met the looser
+//! [`ACCEPTABLE_DUAL`] / [`ACCEPTABLE_GAP`] when rounding stops the progress first.
 //!
 //! # When it does not converge
 //!
@@ -155,8 +157,6 @@ pub enum GaveUp {
 #[derive(Debug)]
 pub struct Converged {
     pub iterations: u32,
-    /// Stopped at the best acceptable iterate rather than at the full tolerances.
-    pub acceptable: bool,
 }
 
 /// The best iterate that met the acceptable tolerances.
@@ -317,11 +317,6 @@ impl StructuredIpm {
             let gap: f64 = self.s.iter().zip(&self.lambda).map(|(s, l)| s * l).sum();
             let objective = self.objective();
             let rd_scale = self.dual_scale(c_norm);
-            if std::env::var_os("IPM_TRACE").is_some() {
-                eprintln!(
-                    "it {iterations}: rp {rp_norm:.2e} rd {rd_norm:.2e} / {rd_scale:.1e} gap {gap:.2e} obj {objective:.6e}"
-                );
-            }
             if !(rp_norm.is_finite() && rd_norm.is_finite() && gap.is_finite()) {
                 return self.give_up(GaveUp::NonFinite, iterations);
             }
@@ -329,13 +324,13 @@ impl StructuredIpm {
                 && rd_norm <= IPM_DUAL_TOLERANCE * rd_scale
                 && gap <= IPM_GAP_TOLERANCE * objective.abs().max(1.0)
             {
-                return Ok(Converged { iterations, acceptable: false });
+                return Ok(Converged { iterations });
             }
             let relative_dual = rd_norm / rd_scale;
             if rp_norm <= super::FEASIBILITY_TOLERANCE
                 && relative_dual <= ACCEPTABLE_DUAL
                 && gap <= ACCEPTABLE_GAP * objective.abs().max(1.0)
-                && self.best.as_ref().is_none_or(|best| relative_dual <= best.relative_dual)
+                && self.best.as_ref().map_or(true, |best| relative_dual <= best.relative_dual)
             {
                 let best = self.best.get_or_insert_with(|| Snapshot {
                     relative_dual,
@@ -412,7 +407,7 @@ impl StructuredIpm {
             Some(best) => {
                 self.v.copy_from_slice(&best.v);
                 self.lambda.copy_from_slice(&best.lambda);
-                Ok(Converged { iterations, acceptable: true })
+                Ok(Converged { iterations })
             }
             None => Err((why, iterations)),
         }
@@ -567,9 +562,9 @@ impl Riccati {
             };
             let (ar_rest, ay_rest) = if rate_big { (0.0, ay) } else { (ar, 0.0) };
             let rho = av + ar_rest + ay_rest * self.d * self.d + (0..nx).map(|k| self.b_bar[k] * pb[k]).sum::<f64>();
-            for j in 0..nx {
+            for (j, rj) in r.iter_mut().enumerate() {
                 let hxv = ay_rest * self.d * self.c_bar[j] - if j == n { ar_rest } else { 0.0 };
-                r[j] = hxv + (0..nx).map(|k| self.a_bar[k * nx + j] * pb[k]).sum::<f64>();
+                *rj = hxv + (0..nx).map(|k| self.a_bar[k * nx + j] * pb[k]).sum::<f64>();
             }
             let quu = alpha * e_u * e_u + rho;
             let gain = &mut self.gain[t * nx..(t + 1) * nx];
@@ -621,8 +616,8 @@ impl Riccati {
             let v = (0..nx).map(|k| gain[k] * x[k]).sum::<f64>() + feed[t];
             dv[t] = v;
             dz[t] = (0..nx).map(|k| self.c_bar[k] * x[k]).sum::<f64>() + self.d * v;
-            for i in 0..nx {
-                next[i] = (0..nx).map(|k| self.a_bar[i * nx + k] * x[k]).sum::<f64>() + self.b_bar[i] * v;
+            for (i, ni) in next.iter_mut().enumerate() {
+                *ni = (0..nx).map(|k| self.a_bar[i * nx + k] * x[k]).sum::<f64>() + self.b_bar[i] * v;
             }
             std::mem::swap(&mut x, &mut next);
         }
