@@ -87,7 +87,22 @@
 //!
 //! # Cost (measured, and what is left)
 //!
-//! COST_PLACEHOLDER
+//! `benches/constrained.rs` (HSSV, n = 2, input, rate and output limits all binding, 458 active
+//! at N = 5000), medians of two runs on this shared 2-core machine under a load of 4.4–5.5:
+//!
+//! ```text
+//!                          N = 5000          N = 10⁵
+//! structured (default)     41, 48 ms/trial   1.36, 1.00 s/trial     18 iterations at both N
+//! Clarabel (sparse KKT)    538, 553 ms/trial —                      (1.4–2.5 s at load ≈ 15)
+//! ```
+//!
+//! (`first`, which also allocates the work space: 46, 59 ms and 1.11, 1.09 s.) The cost is
+//! linear in N and the memory O(N n). What is left: a multi-input multi-output plant (the
+//! stages become blocks, Q_uu an m×m Cholesky) — the layout (`layout.rs`) and the structured method are
+//! single-input single-output so far; and the Schur complement of (R6) splits off only the
+//! larger of the rate and output barrier terms at a stage, so a stage with both limits active
+//! still loses digits near the solution (the acceptable-iterate rule of `riccati.rs` covers it,
+//! and Clarabel answers when even that fails).
 //!
 //! # Infeasible limits
 //!
