@@ -1,6 +1,6 @@
 //! Constrained ILC: each trial's input update is the solution of a quadratic program with input,
-//! rate and output limits, solved exactly by an interior-point method on the sparse state-space
-//! form of the plant (issue 16).
+//! rate and output limits, solved exactly by an interior-point method on the state-space form of
+//! the plant (issue 16).
 //!
 //! # The per-trial QP
 //!
@@ -58,15 +58,23 @@
 //!
 //! # Solver, scaling and warm start
 //!
-//! (C3) is solved by the [Clarabel](https://docs.rs/clarabel) interior-point method. Only the
-//! vectors c and the limits' right-hand sides change from trial to trial; P, the constraint
-//! matrix and its sparsity pattern are fixed by (plant, N, weights, which limits are finite). So
-//! [`ConstrainedUpdate`] builds the Clarabel solver once (the equilibration, the AMD ordering and
-//! the symbolic factorisation of the KKT matrix) and every later trial only overwrites c and b.
-//! That structural reuse is the warm start Clarabel offers: its interior-point iterations always
-//! start from its own default point (a primal-dual interior-point method gains little from a
-//! start near the previous solution, whose slacks are nearly zero), so the iterates are not
-//! carried over.
+//! (C3) is solved by the structured primal-dual interior-point method of `riccati.rs`
+//! ([`Solver::Riccati`], the default): Mehrotra's predictor–corrector whose Newton steps are
+//! equality-constrained LQ problems on the plant's recursion, solved by a Riccati recursion in
+//! O(N (n+1)³) time and O(N n) memory (its maths is stated at the top of that module). When it
+//! gives up ([`GaveUp`]: an iteration limit, a stall, divergence of the multipliers, a
+//! non-finite number) the trial is handed to the [Clarabel](https://docs.rs/clarabel)
+//! interior-point method on the sparse KKT system of (C3) ([`Solver::Clarabel`], also
+//! selectable with [`ConstrainedUpdate::with_solver`]), which certifies infeasibility or solves
+//! it; [`ConstrainedUpdate::last_solver`] says which answered.
+//!
+//! Warm start: everything that does not depend on the trial's data is built once per
+//! (plant, N, weights, limits) and reused — the row map of the limits and the O(N) work space
+//! of the structured method, and, once built, Clarabel's solver (equilibration, AMD ordering,
+//! symbolic factorisation; later trials only overwrite c and b). The interior-point iterates
+//! themselves start afresh each trial (v = 0, slacks max(b_i, 1)): the previous trial's
+//! solution has slacks near zero on its active limits, the worst start for a primal-dual
+//! interior-point method, and the cold start takes 10–20 iterations.
 //!
 //! The termination tests of an interior-point method are relative to max(1, ‖data‖), so a
 //! problem whose whole scale is far below 1 (late trials, ‖e_j‖ small) would stop early. Each
@@ -79,32 +87,42 @@
 //!
 //! # Cost (measured, and what is left)
 //!
-//! `benches/constrained.rs` (HSSV, N = 5000, input, rate and output limits all binding, 458
-//! active): 20 interior-point iterations, 1.4–2.5 s per trial on this shared 2-core machine
-//! under a load of about 15 (so perhaps a third of that on an idle core) — above the 200 ms
-//! target of issue 16. The iteration count is moderate; the cost is per iteration (one QDLDL
-//! factorisation of a KKT matrix of dimension ≈ 13 N and up to ten refinement solves each).
-//! Harder limits take more iterations (±0.02 input, 2e−4 rate, ±0.15 output: 53). Next steps:
-//! eliminating z_t (it is C s(t) + D Δ_t, so P gains a 1 + n block per sample and the output
-//! rows use [C D]) shrinks the KKT dimension by 2N; a custom O(N) Riccati-structured Newton
-//! step (the LQ machinery of [`crate::norm_optimal`] with the barrier Hessian on the diagonal)
-//! would replace the general sparse factorisation.
+//! `benches/constrained.rs` (HSSV, n = 2, input, rate and output limits all binding, 458 active
+//! at N = 5000), medians of two runs on this shared 2-core machine under a load of 4.4–5.5:
+//!
+//! ```text
+//!                          N = 5000          N = 10⁵
+//! structured (default)     41, 48 ms/trial   1.36, 1.00 s/trial     18 iterations at both N
+//! Clarabel (sparse KKT)    538, 553 ms/trial —                      (1.4–2.5 s at load ≈ 15)
+//! ```
+//!
+//! (`first`, which also allocates the work space: 46, 59 ms and 1.11, 1.09 s.) The cost is
+//! linear in N and the memory O(N n). What is left: a multi-input multi-output plant (the
+//! stages become blocks, Q_uu an m×m Cholesky) — the layout (`layout.rs`) and the structured method are
+//! single-input single-output so far; and the Schur complement of (R6) splits off only the
+//! larger of the rate and output barrier terms at a stage, so a stage with both limits active
+//! still loses digits near the solution (the acceptable-iterate rule of `riccati.rs` covers it,
+//! and Clarabel answers when even that fails).
 //!
 //! # Infeasible limits
 //!
 //! Input and rate limits alone are always feasible (a constant input inside [u_min, u_max]),
 //! given u_min ≤ u_max and du_max ≥ 0, which [`ConstrainedSpec`] checks. Output limits can make
 //! the QP infeasible (a y_max below what the input limits can reach, a limit on the first
-//! samples that the free response already violates). Clarabel then returns a certificate of
+//! samples that the free response already violates). The structured method then fails to
+//! converge (its multipliers diverge along the Farkas ray, or it stalls) and hands the trial to
+//! Clarabel, which returns a certificate of
 //! primal infeasibility (Farkas multipliers z ≥ 0 of the inequality rows with Aᵀz = 0 and
 //! bᵀz < 0); [`ConstrainedUpdate::update`] reports [`Outcome::Infeasible`] naming the limits and
 //! samples that certificate involves, and leaves the input unchanged. Nothing is clipped.
 
 mod layout;
+mod riccati;
 mod spec;
 #[cfg(test)]
 mod tests;
 
+pub use riccati::{GaveUp, DIVERGENCE, IPM_MAX_ITERATIONS, STALL_STEP, STEP_FRACTION};
 pub use spec::{ConstrainedSpec, Limit};
 
 use clarabel::solver::{DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus};
@@ -112,7 +130,18 @@ use clarabel::solver::{DefaultSettings, DefaultSettingsBuilder, DefaultSolver, I
 use crate::error::{ensure_finite, ensure_len, Error, Result};
 use crate::plant::LiftedRealization;
 use layout::Layout;
+use riccati::StructuredIpm;
 use spec::Expanded;
+
+/// The method that solves (C3) in [`ConstrainedUpdate::update`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Solver {
+    /// The structured interior-point method of `riccati.rs` (the default), handing the trial
+    /// to Clarabel when it gives up (see [`GaveUp`]).
+    Riccati,
+    /// Clarabel on the sparse KKT system of (C3) only.
+    Clarabel,
+}
 
 /// Clarabel's duality-gap tolerances (absolute and relative) for (C3) in the scaled variables x̃
 /// (its defaults are 1e−8). The gap bounds the excess cost J(Δ) − J(Δ*), and a change of Δ along
@@ -257,12 +286,17 @@ pub enum Outcome {
     Infeasible(Infeasibility),
 }
 
-/// The constrained ILC update (C1) for one (plant, N, weights, limits), holding the Clarabel
-/// solver of (C3) between trials.
+/// The constrained ILC update (C1) for one (plant, N, weights, limits), holding the structured
+/// interior-point method's work space and (once needed) the Clarabel solver of (C3) between
+/// trials.
 pub struct ConstrainedUpdate {
     realization: LiftedRealization,
     spec: Expanded,
     layout: Layout,
+    method: Solver,
+    ipm: StructuredIpm,
+    /// The method that answered the last trial, and why the structured method gave up if it did.
+    answered: Option<(Solver, Option<GaveUp>)>,
     solver: Option<DefaultSolver<f64>>,
     /// Scratch for the linear cost, the right-hand sides and G Δ.
     linear: Vec<f64>,
@@ -282,13 +316,18 @@ impl std::fmt::Debug for ConstrainedUpdate {
 }
 
 impl ConstrainedUpdate {
-    /// Checks `spec` against the horizon `dim` and lays out (C3). The Clarabel solver is built
-    /// at the first [`ConstrainedUpdate::update`] (its equilibration uses that trial's data).
+    /// Checks `spec` against the horizon `dim`, lays out (C3) and allocates the structured
+    /// method's O(N) work space. The Clarabel solver is built at the first trial that needs it
+    /// (its equilibration uses that trial's data).
     pub fn new(realization: &LiftedRealization, dim: usize, spec: &ConstrainedSpec) -> Result<Self> {
         let spec = spec.expand(dim)?;
         let layout = Layout::new(realization, &spec)?;
+        let ipm = StructuredIpm::new(realization, &spec, &layout)?;
         Ok(ConstrainedUpdate {
             realization: realization.clone(),
+            method: Solver::Riccati,
+            ipm,
+            answered: None,
             linear: vec![0.0; layout.variables()],
             rhs: vec![0.0; layout.rows()],
             output_change: vec![0.0; dim],
@@ -296,6 +335,18 @@ impl ConstrainedUpdate {
             layout,
             solver: None,
         })
+    }
+
+    /// The same update solved by `method` ([`Solver::Riccati`] unless set).
+    pub fn with_solver(mut self, method: Solver) -> Self {
+        self.method = method;
+        self
+    }
+
+    /// Which method answered the last trial (`None` before the first), and why the structured
+    /// method gave up when Clarabel answered in its stead.
+    pub fn last_solver(&self) -> Option<(Solver, Option<GaveUp>)> {
+        self.answered
     }
 
     /// The horizon N.
@@ -324,6 +375,48 @@ impl ConstrainedUpdate {
         let sigma = self.layout.step_scale(&self.spec, &self.linear, &self.rhs);
         self.linear.iter_mut().for_each(|v| *v /= sigma);
         self.rhs.iter_mut().for_each(|v| *v /= sigma);
+        let structured = match self.method {
+            Solver::Riccati => Some(self.ipm.solve(&self.realization, &self.layout, &self.linear, &self.rhs)),
+            Solver::Clarabel => None,
+        };
+        let (mut delta, z, iterations) = match structured {
+            Some(Ok(converged)) => {
+                self.answered = Some((Solver::Riccati, None));
+                (self.ipm.v.clone(), self.ipm.lambda.clone(), converged.iterations)
+            }
+            other => {
+                let gave_up = other.and_then(|result| result.err());
+                self.answered = Some((Solver::Clarabel, gave_up.map(|(why, _)| why)));
+                let earlier = gave_up.map_or(0, |(_, iterations)| iterations);
+                match self.solve_clarabel()? {
+                    Ok((x, z, iterations)) => (self.layout.input_change(&x), z, earlier + iterations),
+                    Err(infeasible) => return Ok(Outcome::Infeasible(infeasible)),
+                }
+            }
+        };
+        delta.iter_mut().for_each(|d| *d *= sigma);
+        if !delta.iter().all(|d| d.is_finite()) {
+            return Err(Error::Numerical("constrained ILC: the solver returned a non-finite input change".into()));
+        }
+        let multipliers = self.layout.multipliers(&z, 2.0 * sigma);
+        self.realization.apply(&delta, &mut self.output_change);
+        let max_violation = self.spec.max_violation(u, &delta, y, &self.output_change);
+        let cost = self.spec.cost(u, &delta, e, &self.output_change);
+        let max_change = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        u.iter_mut().zip(&delta).for_each(|(ui, di)| *ui += di);
+        Ok(Outcome::Solved(SolvedStep { cost, max_change, max_violation, multipliers, iterations }))
+    }
+}
+
+/// Clarabel's solution x of (C3), the duals of the limit rows and its iterations, or the
+/// infeasibility it certified.
+type ClarabelAnswer = std::result::Result<(Vec<f64>, Vec<f64>, u32), Infeasibility>;
+
+impl ConstrainedUpdate {
+    /// (C3) with the scaled data in `linear` and `rhs` by Clarabel: its solution x, the duals of
+    /// the limit rows and the iterations, or the infeasibility it certified.
+    fn solve_clarabel(&mut self) -> Result<ClarabelAnswer> {
+        let dim = self.spec.dim;
         let solver = match self.solver.as_mut() {
             Some(solver) => {
                 solver.update_q(&self.linear).and_then(|_| solver.update_b(&self.rhs)).map_err(|err| {
@@ -341,35 +434,19 @@ impl ConstrainedUpdate {
         solver.solve();
         let solution = &solver.solution;
         let iterations = solution.iterations;
+        let limits = &solution.z[self.layout.equalities()..];
         match solution.status {
-            SolverStatus::Solved => {}
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-                let involved = self.layout.involved_limits(&solution.z);
-                return Ok(Outcome::Infeasible(Infeasibility {
-                    involved,
-                    certified: solution.status == SolverStatus::PrimalInfeasible,
-                    iterations,
-                }));
-            }
-            status => {
-                return Err(Error::Numerical(format!(
-                    "constrained ILC: the interior-point solver stopped with status {status:?} after \
-                     {iterations} iterations (N = {dim}); the input is left unchanged"
-                )))
-            }
+            SolverStatus::Solved => Ok(Ok((solution.x.clone(), limits.to_vec(), iterations))),
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Ok(Err(Infeasibility {
+                involved: self.layout.involved_limits(&solution.z),
+                certified: solution.status == SolverStatus::PrimalInfeasible,
+                iterations,
+            })),
+            status => Err(Error::Numerical(format!(
+                "constrained ILC: the interior-point solver stopped with status {status:?} after \
+                 {iterations} iterations (N = {dim}); the input is left unchanged"
+            ))),
         }
-        let mut delta = self.layout.input_change(&solution.x);
-        delta.iter_mut().for_each(|d| *d *= sigma);
-        if !delta.iter().all(|d| d.is_finite()) {
-            return Err(Error::Numerical("constrained ILC: the solver returned a non-finite input change".into()));
-        }
-        let multipliers = self.layout.multipliers(&solution.z, 2.0 * sigma);
-        self.realization.apply(&delta, &mut self.output_change);
-        let max_violation = self.spec.max_violation(u, &delta, y, &self.output_change);
-        let cost = self.spec.cost(u, &delta, e, &self.output_change);
-        let max_change = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-        u.iter_mut().zip(&delta).for_each(|(ui, di)| *ui += di);
-        Ok(Outcome::Solved(SolvedStep { cost, max_change, max_violation, multipliers, iterations }))
     }
 }
 
