@@ -299,6 +299,26 @@ def rows_laws(n: int, repeat: int) -> list[dict[str, object]]:
     return rows
 
 
+def rows_constrained(n: int, repeat: int) -> list[dict[str, object]]:
+    """One ConstrainedILC trial on the HSSV (paper-consistent preset, the setting of
+    benches/constrained.rs): ±0.2 rad/s pitch-rate steps, the input limited to ±0.1, its rate to
+    1e−3 a sample and the output to ±0.25, all binding; per trial over 3 trials (the first
+    builds the solver's work space), against the dense reference QP (clarabel) at N ≤ 500."""
+    plant = hssv_plant("paper-consistent")
+    r = np.where((np.arange(n) // 1000) % 2 == 0, 0.2, -0.2)
+    law = poilc_rs.ConstrainedILC(1.0, 1e-3, u_min=-0.1, u_max=0.1, du_max=1e-3, y_min=-0.25, y_max=0.25)
+    trials = 2
+    row: dict[str, object] = {
+        "work": "constrained trial, input + rate + output limits",
+        "N": n,
+        "poilc_rs": median_time(lambda: poilc_rs.run_trials(plant, r, law, trials), repeat) / (trials + 1),
+    }
+    if n <= 500:
+        model = reference.StateSpace(plant)
+        row["reference"] = median_time(lambda: reference.run_trials(model, r, law, trials), 1) / (trials + 1)
+    return [row]
+
+
 MEMORY_PROBE = """
 import resource, sys, time, numpy as np, poilc_rs
 n = int(sys.argv[1])
@@ -365,8 +385,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--rows",
         nargs="+",
-        default=["operators", "spectral", "trials", "paper", "mimo", "laws", "memory"],
-        choices=["operators", "spectral", "trials", "paper", "mimo", "laws", "memory"],
+        default=["operators", "spectral", "trials", "paper", "mimo", "laws", "constrained", "memory"],
+        choices=["operators", "spectral", "trials", "paper", "mimo", "laws", "constrained", "memory"],
     )
     parser.add_argument("--paper-sizes", type=int, nargs="+", default=[5000, 1_000_000])
     args = parser.parse_args(argv)
@@ -382,6 +402,8 @@ def main(argv: list[str] | None = None) -> None:
             rows += rows_mimo(n, args.repeat)
         if "laws" in args.rows and n <= 100_000:
             rows += rows_laws(n, args.repeat)
+        if "constrained" in args.rows and n <= 100_000:
+            rows += rows_constrained(n, args.repeat)
     if "paper" in args.rows:
         for n in args.paper_sizes:
             rows += rows_paper(n, args.repeat)
