@@ -17,7 +17,9 @@
 //! * β Gᵀ, the fixed-step gradient direction; for an LTI plant Gᵀ = R G R (time reversal),
 //!   which is what makes it measurable without a model ([`gradient`]);
 //!
-//! and Q = I, a causal filter or a zero-phase filter Fᵀ F. Each is a [`LinearOperator`] with its
+//! and Q = I, a causal filter or a zero-phase filter (Fᵀ F, or F Fᵀ in the other order). The
+//! model-free laws measure β Gᵀ E_j (and G p) on the plant by experiments instead
+//! ([`model_free`]). Each learning operator is a [`LinearOperator`] with its
 //! transpose, so that the maps that govern convergence,
 //!
 //! ```text

@@ -143,11 +143,6 @@ impl ModelFreeState {
         axpy(u, alpha, direction, u_next);
         Some(ModelFreeStep { step: alpha, experiments: 2 })
     }
-
-    /// The search method.
-    pub fn method(&self) -> ModelFreeMethod {
-        self.method
-    }
 }
 
 fn axpy(u: &[f64], a: f64, d: &[f64], out: &mut [f64]) {
