@@ -25,6 +25,7 @@
 //! The Python binding lives in `python/` and is compiled only with the `python` feature.
 
 pub mod constrained;
+pub mod convergence;
 pub mod error;
 pub mod filters;
 pub mod laws;

@@ -333,6 +333,15 @@ impl LiftedOperator {
         Ok(LiftedOperator { form, shape, markov: None })
     }
 
+    /// The recursion of a time-varying realisation built inside the crate (the convergence
+    /// maps of [`crate::convergence`]), over its horizon.
+    pub(crate) fn from_varying_realization(realization: LiftedRealization) -> Self {
+        let dims = realization.dimensions();
+        let horizon = realization.horizon().expect("a time-varying realisation has a horizon");
+        let shape = Shape { horizon, inputs: dims.inputs, outputs: dims.outputs };
+        LiftedOperator { form: Form::Recursion(Recursion { realization, shape }), shape, markov: None }
+    }
+
     /// From the first column g_l … g_(l+N-1) of a single-input single-output G; `method` is
     /// [`Method::Fft`] or [`Method::Dense`].
     pub fn from_markov(g: &[f64], method: Method) -> Result<Self> {

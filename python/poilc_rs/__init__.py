@@ -6,10 +6,11 @@ parameters using novel parameter-optimal iterative learning control", Robotica (
 ``poilc_rs.reference`` holds a plain NumPy transcription of every algorithm for cross-checks.
 """
 
-from . import hssv, reference, sweeps, uncertainty
+from . import analysis, hssv, reference, sweeps, uncertainty
 from ._core import __version__
 from ._history import StopReason
 from ._types import SystemLike, TransferFunctionLike
+from .analysis import Convergence, FrequencyCheck, LiftedBound, convergence
 from .laws import (
     AdaptiveWeightPOILC,
     FilteredILC,
@@ -51,13 +52,16 @@ __all__ = [
     "DENSE_MAX_DIM",
     "AdaptiveWeightPOILC",
     "Bracket",
+    "Convergence",
     "FilteredILC",
     "FixedNoise",
+    "FrequencyCheck",
     "GaussianNoise",
     "GradientILC",
     "GradientPOILC",
     "InverseModelILC",
     "Learner",
+    "LiftedBound",
     "LiftedOperator",
     "MisalignedMeasurementWarning",
     "NormBounds",
@@ -80,7 +84,9 @@ __all__ = [
     "__version__",
     "adaptive_f",
     "align_measurement",
+    "analysis",
     "box_vertices",
+    "convergence",
     "grid",
     "hssv",
     "perturb_plant",

@@ -30,9 +30,11 @@ _InertiaMethod: TypeAlias = Literal["state-space", "levinson", "none"]
 _StopReason: TypeAlias = Literal["trials", "tol", "zero_error", "f_zero", "diverged"]
 _Domain: TypeAlias = Literal["continuous", "discrete"]
 _QMode: TypeAlias = Literal["causal", "forward-backward", "backward-forward"]
+_Certificate: TypeAlias = Literal["counted", "product", "triangle"]
 
 __all__ = [
     "AUTO_DENSE_MAX_DIM",
+    "CERTIFICATES",
     "CERTIFICATE_RTOL",
     "DEFAULT_INERTIA_MAX_DIM",
     "DEFAULT_MAX_ITERATIONS",
@@ -77,6 +79,7 @@ __all__ = [
     "box_vertices",
     "constrained_update",
     "grid",
+    "lifted_convergence",
     "norm_optimal_update",
     "pd_filter",
     "perturb_matrices",
@@ -109,6 +112,7 @@ TIME_VARYING_METHODS: tuple[_TimeVaryingMethod, ...]
 DEFINITENESS_NAMES: tuple[_Definiteness, ...]
 INERTIA_METHODS: tuple[_InertiaMethod, ...]
 STOP_REASONS: tuple[_StopReason, ...]
+CERTIFICATES: tuple[_Certificate, ...]
 PERTURBATION_DOMAINS: tuple[_Domain, ...]
 Q_MODES: tuple[_QMode, ...]
 
@@ -500,3 +504,8 @@ def perturb_matrices(plant: Plant, delta: tuple[float, float, float]) -> Plant: 
 def grid(bounds: tuple[float, float, float], points: int) -> _F: ...
 def box_vertices(bounds: tuple[float, float, float]) -> _F: ...
 def random_box(bounds: tuple[float, float, float], count: int, seed: int) -> _F: ...
+
+# rust/python/convergence.rs
+def lifted_convergence(
+    law: Law, model: Plant, plant: Plant, n: int, options: SpectralOptions
+) -> tuple[Bracket, _Certificate, int, _InertiaMethod, int, int]: ...

@@ -132,6 +132,28 @@ impl Filter {
         }
     }
 
+    /// A state-space realisation (A row-major n×n, B, C, D) of F from the zero state, with
+    /// h_0 = D and h_k = C A^(k−1) B. The transfer-function form is its direct form II
+    /// transposed: A = [−a | I; 0], B_i = b_(i+1) − a_(i+1) b_0, C = e_1ᵀ, D = b_0.
+    pub fn realization(&self) -> (Vec<f64>, Vec<f64>, Vec<f64>, f64) {
+        match &self.form {
+            Form::TransferFunction { b, a } => {
+                let n = a.len();
+                let mut am = vec![0.0; n * n];
+                for i in 0..n {
+                    am[i * n] = -a[i];
+                    if i + 1 < n {
+                        am[i * n + i + 1] = 1.0;
+                    }
+                }
+                let bm = (0..n).map(|i| b[i + 1] - a[i] * b[0]).collect();
+                let cm = (0..n).map(|i| if i == 0 { 1.0 } else { 0.0 }).collect();
+                (am, bm, cm, b[0])
+            }
+            Form::StateSpace { a, b, c, d } => (a.clone(), b.clone(), c.clone(), *d),
+        }
+    }
+
     /// h_0 … h_(count−1), the first column of T(h).
     pub fn impulse_response(&self, count: usize) -> Result<Vec<f64>> {
         positive("n", count)?;

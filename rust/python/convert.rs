@@ -8,6 +8,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyFloat, PyInt, PyString, PyTuple};
 
+use crate::convergence::Certificate;
 use crate::filters::FilterMode;
 use crate::laws::{FSign, InitialF, Psi};
 use crate::lifted::Method;
@@ -213,6 +214,14 @@ impl Choice for InertiaMethod {
     }
 }
 
+impl Choice for Certificate {
+    const ARGUMENT: &'static str = "certificate";
+    const ALL: &'static [Self] = &[Certificate::Counted, Certificate::Product, Certificate::Triangle];
+    fn name(self) -> &'static str {
+        Certificate::name(self)
+    }
+}
+
 impl Choice for StopReason {
     const ARGUMENT: &'static str = "stop_reason";
     const ALL: &'static [Self] = &StopReason::ALL;
@@ -256,6 +265,7 @@ pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     add_names::<Definiteness>(m, "DEFINITENESS_NAMES")?;
     add_names::<InertiaMethod>(m, "INERTIA_METHODS")?;
     add_names::<StopReason>(m, "STOP_REASONS")?;
+    add_names::<Certificate>(m, "CERTIFICATES")?;
     add_names::<Domain>(m, "PERTURBATION_DOMAINS")?;
     Ok(())
 }

@@ -14,6 +14,7 @@ use pyo3::prelude::*;
 use crate::error::Error;
 
 mod constrained;
+mod convergence;
 mod convert;
 mod laws;
 mod lifted;
@@ -66,5 +67,6 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     sweep::register(m)?;
     uncertainty::register(m)?;
     constrained::register(m)?;
+    convergence::register(m)?;
     Ok(())
 }

@@ -19,7 +19,7 @@ use crate::uncertainty::{uncertainty_column_from_markov, uncertainty_column_from
 /// (0, 1), max_iterations > 0, an even symbol_grid) and against N when used (symbol_grid ≥ N).
 #[pyclass(module = "poilc_rs._core", name = "SpectralOptions", frozen)]
 pub struct PySpectralOptions {
-    inner: SpectralOptions,
+    pub(crate) inner: SpectralOptions,
 }
 
 #[pymethods]
@@ -109,7 +109,7 @@ impl PyBracket {
     }
 }
 
-fn bracket(inner: Bracket) -> PyBracket {
+pub(crate) fn bracket(inner: Bracket) -> PyBracket {
     PyBracket { inner }
 }
 

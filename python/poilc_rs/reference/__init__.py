@@ -5,6 +5,7 @@ API. It is the oracle the tests compare the Rust core against, and it needs noth
 compiled extension.
 """
 
+from . import convergence
 from .constrained import constrained_update
 from .laws import (
     AdaptiveWeightPOILC,
@@ -42,6 +43,7 @@ __all__ = [
     "block_lower_toeplitz",
     "box_vertices",
     "constrained_update",
+    "convergence",
     "expm",
     "grid",
     "lower_toeplitz",
