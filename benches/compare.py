@@ -1,7 +1,7 @@
 """Side-by-side timings in one run: poilc_rs, the NumPy reference and SciPy's best pipeline.
 
     python benches/compare.py [--sizes 1000 5000 20000] [--json out.json] [--repeat 7]
-                              [--rows operators spectral trials paper memory]
+                              [--rows operators spectral trials convergence paper memory]
 
 Every row is the same work done three ways; the table prints medians and the ratios
 (reference / poilc_rs, scipy / poilc_rs). These machines are noisy: compare ratios within one
@@ -13,6 +13,8 @@ Rows:
   ARPACK ``eigsh`` on ``LinearOperator``s whose products are ``lfilter`` passes.
 * ``trials``: 300 trials of the adaptive-weight law (Ψ = ‖E‖²S², eq. 30) against the dense
   reference loop and a Python loop of ``lfilter`` trials; and one trial against the bare G u.
+* ``convergence``: the certified bracket of ‖Q (I − L G_p)‖₂ for one perturbed plant
+  (``poilc_rs.convergence``) against the dense SVD of the reference (N ≤ 2000).
 * ``paper``: the whole paper case, bounds + 300 trials of the adaptive law, HSSV (both presets).
 * ``memory``: peak RSS of 300 trials at the largest N in a fresh process, against its inputs.
 """
@@ -226,6 +228,19 @@ def rows_paper(n: int, repeat: int) -> list[dict[str, object]]:
     return rows
 
 
+def rows_convergence(n: int, repeat: int, preset: str = "physical") -> list[dict[str, object]]:
+    """The convergence bracket of one plant (issue 15: well under 100 ms at N = 5000): P-type with
+    a lead of 1 and a causal low-pass Q on the HSSV model, run on the model perturbed by 5 %."""
+    model = hssv_plant(preset)
+    plant = poilc_rs.perturb_plant(model, 0.0, 0.05, 0.05, domain="discrete")
+    law = poilc_rs.FilteredILC.p_type(0.5, lead=1, Q=([0.1], [1.0, -0.9]), q_zero_phase=False)
+    row: dict[str, object] = {"work": f"convergence bracket ({preset})", "N": n}
+    row["poilc_rs"] = median_time(lambda: poilc_rs.convergence(model, law, plant, n=n, grid=2), repeat)
+    if n <= 2000:
+        row["reference"] = median_time(lambda: reference.convergence.lifted_norm(model, law, plant, n), 1)
+    return [row]
+
+
 def rows_mimo(n: int, repeat: int) -> list[dict[str, object]]:
     """One trial of the gradient law (G Gᵀ E: three recursions a trial) on a SISO plant, a 2×2
     MIMO plant and a 2×2 time-varying plant of the same state order n = 4, per trial."""
@@ -333,8 +348,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--rows",
         nargs="+",
-        default=["operators", "spectral", "trials", "paper", "mimo", "memory"],
-        choices=["operators", "spectral", "trials", "paper", "mimo", "memory"],
+        default=["operators", "spectral", "trials", "convergence", "paper", "mimo", "memory"],
+        choices=["operators", "spectral", "trials", "convergence", "paper", "mimo", "memory"],
     )
     parser.add_argument("--paper-sizes", type=int, nargs="+", default=[5000, 1_000_000])
     args = parser.parse_args(argv)
@@ -346,6 +361,8 @@ def main(argv: list[str] | None = None) -> None:
             rows += rows_spectral(n, args.repeat)
         if "trials" in args.rows:
             rows += rows_trials(n, args.repeat)
+        if "convergence" in args.rows and n <= 100_000:
+            rows += rows_convergence(n, args.repeat)
         if "mimo" in args.rows and n <= 100_000:
             rows += rows_mimo(n, args.repeat)
     if "paper" in args.rows:

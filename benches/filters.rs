@@ -1,9 +1,13 @@
 //! The learning kernels of `poilc_rs::filters` at N = 5000, beside the plain plant simulation
-//! G u they are judged against (issue 15: a trial within 3× a simulation). Run:
+//! G u they are judged against (issue 15: a trial within 3× a simulation), and the convergence
+//! analysis of one plant (issue 15: well under 100 ms at N = 5000). Run:
 //! `cargo bench --bench filters`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use poilc_rs::convergence::lifted_convergence;
 use poilc_rs::filters::{Filter, FilterMode, FilteredUpdate, InverseModel};
+use poilc_rs::laws::{Law, LawKind, Learning};
+use poilc_rs::spectral::SpectralOptions;
 use poilc_rs::lifted::{LiftedOperator, LinearOperator};
 use poilc_rs::StateSpace;
 
@@ -68,5 +72,34 @@ fn filters(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, filters);
+/// The bracket of ‖Q (I − L G_p)‖₂ at N = 5000 for the plant above and a plant with 10 % more
+/// gain and slower poles: the counted route (lead 1, causal Q; 7 states) and the product route
+/// (zero-phase Q), and the gradient law's triangle route.
+fn convergence(c: &mut Criterion) {
+    let model = plant();
+    let true_plant = {
+        let (a, b, cm, _) = model.matrices();
+        let a: Vec<f64> = (0..4).flat_map(|i| (0..4).map(move |j| (i, j))).map(|(i, j)| a[(i, j)] * 1.01).collect();
+        let c: Vec<f64> = cm.iter().map(|v| v * 1.1).collect();
+        StateSpace::siso(&a, b.as_slice(), &c, 0.0, None).unwrap()
+    };
+    let low_pass = || Some(Filter::transfer_function("Q", &[0.1, 0.0], &[1.0, -0.9]).unwrap());
+    let law = |learning, q_mode| Law::new(LawKind::Filtered { learning, q: low_pass(), q_mode }, None).unwrap();
+    let p_lead = || Learning::Filter { filter: Filter::gain("kp", 0.5).unwrap(), lead: 1 };
+    let options = SpectralOptions::default();
+    let mut group = c.benchmark_group("convergence");
+    group.sample_size(20);
+    for (name, law) in [
+        ("counted: P lead 1, causal Q", law(p_lead(), FilterMode::Lead(0))),
+        ("product: P lead 1, zero-phase Q", law(p_lead(), FilterMode::ZeroPhase)),
+        ("triangle: gradient β Gᵀ, causal Q", law(Learning::Gradient { step: 0.1 }, FilterMode::Lead(0))),
+    ] {
+        group.bench_function(format!("bracket/{name}/N=5000"), |b| {
+            b.iter(|| lifted_convergence(&law, &model, &true_plant, N, &options).unwrap())
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, filters, convergence);
 criterion_main!(benches);

@@ -543,6 +543,57 @@ CASES = [
         ),
     ),
     E("pd-kd-inf", ValueError, "kd", lambda t: poilc_rs.FilteredILC.pd_type(1.0, np.inf)),
+    # convergence
+    E(
+        "convergence-law-unsupported",
+        TypeError,
+        "law",
+        lambda t: poilc_rs.convergence(plant(), poilc_rs.NormOptimalILC(), n=N),
+    ),
+    E(
+        "convergence-p-type-matrix",
+        ValueError,
+        "law",
+        lambda t: poilc_rs.convergence(plant(), poilc_rs.PTypeILC(np.eye(1)), n=N),
+    ),
+    E("convergence-n-zero", ValueError, "n", lambda t: poilc_rs.convergence(plant(), poilc_rs.FilteredILC(1.0), n=0)),
+    E("convergence-n-float", TypeError, "n", lambda t: poilc_rs.convergence(plant(), poilc_rs.FilteredILC(1.0), n=2.5)),
+    E(
+        "convergence-lead-beyond-horizon",
+        ValueError,
+        "lead",
+        lambda t: poilc_rs.convergence(plant(), poilc_rs.FilteredILC(1.0, lead=N), n=N),
+    ),
+    E(
+        "convergence-mimo-model",
+        ValueError,
+        "model",
+        lambda t: poilc_rs.convergence(mimo(), poilc_rs.FilteredILC(1.0), n=N),
+    ),
+    E(
+        "convergence-mimo-plant",
+        ValueError,
+        "plants[1]",
+        lambda t: poilc_rs.convergence(plant(), poilc_rs.FilteredILC(1.0), [plant(), mimo()], n=N),
+    ),
+    E(
+        "convergence-plants-empty",
+        ValueError,
+        "plants",
+        lambda t: poilc_rs.convergence(plant(), poilc_rs.FilteredILC(1.0), [], n=N),
+    ),
+    E(
+        "convergence-grid-one",
+        ValueError,
+        "grid",
+        lambda t: poilc_rs.convergence(plant(), poilc_rs.FilteredILC(1.0), n=N, grid=1),
+    ),
+    E(
+        "convergence-inverse-non-minimum-phase",
+        ValueError,
+        "model",
+        lambda t: poilc_rs.convergence(PS([[0.5]], [[1.0]], [[-1.5]], [[1.0]]), poilc_rs.InverseModelILC(0.5), n=N),
+    ),
     E("adaptive-f-phi-zero", ValueError, "phi", lambda t: poilc_rs.adaptive_f((1.0, 3.0, -2.0), 0.0)),
     E("adaptive-f-phi-nan", ValueError, "phi", lambda t: poilc_rs.adaptive_f((1.0, 3.0, -2.0), np.nan)),
     E(
