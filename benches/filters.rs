@@ -7,8 +7,8 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use poilc_rs::convergence::lifted_convergence;
 use poilc_rs::filters::{Filter, FilterMode, FilteredUpdate, InverseModel};
 use poilc_rs::laws::{Law, LawKind, Learning};
-use poilc_rs::spectral::SpectralOptions;
 use poilc_rs::lifted::{LiftedOperator, LinearOperator};
+use poilc_rs::spectral::SpectralOptions;
 use poilc_rs::StateSpace;
 
 const N: usize = 5_000;

@@ -309,7 +309,7 @@ def convergence(
     Examples
     --------
     >>> import poilc_rs
-    >>> plant = poilc_rs.StateSpace(([0.5], [1.0, -0.8]), dt=1.0)
+    >>> plant = poilc_rs.StateSpace([[0.8]], [[1.0]], [[0.5]], [[0.0]])
     >>> result = poilc_rs.convergence(plant, poilc_rs.FilteredILC(0.5, q_zero_phase=False), n=200)
     >>> bound = result.lifted_bound
     >>> bound.certificate, bound.monotone
