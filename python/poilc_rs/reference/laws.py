@@ -98,7 +98,9 @@ class LawState:
             if self._weighted is None:
                 Qd, Rd = dense_weights(1.0 if law.Q is None else law.Q, law.w if law.R is None else law.R, *G.shape)
                 GtQG = G.T @ Qd @ G
-                lhs = np.linalg.cholesky(GtQG + Rd + law.input_weight * np.eye(G.shape[1]))
+                lhs = np.asarray(
+                    np.linalg.cholesky(GtQG + Rd + law.input_weight * np.eye(G.shape[1])), dtype=np.float64
+                )
                 self._weighted = (lhs, GtQG + Rd, G.T @ Qd)
             chol, a, gtq = self._weighted
             rhs = a @ u + gtq @ e
