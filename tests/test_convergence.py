@@ -133,3 +133,24 @@ def test_plot_draws_the_magnitude_against_one() -> None:
 def test_bad_input_is_named(call: Any, error: type, name: str) -> None:
     with pytest.raises(error, match=rf"^{name}:"):
         call(_double_mass_like(3))
+
+
+def test_dask_client_gives_the_threaded_result() -> None:
+    distributed = pytest.importorskip("distributed")
+    import logging
+
+    model = _double_mass_like(3)
+    law = poilc_rs.FilteredILC(0.8, ([0.3], [1.0, -0.7]), q_zero_phase=False)
+    box = poilc_rs.random_box((0.1, 0.1, 0.1), 7, seed=2)
+    local = poilc_rs.convergence(model, law, box, n=100)
+    with (
+        distributed.LocalCluster(
+            n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None, silence_logs=logging.CRITICAL
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        remote = poilc_rs.convergence(model, law, box, n=100, client=client, chunk_size=3)
+    assert remote.lifted == local.lifted
+    assert (remote.worst_lifted, remote.worst_frequency) == (local.worst_lifted, local.worst_frequency)
+    for a, b in zip(remote.frequency, local.frequency, strict=True):
+        np.testing.assert_array_equal(a.magnitude, b.magnitude)

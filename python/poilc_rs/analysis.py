@@ -246,11 +246,21 @@ def _one(
     return lifted, FrequencyCheck(omega, magnitude, float(magnitude[k]), float(omega[k]))
 
 
+_Matrices = tuple[FloatArray, FloatArray, FloatArray, FloatArray, "float | None"]
+"""(A, B, C, D, dt): how a plant travels to a Dask worker (the compiled plant does not pickle)."""
+
+
+def _matrices(plant: StateSpace) -> _Matrices:
+    return (plant.A, plant.B, plant.C, plant.D, plant.dt)
+
+
 def _chunk(
-    model: StateSpace, law: Any, plants: Sequence[StateSpace], n: int, options: Any, omega: FloatArray
+    model: _Matrices, law: Any, plants: Sequence[_Matrices], n: int, options: Any, omega: FloatArray
 ) -> list[tuple[LiftedBound, FrequencyCheck]]:
+    """One Dask task: both checks for each plant of the chunk."""
     core_options = spectral_options(**options)
-    return [_one(model, law, p, n, core_options, omega) for p in plants]
+    built = StateSpace(*model)
+    return [_one(built, law, StateSpace(*p), n, core_options, omega) for p in plants]
 
 
 def convergence(
@@ -340,16 +350,11 @@ def convergence(
     core_options = spectral_options(**options)
     omega = np.linspace(0.0, np.pi, grid)
     if client is not None:
-        chunks = [plant_set[i : i + chunk_size] for i in range(0, len(plant_set), chunk_size)]
+        sent = [_matrices(p) for p in plant_set]
+        chunks = [sent[i : i + chunk_size] for i in range(0, len(sent), chunk_size)]
+        k = len(chunks)
         futures = client.map(
-            _chunk,
-            [model] * len(chunks),
-            [law] * len(chunks),
-            chunks,
-            [n] * len(chunks),
-            [options] * len(chunks),
-            [omega] * len(chunks),
-            pure=False,
+            _chunk, [_matrices(model)] * k, [law] * k, chunks, [n] * k, [options] * k, [omega] * k, pure=False
         )
         results = [r for chunk in client.gather(futures) for r in chunk]
     elif len(plant_set) == 1:
