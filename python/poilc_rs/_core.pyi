@@ -31,9 +31,11 @@ _StopReason: TypeAlias = Literal["trials", "tol", "zero_error", "f_zero", "diver
 _Domain: TypeAlias = Literal["continuous", "discrete"]
 _QMode: TypeAlias = Literal["causal", "forward-backward", "backward-forward"]
 _ModelFreeMethod: TypeAlias = Literal["gradient", "conjugate-gradient"]
+_Certificate: TypeAlias = Literal["counted", "product", "triangle"]
 
 __all__ = [
     "AUTO_DENSE_MAX_DIM",
+    "CERTIFICATES",
     "CERTIFICATE_RTOL",
     "DEFAULT_INERTIA_MAX_DIM",
     "DEFAULT_MAX_ITERATIONS",
@@ -79,6 +81,7 @@ __all__ = [
     "box_vertices",
     "constrained_update",
     "grid",
+    "lifted_convergence",
     "norm_optimal_update",
     "pd_filter",
     "perturb_matrices",
@@ -111,6 +114,7 @@ TIME_VARYING_METHODS: tuple[_TimeVaryingMethod, ...]
 DEFINITENESS_NAMES: tuple[_Definiteness, ...]
 INERTIA_METHODS: tuple[_InertiaMethod, ...]
 STOP_REASONS: tuple[_StopReason, ...]
+CERTIFICATES: tuple[_Certificate, ...]
 PERTURBATION_DOMAINS: tuple[_Domain, ...]
 Q_MODES: tuple[_QMode, ...]
 MODEL_FREE_METHODS: tuple[_ModelFreeMethod, ...]
@@ -522,3 +526,8 @@ def perturb_matrices(plant: Plant, delta: tuple[float, float, float]) -> Plant: 
 def grid(bounds: tuple[float, float, float], points: int) -> _F: ...
 def box_vertices(bounds: tuple[float, float, float]) -> _F: ...
 def random_box(bounds: tuple[float, float, float], count: int, seed: int) -> _F: ...
+
+# rust/python/convergence.rs
+def lifted_convergence(
+    law: Law, model: Plant, plant: Plant, n: int, options: SpectralOptions
+) -> tuple[Bracket, _Certificate, int, _InertiaMethod, int, int]: ...
