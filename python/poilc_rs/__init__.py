@@ -6,7 +6,7 @@ parameters using novel parameter-optimal iterative learning control", Robotica (
 ``poilc_rs.reference`` holds a plain NumPy transcription of every algorithm for cross-checks.
 """
 
-from . import analysis, hssv, reference, sweeps, uncertainty
+from . import hssv, reference, sweeps, uncertainty
 from ._core import __version__
 from ._history import StopReason
 from ._types import SystemLike, TransferFunctionLike
@@ -88,7 +88,6 @@ __all__ = [
     "__version__",
     "adaptive_f",
     "align_measurement",
-    "analysis",
     "box_vertices",
     "convergence",
     "grid",
