@@ -287,9 +287,7 @@ impl Law {
             LawKind::Filtered { learning: Learning::Inverse { gain }, .. } => check_positive("gain", *gain)?,
             LawKind::Filtered { learning: Learning::Gradient { step }, .. } => check_positive("step", *step)?,
             LawKind::Filtered { learning: Learning::Filter { .. }, .. } => {}
-            LawKind::ModelFree { step, method } => {
-                ModelFreeState::new(*step, *method, 1)?;
-            }
+            LawKind::ModelFree { step, method } => ModelFreeState::check(*step, *method)?,
             LawKind::Constrained { spec } => {
                 check_constrained(spec)?;
                 if input_limit.is_some() {
@@ -765,8 +763,10 @@ impl LawRunner {
                     }
                 }
             }
+            // Its experiments need the plant: run_trials plans it with plan_model_free, and the
+            // Learner refuses it; an error, not a panic, if a caller forgets.
             LawKind::ModelFree { .. } => {
-                unreachable!("run_trials plans a model-free law with LawRunner::plan_model_free")
+                return Err(Step::NonFinite("ModelFreeILC is planned with LawRunner::plan_model_free"))
             }
             LawKind::Filtered { ref learning, .. } => {
                 let update = self.filtered.as_ref().expect("LawRunner::new builds the filter law");

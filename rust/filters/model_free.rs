@@ -73,9 +73,10 @@ pub struct ModelFreeStep {
 }
 
 impl ModelFreeState {
-    /// A fixed step (M1, gradient only) or `None` for the optimal step (M2/M3); checked finite
-    /// and > 0, named `step`. The conjugate-gradient method computes its own step.
-    pub fn new(step: Option<f64>, method: ModelFreeMethod, dim: usize) -> Result<Self> {
+    /// Checks the parameters of [`ModelFreeState::new`] without building a state: a fixed step
+    /// (M1, gradient only) finite and > 0, named `step`; the conjugate-gradient method computes
+    /// its own step.
+    pub fn check(step: Option<f64>, method: ModelFreeMethod) -> Result<()> {
         if let Some(s) = step {
             if !(s.is_finite() && s > 0.0) {
                 return Err(Error::argument("step", format!("must be finite and > 0, got {s}")));
@@ -88,6 +89,13 @@ impl ModelFreeState {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// A fixed step (M1, gradient only) or `None` for the optimal step (M2/M3), checked by
+    /// [`ModelFreeState::check`], over `dim` samples.
+    pub fn new(step: Option<f64>, method: ModelFreeMethod, dim: usize) -> Result<Self> {
+        Self::check(step, method)?;
         let q_len = if step.is_some() { 0 } else { dim };
         let p_len = if method == ModelFreeMethod::ConjugateGradient { dim } else { 0 };
         Ok(ModelFreeState {
