@@ -50,7 +50,7 @@
 //! The law is implemented as printed; the trial loop's certificate reports per trial whether the
 //! Lemma (eq. 31) and Theorem 1 (eq. 37) held.
 
-use crate::constrained::{ConstrainedSpec, ConstrainedUpdate, Limit, Outcome, Solver};
+use crate::constrained::{ConstrainedSpec, ConstrainedUpdate, Limit, Outcome};
 use crate::error::{ensure_finite, Error, Result};
 use crate::filters::{q_operator, Filter, FilterMode, FilterOperator, FilteredUpdate, ModelFreeMethod, ModelFreeState};
 use crate::lifted::{LiftedOperator, LinearOperator};
@@ -544,10 +544,9 @@ impl LawRunner {
             LawKind::Constrained { spec } => {
                 let realization = state_space(model, law)?;
                 realization.siso_matrices("model", "ConstrainedILC")?;
-                // Clarabel, not the faster structured method: the latter stops at a duality gap
-                // that leaves the minimiser up to ~1e−6 (relative) from the dense QP's on small
-                // problems with a run-in window (tests/test_constrained_law.py found one).
-                Some(ConstrainedUpdate::new(realization, model.horizon(), spec)?.with_solver(Solver::Clarabel))
+                // The structured method (polished on its active set, handing to Clarabel when it
+                // gives up): see rust/constrained/mod.rs.
+                Some(ConstrainedUpdate::new(realization, model.horizon(), spec)?)
             }
             _ => None,
         };

@@ -817,7 +817,7 @@ mod tests {
 
     #[test]
     fn constrained_law_is_its_qp_trial_by_trial_and_stops_when_infeasible() {
-        use crate::constrained::{ConstrainedSpec, ConstrainedUpdate, Infeasibility, Limit, Outcome, Solver};
+        use crate::constrained::{ConstrainedSpec, ConstrainedUpdate, Infeasibility, Limit, Outcome};
         assert_eq!(StopReason::Infeasible.name(), Infeasibility::NAME);
         let n = 40;
         let plant = crate::plant::StateSpace::siso(&[0.8], &[1.0], &[1.0], 0.0, None).unwrap();
@@ -832,9 +832,7 @@ mod tests {
         assert_eq!(h.stop, StopReason::Trials);
         assert!(h.beta.is_none() && h.cost.as_ref().is_some_and(|c| c.len() == 4));
         // The same trials by hand with one ConstrainedUpdate (the loop's warm structure).
-        // The law solves with Clarabel (see LawRunner::new), so the oracle does too.
-        let mut qp =
-            ConstrainedUpdate::new(model.realization().unwrap(), n, &spec).unwrap().with_solver(Solver::Clarabel);
+        let mut qp = ConstrainedUpdate::new(model.realization().unwrap(), n, &spec).unwrap();
         let mut u = vec![0.0; n];
         for j in 0..4 {
             let mut y = vec![0.0; n];

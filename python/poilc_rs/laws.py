@@ -508,9 +508,11 @@ class ConstrainedILC(_ArrayFields):
     subject to ``u_min`` ≤ U_{j+1} ≤ ``u_max``, |U_{j+1}(t+1) − U_{j+1}(t)| ≤ ``du_max`` and
     ``y_min`` ≤ Y_j + G Δ ≤ ``y_max`` (the model's prediction of the next output from the
     measured Y_j), q = ``input_weight``. Solved exactly each trial by the Rust core's
-    interior-point method (Clarabel) on the sparse state-space form of the model (issue 16), its
-    structure built once per run; with every limit inactive it is :class:`NormOptimalILC`'s
-    update with Q, R.
+    structured interior-point method on the state-space form of the model (each Newton step a
+    Riccati recursion, O(N n³) a trial, eqs. R1–R7 of ``rust/constrained/riccati.rs``), its
+    answer polished on the active set (eq. R8); Clarabel on the sparse KKT system answers when
+    that method gives up, and certifies infeasible limits. With every limit inactive it is
+    :class:`NormOptimalILC`'s update with Q, R.
 
     Parameters
     ----------

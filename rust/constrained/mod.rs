@@ -219,6 +219,9 @@ pub struct SolvedStep {
     pub multipliers: PerLimit,
     /// Interior-point iterations.
     pub iterations: u32,
+    /// Whether the structured method's answer was polished on its active set (`riccati.rs`,
+    /// eq. R8); `false` when Clarabel answered or the polish was not kept.
+    pub polished: bool,
 }
 
 /// One limit kind with the samples at which the infeasibility certificate involves it.
@@ -379,17 +382,17 @@ impl ConstrainedUpdate {
             Solver::Riccati => Some(self.ipm.solve(&self.realization, &self.layout, &self.linear, &self.rhs)),
             Solver::Clarabel => None,
         };
-        let (mut delta, z, iterations) = match structured {
+        let (mut delta, z, iterations, polished) = match structured {
             Some(Ok(converged)) => {
                 self.answered = Some((Solver::Riccati, None));
-                (self.ipm.v.clone(), self.ipm.lambda.clone(), converged.iterations)
+                (self.ipm.v.clone(), self.ipm.lambda.clone(), converged.iterations, converged.polished)
             }
             other => {
                 let gave_up = other.and_then(|result| result.err());
                 self.answered = Some((Solver::Clarabel, gave_up.map(|(why, _)| why)));
                 let earlier = gave_up.map_or(0, |(_, iterations)| iterations);
                 match self.solve_clarabel()? {
-                    Ok((x, z, iterations)) => (self.layout.input_change(&x), z, earlier + iterations),
+                    Ok((x, z, iterations)) => (self.layout.input_change(&x), z, earlier + iterations, false),
                     Err(infeasible) => return Ok(Outcome::Infeasible(infeasible)),
                 }
             }
@@ -404,7 +407,7 @@ impl ConstrainedUpdate {
         let cost = self.spec.cost(u, &delta, e, &self.output_change);
         let max_change = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
         u.iter_mut().zip(&delta).for_each(|(ui, di)| *ui += di);
-        Ok(Outcome::Solved(SolvedStep { cost, max_change, max_violation, multipliers, iterations }))
+        Ok(Outcome::Solved(SolvedStep { cost, max_change, max_violation, multipliers, iterations, polished }))
     }
 }
 

@@ -76,6 +76,26 @@
 //! docs; the scale is that of the terms of r_d), or return the best iterate that met the looser
 //! [`ACCEPTABLE_DUAL`] / [`ACCEPTABLE_GAP`] when rounding stops the progress first.
 //!
+//! # Polishing on the active set
+//!
+//! An interior-point answer is accurate only to its tolerances: a direction of small curvature
+//! (R_t small, an error weight Q_t = 0 on a run-in window) moves Δ by much more than the gap.
+//! The answer is therefore polished, after Osqp's solution polishing: the rows with λ_i > s_i
+//! are taken as the active set 𝒜, and the QP with those rows as equalities is solved by the
+//! method of multipliers, ρ = [`POLISH_PENALTY`] times the largest stage weight,
+//!
+//! ```text
+//! v ← argmin ½ J(v) + Σ_{i∈𝒜} (y_i r_i(v) + ½ ρ r_i(v)²),   y_i ← y_i + ρ r_i(v),
+//! r_i(v) = a_iᵀ w − b_i,   y_i = λ_i at the start, y_i = 0 off 𝒜                      (R8)
+//! ```
+//!
+//! The minimiser is one step (R5)–(R7) with δ = ρ on the rows of 𝒜 and the gradient of the
+//! augmented Lagrangian for g, the gains (R6) factored once. The polished point replaces the
+//! interior-point answer when it meets the KKT conditions of (C3) to rounding: the dual
+//! residual (R4) within [`POLISH_DUAL_TOLERANCE`] of its scale, every row within its limit,
+//! every y_i ≥ 0 (complementarity then holds exactly). Otherwise (a wrong guess of 𝒜) the
+//! interior-point answer stands.
+//!
 //! # When it does not converge
 //!
 //! The method has no certificate of infeasibility. It gives up — and [`super::ConstrainedUpdate`]
@@ -123,6 +143,21 @@ pub const STEP_FRACTION: f64 = 0.99;
 /// limits are ~1e−14, that noise swamped the multipliers.
 pub const ROUNDING_UNITS: f64 = 16.0;
 
+/// ρ of the polish (R8), relative to the largest stage weight (R_t + q, Q_t): the multipliers'
+/// error shrinks by about the ratio of the weights to ρ per iteration, while the update
+/// y ← y + ρ r_i turns the rounding of r_i (~1e−16) into a floor of about ρ · 1e−16 on the
+/// dual residual (at 1e6 that floor, 1e−10, was above the stopping test's).
+pub const POLISH_PENALTY: f64 = 1e4;
+
+/// Iterations of the polish (R8) at most: each is one solve (R7) and one adjoint pass; it
+/// stops early at the rounding floor or once the dual residual no longer halves (1–3 on the
+/// problems of the tests).
+pub const POLISH_ITERATIONS: usize = 6;
+
+/// The polish (R8) stops early once the dual residual (R4) is within this many units of
+/// rounding of its scale.
+pub const POLISH_ROUNDING: f64 = 64.0;
+
 /// A step length below this is a stall.
 pub const STALL_STEP: f64 = 1e-8;
 
@@ -157,6 +192,8 @@ pub enum GaveUp {
 #[derive(Debug)]
 pub struct Converged {
     pub iterations: u32,
+    /// Whether the polish (R8) replaced the interior-point answer.
+    pub polished: bool,
 }
 
 /// The best iterate that met the acceptable tolerances.
@@ -164,6 +201,7 @@ pub struct Converged {
 struct Snapshot {
     relative_dual: f64,
     v: Vec<f64>,
+    z: Vec<f64>,
     lambda: Vec<f64>,
 }
 
@@ -206,6 +244,15 @@ pub(super) struct StructuredIpm {
     /// Scratch for (R4): γ_y and Gᵀ γ_y.
     adjoint_in: Vec<f64>,
     adjoint_out: Vec<f64>,
+    /// ‖c̃‖∞ of the current solve (the dual residual's scale).
+    c_norm: f64,
+    /// The polish (R8): its active set, multipliers y, and the interior-point answer it may
+    /// replace (v, z, λ).
+    active: Vec<bool>,
+    y: Vec<f64>,
+    kept_v: Vec<f64>,
+    kept_z: Vec<f64>,
+    kept_lambda: Vec<f64>,
 }
 
 impl StructuredIpm {
@@ -261,6 +308,12 @@ impl StructuredIpm {
             best: None,
             adjoint_in: zeros(dim)?,
             adjoint_out: zeros(dim)?,
+            c_norm: 0.0,
+            active: vec![false; rows],
+            y: zeros(rows)?,
+            kept_v: zeros(dim)?,
+            kept_z: zeros(dim)?,
+            kept_lambda: zeros(rows)?,
         })
     }
 
@@ -277,8 +330,22 @@ impl StructuredIpm {
     }
 
     /// Solves (C3) (scaled: c̃ on Δ and z from `layout`'s vector `c`, the limits' b̃ from `b`)
-    /// from the start of the module docs; Δ is left in `self.v`, λ in `self.lambda`.
+    /// from the start of the module docs, then polishes the answer on its active set (R8);
+    /// Δ is left in `self.v`, λ in `self.lambda`.
     pub fn solve(
+        &mut self,
+        realization: &LiftedRealization,
+        layout: &Layout,
+        c: &[f64],
+        b: &[f64],
+    ) -> std::result::Result<Converged, (GaveUp, u32)> {
+        let mut converged = self.interior_point(realization, layout, c, b)?;
+        converged.polished = self.polish(realization);
+        Ok(converged)
+    }
+
+    /// The interior-point iterations of [`StructuredIpm::solve`].
+    fn interior_point(
         &mut self,
         realization: &LiftedRealization,
         layout: &Layout,
@@ -293,6 +360,7 @@ impl StructuredIpm {
         }
         self.b.copy_from_slice(&b[layout.equalities()..]);
         let c_norm = self.c_v.iter().chain(&self.c_z).fold(0.0f64, |m, x| m.max(x.abs()));
+        self.c_norm = c_norm;
         self.v.fill(0.0);
         self.z.fill(0.0);
         for i in 0..self.b.len() {
@@ -324,7 +392,7 @@ impl StructuredIpm {
                 && rd_norm <= IPM_DUAL_TOLERANCE * rd_scale
                 && gap <= IPM_GAP_TOLERANCE * objective.abs().max(1.0)
             {
-                return Ok(Converged { iterations });
+                return Ok(Converged { iterations, polished: false });
             }
             let relative_dual = rd_norm / rd_scale;
             if rp_norm <= super::FEASIBILITY_TOLERANCE
@@ -335,10 +403,12 @@ impl StructuredIpm {
                 let best = self.best.get_or_insert_with(|| Snapshot {
                     relative_dual,
                     v: Vec::with_capacity(dim),
+                    z: Vec::with_capacity(dim),
                     lambda: Vec::with_capacity(rows),
                 });
                 best.relative_dual = relative_dual;
                 best.v.clone_from(&self.v);
+                best.z.clone_from(&self.z);
                 best.lambda.clone_from(&self.lambda);
             }
             if self.best.as_ref().is_some_and(|best| relative_dual > DUAL_GROWTH * best.relative_dual.max(f64::EPSILON))
@@ -400,6 +470,76 @@ impl StructuredIpm {
         }
     }
 
+    /// The polish (R8) of the interior-point answer in `v`, `z`, `λ`: returns whether it
+    /// replaced it (the polished point meets the KKT conditions of (C3) on every row).
+    fn polish(&mut self, realization: &LiftedRealization) -> bool {
+        let rows = self.b.len();
+        if rows == 0 {
+            return false;
+        }
+        self.kept_v.copy_from_slice(&self.v);
+        self.kept_z.copy_from_slice(&self.z);
+        self.kept_lambda.copy_from_slice(&self.lambda);
+        let mut scale = 1.0f64;
+        for t in 0..self.dim {
+            scale = scale.max(self.weight_v[t]).max(self.weight_y[t]);
+        }
+        let rho = POLISH_PENALTY * scale;
+        self.delta.fill(0.0);
+        for i in 0..rows {
+            self.active[i] = self.lambda[i] > self.s[i];
+            self.y[i] = if self.active[i] { self.lambda[i] } else { 0.0 };
+            if self.active[i] {
+                let t = self.stage[i] as usize;
+                self.delta[3 * t + self.basis[i] as usize] += rho;
+            }
+        }
+        self.factor();
+        let mut rd_norm = f64::INFINITY;
+        for _ in 0..POLISH_ITERATIONS {
+            // The exact minimiser of the augmented Lagrangian at y: one Newton step from v.
+            self.lambda.copy_from_slice(&self.y);
+            self.stage_terms();
+            self.g.copy_from_slice(&self.gamma);
+            for i in (0..rows).filter(|&i| self.active[i]) {
+                let t = self.stage[i] as usize;
+                let residual = self.row_value(i, &self.v, &self.z) - self.b[i];
+                self.g[3 * t + self.basis[i] as usize] += self.sign[i] * rho * residual;
+            }
+            self.lq.solve(&self.g, &mut self.feed, &mut self.dv, &mut self.dz);
+            self.v.iter_mut().zip(&self.dv).for_each(|(v, d)| *v += d);
+            self.z.iter_mut().zip(&self.dz).for_each(|(z, d)| *z += d);
+            for i in (0..rows).filter(|&i| self.active[i]) {
+                self.y[i] += rho * (self.row_value(i, &self.v, &self.z) - self.b[i]);
+            }
+            self.lambda.copy_from_slice(&self.y);
+            self.stage_terms();
+            let previous = rd_norm;
+            rd_norm = self.dual_residual(realization);
+            if rd_norm <= POLISH_ROUNDING * f64::EPSILON * self.dual_scale(self.c_norm) || rd_norm > 0.5 * previous {
+                break;
+            }
+        }
+        // The KKT conditions of (C3) at (v, y): stationarity (R4), every row within its limit,
+        // y ≥ 0 (y = 0 off the active set, so complementarity holds exactly).
+        let rd_scale = self.dual_scale(self.c_norm);
+        let mut accepted = rd_norm.is_finite() && rd_norm <= IPM_DUAL_TOLERANCE * rd_scale;
+        for i in 0..rows {
+            let excess = self.row_value(i, &self.v, &self.z) - self.b[i];
+            accepted &= excess <= super::FEASIBILITY_TOLERANCE * (1.0 + self.b[i].abs());
+            accepted &= self.y[i] >= -IPM_DUAL_TOLERANCE * rd_scale;
+            self.s[i] = (-excess).max(0.0);
+        }
+        if accepted {
+            self.lambda.iter_mut().for_each(|l| *l = l.max(0.0));
+        } else {
+            self.v.copy_from_slice(&self.kept_v);
+            self.z.copy_from_slice(&self.kept_z);
+            self.lambda.copy_from_slice(&self.kept_lambda);
+        }
+        accepted
+    }
+
     /// Ends a solve that did not meet the full tolerances: at the best acceptable iterate if
     /// there was one, else as a failure.
     fn give_up(&mut self, why: GaveUp, iterations: u32) -> std::result::Result<Converged, (GaveUp, u32)> {
@@ -407,7 +547,8 @@ impl StructuredIpm {
             Some(best) => {
                 self.v.copy_from_slice(&best.v);
                 self.lambda.copy_from_slice(&best.lambda);
-                Ok(Converged { iterations })
+                self.z.copy_from_slice(&best.z);
+                Ok(Converged { iterations, polished: false })
             }
             None => Err((why, iterations)),
         }

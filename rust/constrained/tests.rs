@@ -377,6 +377,59 @@ fn every_limit_kind_binds_and_the_structured_method_matches_clarabel_and_the_den
 }
 
 #[test]
+fn the_polish_reaches_the_dense_qp_on_small_problems_with_a_run_in_window() {
+    // The problems on which the interior-point answer alone missed the dense QP by ~1e−6
+    // (tests/test_constrained_law.py found one: n = 1, N = 5, R = 0.1, Q = 0 on the first
+    // sample): short horizons, an unweighted run-in, small change weights, every limit kind.
+    let mut rng = StdRng::seed_from_u64(1616);
+    let (mut worst, mut polished, mut cases) = (0.0f64, 0usize, 0usize);
+    for case in 0..60usize {
+        let order = 1 + case % 3;
+        let dim = 3 + (case * 7) % 38;
+        let plant = random_stable_plant(order, 900 + case as u64, 0.0);
+        let r = plant.lifted_realization().unwrap();
+        let g = dense_g(&plant, dim);
+        let gain = mat_vec(&g, &vec![1.0; dim]).iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-3);
+        let reference: Vec<f64> = (0..dim).map(|t| 0.5 * (6.0 * t as f64 / dim as f64).sin()).collect();
+        let (u, y) = (vec![0.0; dim], vec![0.0; dim]);
+        let q_w: Vec<f64> = (0..dim).map(|t| if t < dim / 5 { 0.0 } else { 1.0 }).collect();
+        let mut spec = ConstrainedSpec::new(q_w, if case % 2 == 0 { 0.1 } else { 1.0 });
+        spec.input_weight = if case % 3 == 2 { 0.05 } else { 0.0 };
+        let u_limit = 0.4 / gain;
+        if case % 4 != 3 {
+            spec.u_max = Some(Limit::PerSample((0..dim).map(|_| u_limit * rng.random_range(0.8..1.2)).collect()));
+            spec.u_min = Some((-u_limit).into());
+        }
+        if case % 4 != 1 {
+            spec.du_max = Some((u_limit / 3.0).into());
+        }
+        if case % 4 != 2 {
+            spec.y_max = Some(0.3.into());
+            spec.y_min = Some((-0.4).into());
+        }
+        let expanded = spec.expand(dim).unwrap();
+        let mut update = ConstrainedUpdate::new(&r, dim, &spec).unwrap();
+        let (delta, step) = solved(&mut update, &u, &reference, &y);
+        let dense = dense_reference(&g, &expanded, &u, &reference, &y);
+        let error = relative_difference(&delta, &dense);
+        assert!(error <= 1e-8, "case {case}: n={order} N={dim}: vs dense {error:e} (polished {})", step.polished);
+        assert!(step.max_violation <= 1e-9, "case {case}: violation {:e}", step.max_violation);
+        let (stationarity, complementarity) = kkt_residuals(&g, &expanded, &u, &reference, &y, &delta, &step);
+        assert!(
+            stationarity <= 1e-10 && complementarity <= 1e-12,
+            "case {case}: KKT {stationarity:e} {complementarity:e}"
+        );
+        worst = worst.max(error);
+        polished += usize::from(step.polished);
+        cases += 1;
+    }
+    // The polish is kept on nearly every problem (a wrong active-set guess keeps the
+    // interior-point answer, which the tolerances above must then also meet).
+    assert!(polished * 10 >= cases * 9, "polished {polished} of {cases}");
+    eprintln!("polish: {polished} of {cases} kept, worst vs dense {worst:.2e}");
+}
+
+#[test]
 fn reusing_the_solver_over_trials_changes_nothing_and_the_error_never_grows() {
     // Noise-free ILC with q = 0 and u_j feasible: J(Δ) ≤ J(0) = ‖e_j‖²_Q, so ‖e_{j+1}‖_Q ≤ ‖e_j‖_Q.
     let plant = random_stable_plant(2, 7, 0.0);
