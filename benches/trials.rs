@@ -55,7 +55,7 @@ fn trials(c: &mut Criterion) {
             ("norm_optimal", LawKind::NormOptimal { w: 1.0, input_weight: 0.0 }),
         ];
         let p = Plant { operator: &model, free_response: &d };
-        let options = TrialOptions { trials: 300, tol: None, record_outputs: false };
+        let options = TrialOptions { trials: 300, tol: None, record_outputs: false, run_in: 0 };
         let mut group = c.benchmark_group(format!("trials_300/N={n}"));
         group.sample_size(10);
         if n >= 100_000 {

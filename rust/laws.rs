@@ -52,7 +52,11 @@
 
 use crate::constrained::{ConstrainedSpec, ConstrainedUpdate, Limit, Outcome, Solver};
 use crate::error::{ensure_finite, Error, Result};
-use crate::filters::{q_operator, Filter, FilterMode, FilterOperator, FilteredUpdate, ModelFreeMethod, ModelFreeState};
+use crate::filters::weights::{CHANGE_WEIGHT, ERROR_WEIGHT};
+use crate::filters::{
+    q_operator, Filter, FilterMode, FilterOperator, FilteredUpdate, ModelFreeMethod, ModelFreeState, SampleWeights,
+    WeightedNorms,
+};
 use crate::lifted::{LiftedOperator, LinearOperator};
 use crate::norm_optimal::{NormOptimalUpdate, NormOptimalWeights};
 use crate::plant::dot;
@@ -153,7 +157,7 @@ pub enum Learning {
     Filter { filter: Filter, lead: usize },
     /// L = γ G⁻¹, the model's lifted inverse by recursion (eq. I1): `InverseModelILC`.
     Inverse { gain: f64 },
-    /// L = β Gᵀ with a fixed step β (eq. G1): `GradientILC`.
+    /// L = β Gᵀ with a fixed step β (eq. G1): `GradientILC`; β G* with [`Law::weights`] (W3).
     Gradient { step: f64 },
 }
 
@@ -170,7 +174,8 @@ pub enum LawKind {
     /// The paper's adaptive-weight POILC, eqs. 26–30 (and 48); see the module documentation.
     Adaptive { w: f64, psi: Psi, f0: InitialF, f_sign: FSign, constants: PlantConstants },
     /// Gradient POILC: U_{j+1} = U_j + β Gᵀ E_j, β = ‖GᵀE‖² / (w + ‖GGᵀE‖²) minimising
-    /// ‖E_{j+1}‖² + w β² (monotone for any nonsingular G).
+    /// ‖E_{j+1}‖² + w β² (monotone for any nonsingular G); with [`Law::weights`], g = G* E_j
+    /// and β of (W4) of [`crate::filters::weights`].
     Gradient { w: f64 },
     /// Norm-optimal ILC: ((w + q) I + GᵀG) U_{j+1} = (w I + GᵀG) U_j + Gᵀ E_j, q = input_weight
     /// (Q = I, R = w I of [`LawKind::NormOptimalWeighted`]).
@@ -216,11 +221,14 @@ impl LawKind {
     }
 }
 
-/// A law with an optional input box |u(t)| ≤ u_max applied by projection after each update.
+/// A law with an optional input box |u(t)| ≤ u_max applied by projection after each update, and
+/// the error and change weights of the gradient-type laws ((W1)–(W6) of
+/// [`crate::filters::weights`]; the identity for every other law).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Law {
     pub kind: LawKind,
     pub input_limit: Option<f64>,
+    pub weights: SampleWeights,
 }
 
 fn check_weight(name: &str, w: f64) -> Result<()> {
@@ -300,7 +308,38 @@ impl Law {
             }
         }
         check_input_limit(input_limit)?;
-        Ok(Law { kind, input_limit })
+        Ok(Law { kind, input_limit, weights: SampleWeights::default() })
+    }
+
+    /// The law with the error and change weights of (W3)–(W6) of [`crate::filters::weights`]:
+    /// for `GradientILC`, `GradientPOILC` and `ModelFreeILC` only (an error naming the weight
+    /// for any other law), checked ([`SampleWeights::check`]); lengths are checked against the
+    /// horizon when the law runs.
+    pub fn with_weights(mut self, weights: SampleWeights) -> Result<Self> {
+        weights.check()?;
+        if !weights.is_identity() && !self.takes_weights() {
+            let name = if weights.error.is_some() { ERROR_WEIGHT } else { CHANGE_WEIGHT };
+            return Err(Error::argument(
+                name,
+                format!(
+                    "{} takes no {ERROR_WEIGHT}/{CHANGE_WEIGHT} (GradientILC, GradientPOILC and ModelFreeILC do; \
+                     NormOptimalILC and ConstrainedILC take Q and R)",
+                    self.kind.name()
+                ),
+            ));
+        }
+        self.weights = weights;
+        Ok(self)
+    }
+
+    /// True for the gradient-type laws, which take `error_weight` and `change_weight`.
+    pub fn takes_weights(&self) -> bool {
+        matches!(
+            self.kind,
+            LawKind::Gradient { .. }
+                | LawKind::ModelFree { .. }
+                | LawKind::Filtered { learning: Learning::Gradient { .. }, .. }
+        )
     }
 
     /// The weight w of the cost J (eq. 10 / 26), when the law has one.
@@ -443,6 +482,11 @@ pub struct LawRunner {
     model_free: Option<ModelFreeState>,
     /// The constrained QP with its solver kept between trials (Constrained only).
     constrained: Option<ConstrainedUpdate>,
+    /// The error and change weights of the gradient-type laws, for this horizon (identity
+    /// otherwise).
+    norms: WeightedNorms,
+    /// Q E_j of (W2) when an error weight is given.
+    weighted_error: Vec<f64>,
     /// Why the last [`Self::plan`] returned [`Step::Infeasible`] or [`Step::Failed`].
     message: Option<String>,
 }
@@ -499,6 +543,7 @@ impl LawRunner {
             LawKind::Filtered { learning, q, q_mode } => filter_law(model, law, learning, q, *q_mode)?,
             _ => (None, None),
         };
+        let norms = law.weights.expand(model.horizon(), model.outputs(), model.inputs())?;
         let model_free = match law.kind {
             LawKind::ModelFree { step, method } => {
                 if model.inputs() != 1 || model.outputs() != 1 {
@@ -513,7 +558,7 @@ impl LawRunner {
                         ),
                     ));
                 }
-                Some(ModelFreeState::new(step, method, cols)?)
+                Some(ModelFreeState::new(step, method, cols)?.with_weights(norms.clone()))
             }
             _ => None,
         };
@@ -535,6 +580,7 @@ impl LawRunner {
             ));
         }
         let needs_two = matches!(law.kind, LawKind::Gradient { .. });
+        let model_free_law = law.is_model_free();
         let noilc_weights = match &law.kind {
             LawKind::NormOptimal { w, input_weight } => Some(NormOptimalWeights::scalar(*w, *input_weight)),
             LawKind::NormOptimalWeighted { weights } => Some(weights.clone()),
@@ -570,8 +616,20 @@ impl LawRunner {
             gradient_q,
             model_free,
             constrained,
+            weighted_error: if norms.has_error_weight() && !model_free_law { vec![0.0; rows] } else { Vec::new() },
+            norms,
             message: None,
         })
+    }
+
+    /// ‖E‖²_Q of the law's error weight ((W1) of [`crate::filters::weights`]), or `e_norm2`
+    /// (the caller's ‖E‖²) when it has none: the error term of the cost J of eq. 10 / (W4).
+    pub fn error_norm2(&self, e: &[f64], e_norm2: f64) -> f64 {
+        if self.norms.has_error_weight() {
+            self.norms.error_norm2(e)
+        } else {
+            e_norm2
+        }
     }
 
     /// The message of the last [`Step::Infeasible`] or [`Step::Failed`].
@@ -684,11 +742,12 @@ impl LawRunner {
                 (StepRecord { beta: Some(beta), ..Default::default() }, along_error(beta))
             }
             LawKind::Gradient { w } => {
+                // g = G* E_j and β of (W4) (Gᵀ E_j and the unweighted β without weights).
                 let gte = &mut self.scratch[..self.cols];
-                model.apply_transpose(e, gte);
+                self.norms.adjoint(model, e, &mut self.weighted_error, gte);
                 let ggte = &mut self.scratch2;
                 model.apply(gte, ggte);
-                let (gte_norm2, ggte_norm2) = (dot(gte, gte), dot(ggte, ggte));
+                let (gte_norm2, ggte_norm2) = (self.norms.change_dot(gte, gte), self.norms.error_norm2(ggte));
                 if !(gte_norm2.is_finite() && ggte_norm2.is_finite()) {
                     return Err(Step::NonFinite("‖Gᵀ E_j‖² or ‖G Gᵀ E_j‖² of the gradient step overflowed"));
                 }
@@ -747,9 +806,9 @@ impl LawRunner {
                 (StepRecord::default(), InputUpdate::Written)
             }
             LawKind::Filtered { learning: Learning::Gradient { step }, .. } => {
-                // U_{j+1} = Q (U_j + β Gᵀ E_j) (eq. G1); without Q the axpy may be fused.
+                // U_{j+1} = Q (U_j + β G* E_j) (eqs. G1, W3); without Q the axpy may be fused.
                 let gte = &mut self.scratch[..self.cols];
-                model.apply_transpose(e, gte);
+                self.norms.adjoint(model, e, &mut self.weighted_error, gte);
                 let record = StepRecord { beta: Some(step), ..Default::default() };
                 match &self.gradient_q {
                     None => (record, InputUpdate::Axpy { beta: step, along_error: false }),
@@ -965,6 +1024,52 @@ mod tests {
         assert!((rec.cost.unwrap() - j43).abs() < 1e-12);
         assert_eq!(r.f_current(), -2.0 * g); // eq. 28 with sign(−Φ) = +1 → −λ_min
         assert!(next.iter().all(|v| v.abs() <= 0.1)); // projection
+    }
+
+    #[test]
+    fn weighted_gradient_step_is_w4_on_a_scalar_plant() {
+        // G = g I: g_t = R⁻¹ Gᵀ Q e = g q_t e_t / r_t, β = Σ r_t g_t² / (w + Σ q_t g² g_t²) (W4).
+        let (g, w, n) = (0.5, 0.3, 4);
+        let mut markov = vec![0.0; n];
+        markov[0] = g;
+        let model = LiftedOperator::from_markov(&markov, Method::Dense).unwrap();
+        let (q, r) = (vec![0.0, 1.0, 2.0, 0.5], vec![1.0, 0.5, 2.0, 4.0]);
+        let e = [1.0, -2.0, 0.5, 3.0];
+        let weights =
+            SampleWeights { error: Some(Limit::PerSample(q.clone())), change: Some(Limit::PerSample(r.clone())) };
+        let law = Law::new(LawKind::Gradient { w }, None).unwrap().with_weights(weights.clone()).unwrap();
+        let mut runner = LawRunner::new(&law, &model).unwrap();
+        let mut next = [0.0; 4];
+        let Step::Updated(rec) = runner.step(&model, &[0.0; 4], &e, &e, dot(&e, &e), &mut next) else { panic!() };
+        let dir: Vec<f64> = (0..n).map(|t| g * q[t] * e[t] / r[t]).collect();
+        let num: f64 = (0..n).map(|t| r[t] * dir[t] * dir[t]).sum();
+        let den: f64 = w + (0..n).map(|t| q[t] * g * g * dir[t] * dir[t]).sum::<f64>();
+        let beta = num / den;
+        assert!((rec.beta.unwrap() - beta).abs() <= 1e-15 * beta);
+        for t in 0..n {
+            assert!((next[t] - beta * dir[t]).abs() <= 1e-15, "{t}");
+        }
+        assert_eq!(next[0], 0.0); // Q_0 = 0: the first error does not count
+                                  // The fixed-step law: U_1 = β G* E_0.
+        let fixed = Law::new(
+            LawKind::Filtered { learning: Learning::Gradient { step: 0.7 }, q: None, q_mode: FilterMode::Lead(0) },
+            None,
+        )
+        .unwrap()
+        .with_weights(weights.clone())
+        .unwrap();
+        let mut runner = LawRunner::new(&fixed, &model).unwrap();
+        runner.step(&model, &[0.0; 4], &e, &e, dot(&e, &e), &mut next);
+        for t in 0..n {
+            assert!((next[t] - 0.7 * dir[t]).abs() <= 1e-15, "{t}");
+        }
+        // Other laws refuse the weights, naming them; a wrong length is named when the law runs.
+        let err = Law::new(LawKind::OwensFeng { w }, None).unwrap().with_weights(weights).unwrap_err();
+        assert!(err.to_string().starts_with("error_weight:"), "{err}");
+        let short = SampleWeights { error: None, change: Some(Limit::PerSample(vec![1.0; 3])) };
+        let law = Law::new(LawKind::Gradient { w }, None).unwrap().with_weights(short).unwrap();
+        let err = LawRunner::new(&law, &model).err().unwrap();
+        assert!(err.to_string().starts_with("change_weight: has 3 entries"), "{err}");
     }
 
     #[test]

@@ -136,6 +136,9 @@ pub struct SweepSpec {
     pub tol: Option<f64>,
     /// Compute μ of eq. 55 with these options (`None`: skip it).
     pub mu: Option<SpectralOptions>,
+    /// Run-in samples at the start of the horizon, left out of every error norm of the table
+    /// (as [`TrialOptions::run_in`], eq. T1 of [`crate::trials`]).
+    pub run_in: usize,
 }
 
 /// The columnar result: entry k of every column belongs to row `row[k]`.
@@ -286,6 +289,12 @@ impl Sweep {
             }
             None => vec![0.0; order],
         };
+        if spec.run_in >= n {
+            return Err(Error::argument(
+                "run_in",
+                format!("{} run-in samples leave no command sample in a horizon of {n} samples", spec.run_in),
+            ));
+        }
         if let Some(d) = &spec.disturbance {
             ensure_len("disturbance", d, n)?;
             ensure_finite("disturbance", d)?;
@@ -368,7 +377,12 @@ impl Sweep {
             }
             None => &self.spec.noise,
         };
-        let options = TrialOptions { trials: self.spec.trials, tol: self.spec.tol, record_outputs: false };
+        let options = TrialOptions {
+            trials: self.spec.trials,
+            tol: self.spec.tol,
+            record_outputs: false,
+            run_in: self.spec.run_in,
+        };
         let history = self.perturbed_plant(p).and_then(|plant| {
             let operator = LiftedOperator::from_plant(&plant, n)?;
             let mut free_response = plant.free_response(&self.x0, n)?;
@@ -607,6 +621,7 @@ mod tests {
             trials: 25,
             tol: Some(0.5),
             mu: Some(SpectralOptions::default()),
+            run_in: 0,
         }
     }
 
@@ -656,7 +671,7 @@ mod tests {
             let mut d = plant.free_response(&[0.0, 0.1], n).unwrap();
             d.iter_mut().zip(s.disturbance.as_ref().unwrap()).for_each(|(f, d)| *f += d);
             let noise = MeasurementNoise::Gaussian { variance: 1e-4, seed: s.seeds[si], same_every_trial: false };
-            let opts = TrialOptions { trials: 25, tol: Some(0.5), record_outputs: false };
+            let opts = TrialOptions { trials: 25, tol: Some(0.5), record_outputs: false, run_in: 0 };
             let h = run_trials(
                 &LiftedOperator::from_plant(&s.model, n).unwrap(),
                 &Plant { operator: &op, free_response: &d },

@@ -19,7 +19,21 @@
 //! not finite ("diverged"; a non-finite trial is not recorded, and the final signals are those of
 //! the last finite trial); or when the constrained law's limits cannot all be met ("infeasible":
 //! the final signals are those of the last trial, whose input met every limit, and
-//! [`TrialHistory::message`] names the limits involved). Buffers are allocated once; a trial does one plant product, the law's
+//! [`TrialHistory::message`] names the limits involved).
+//!
+//! Run-in window ([`TrialOptions::run_in`] = s samples, the first s of the horizon, before the
+//! command): every norm the history reports, and the ones the loop stops on (tol, divergence,
+//! zero error, the ratio and Theorem 1), is over the command samples only,
+//!
+//! ```text
+//! ‖E_j‖_cmd² = Σ_{t ≥ s} |e_j(t)|²,                                                      (T1)
+//! ```
+//!
+//! while the law sees the whole error: its own weights (zero over the run-in when
+//! `poilc_rs.with_run_in` made them) decide what counts. The quantities the law defines from
+//! the whole error (Φ_j, Ψ_j of the adaptive law, the Lemma check of eq. 31, J of eq. 10 / (W4)
+//! with ‖E_{j+1}‖²_Q) use the whole-horizon norm. s = 0 is the plain loop, bit for bit.
+//! Buffers are allocated once; a trial does one plant product, the law's
 //! model products and a few O(N) passes, with no copies (inputs, outputs and errors are
 //! double-buffered and swapped).
 
@@ -80,6 +94,9 @@ pub struct TrialOptions {
     pub tol: Option<f64>,
     /// Keep every trial's output Y_j.
     pub record_outputs: bool,
+    /// Samples of the run-in window at the start of the horizon, excluded from the reported
+    /// norms (T1); 0 for none.
+    pub run_in: usize,
 }
 
 /// The history of a run; per-update vectors are `None` where the law does not define them.
@@ -166,6 +183,16 @@ pub fn run_trials(
         }
     }
     noise.validate_channels(n, model.outputs(), options.trials)?;
+    let skip = options.run_in.checked_mul(model.outputs()).filter(|&k| k < n).ok_or_else(|| {
+        Error::argument(
+            "run_in",
+            format!(
+                "{} run-in samples leave no command sample in a horizon of {} samples",
+                options.run_in,
+                model.horizon()
+            ),
+        )
+    })?;
     let model_free = law.is_model_free();
     if model_free {
         check_model_free(plant, noise)?;
@@ -210,16 +237,17 @@ pub fn run_trials(
     };
     let mut experiments: Vec<u32> = try_with_capacity("trials", if model_free { k } else { 0 })?;
 
-    let sensor = Sensor { free_response: plant.free_response, noise, reference };
-    // Measures trial j with input u into y, e; returns ‖E_j‖² (non-finite on overflow).
-    let measure = |j: usize, u: &[f64], y: &mut [f64], e: &mut [f64]| -> f64 {
+    let sensor = Sensor { free_response: plant.free_response, noise, reference, skip };
+    // Measures trial j with input u into y, e; returns (‖E_j‖², ‖E_j‖²_cmd) (non-finite on
+    // overflow).
+    let measure = |j: usize, u: &[f64], y: &mut [f64], e: &mut [f64]| -> Norms {
         plant.operator.apply(u, y);
         sensor.finish(j, y, e)
     };
 
     let mut cur = 0usize;
-    let mut e2 = measure(0, &u[0], &mut y[0], &mut e[0]);
-    if !e2.is_finite() {
+    let (mut e2_law, mut e2) = measure(0, &u[0], &mut y[0], &mut e[0]);
+    if !e2_law.is_finite() {
         return Err(Error::Numerical(
             "the first trial's ‖r − y‖² is not finite: the reference, the noise or the plant's \
              output (from x0 and u0) is too large for double precision; rescale the problem"
@@ -263,7 +291,7 @@ pub fn run_trials(
                 },
             )
         } else {
-            runner.plan(model, u_cur, &y[cur], &e[cur], e2, u_next)
+            runner.plan(model, u_cur, &y[cur], &e[cur], e2_law, u_next)
         };
         let (record, update) = match planned {
             Ok(planned) => planned,
@@ -300,7 +328,7 @@ pub fn run_trials(
         };
         let (e_cur, e_next) = split_pair(&mut e, cur);
         let y_next = &mut y[nxt];
-        let e2_next = match (plant.operator.realization(), update) {
+        let (e2_law_next, e2_next) = match (plant.operator.realization(), update) {
             // The update and the simulation of the next trial in one pass (same arithmetic).
             (Some(realization), InputUpdate::Axpy { beta, .. }) => {
                 let d = runner.direction(update, e_cur);
@@ -317,12 +345,15 @@ pub fn run_trials(
         let cost = match record.cost {
             Some(c) => Some(c),
             // eq. 10 (w = 0 contributes nothing, even when β² overflows)
-            None if cost_after => Some(e2_next + if w == 0.0 { 0.0 } else { w * record.beta.unwrap_or(0.0).powi(2) }),
+            None if cost_after => Some(
+                runner.error_norm2(e_next, e2_law_next)
+                    + if w == 0.0 { 0.0 } else { w * record.beta.unwrap_or(0.0).powi(2) },
+            ),
             None => None,
         };
         // An error that grew beyond double precision (‖E_{j+1}‖², or ‖E_{j+1}‖/‖E_j‖ — found
         // by fuzzing) ends the run as diverged, unrecorded: the history stays finite.
-        if !(e2_next.is_finite() && ratio.is_finite()) {
+        if !(e2_law_next.is_finite() && ratio.is_finite()) {
             stop = StopReason::Diverged;
             break;
         }
@@ -348,7 +379,8 @@ pub fn run_trials(
         }
         if let Some(r2) = record.rho_squared {
             rec.rho_squared.push(r2);
-            rec.lemma.push(e2_next <= r2 * e2 * (1.0 + CERTIFICATE_RTOL)); // eq. 31
+            rec.lemma.push(e2_law_next <= r2 * e2_law * (1.0 + CERTIFICATE_RTOL));
+            // eq. 31
         }
         if let Some(c) = cost {
             rec.cost.push(c);
@@ -365,6 +397,7 @@ pub fn run_trials(
         rec.ratio.push(ratio);
         rec.theorem.push(next_norm < norm); // eq. 37
         e2 = e2_next;
+        e2_law = e2_law_next;
         cur = nxt;
         j += 1;
     }
@@ -422,11 +455,16 @@ fn check_model_free(plant: &Plant<'_>, noise: &MeasurementNoise) -> Result<()> {
     }
 }
 
-/// What turns the plant's G U into the measured error: d, the noise and the reference.
+/// (‖E‖² over the whole horizon, ‖E‖²_cmd of (T1)): equal, bit for bit, without a run-in.
+type Norms = (f64, f64);
+
+/// What turns the plant's G U into the measured error: d, the noise and the reference; the
+/// first `skip` entries (the run-in) are left out of the reported norm (T1).
 struct Sensor<'a> {
     free_response: &'a [f64],
     noise: &'a MeasurementNoise,
     reference: &'a [f64],
+    skip: usize,
 }
 
 impl Sensor<'_> {
@@ -438,23 +476,33 @@ impl Sensor<'_> {
         (yi, self.reference[i] - yi)
     }
 
-    /// With `y` = G U of trial `trial`: y += d + Q_trial, e = r − y; returns ‖e‖².
-    fn finish(&self, trial: usize, y: &mut [f64], e: &mut [f64]) -> f64 {
+    /// With `y` = G U of trial `trial`: y += d + Q_trial, e = r − y; returns the norms.
+    fn finish(&self, trial: usize, y: &mut [f64], e: &mut [f64]) -> Norms {
         let q = self.noise.for_trial(trial, y.len());
         let add_noise = |i, v| q.add(i, v);
-        let mut sum = 0.0;
+        let (mut head, mut sum) = (0.0, 0.0);
         for (i, (yi, ei)) in y.iter_mut().zip(e.iter_mut()).enumerate() {
             (*yi, *ei) = self.sample(&add_noise, i, *yi);
-            sum += *ei * *ei;
+            self.accumulate(i, *ei, &mut head, &mut sum);
         }
-        sum
+        (head + sum, sum)
+    }
+
+    /// Adds e_i² to the run-in's sum `head` or the command's `sum` (T1).
+    #[inline(always)]
+    fn accumulate(&self, i: usize, ei: f64, head: &mut f64, sum: &mut f64) {
+        if i < self.skip {
+            *head += ei * ei;
+        } else {
+            *sum += ei * ei;
+        }
     }
 
     /// U_{j+1} = clamp(U_j + β D) (`update` = (U_j, β, D, limit)) written into `u_next`, and
     /// trial `trial` measured with it, in one pass: the update, y = G U + d + Q, e = r − y and
     /// ‖e‖² run inside the plant's recursion ([`LiftedRealization::stream`]), with the same
     /// arithmetic in the same order as the update followed by [`Self::finish`] (bit-identical
-    /// results), but each value read from memory once. Returns ‖e‖².
+    /// results), but each value read from memory once. Returns the norms.
     fn measure_updated(
         &self,
         realization: &LiftedRealization,
@@ -463,7 +511,7 @@ impl Sensor<'_> {
         u_next: &mut [f64],
         y: &mut [f64],
         e: &mut [f64],
-    ) -> f64 {
+    ) -> Norms {
         // Without noise the sample loop stays small enough to be inlined into the recursion.
         match self.noise.for_trial(trial, y.len()) {
             TrialNoise::None => self.fused(realization, update, u_next, y, e, |_, v| v),
@@ -481,12 +529,12 @@ impl Sensor<'_> {
         y: &mut [f64],
         e: &mut [f64],
         add_noise: impl Fn(usize, f64) -> f64,
-    ) -> f64 {
+    ) -> Norms {
         let (u, beta, d, limit) = update;
         let (cols, rows) = (u.len(), y.len());
         assert!(d.len() == cols && u_next.len() == cols && e.len() == rows && self.reference.len() == rows);
         let mut state = vec![0.0; realization.order()];
-        let mut sum = 0.0;
+        let (mut head, mut sum) = (0.0, 0.0);
         realization.stream(
             &mut state,
             cols / realization.inputs(),
@@ -499,10 +547,10 @@ impl Sensor<'_> {
                 let (yi, ei) = self.sample(&add_noise, i, g);
                 y[i] = yi;
                 e[i] = ei;
-                sum += ei * ei;
+                self.accumulate(i, ei, &mut head, &mut sum);
             },
         );
-        sum
+        (head + sum, sum)
     }
 }
 
@@ -684,7 +732,7 @@ mod tests {
                 MeasurementNoise::Sinusoid { amplitude: 0.1, frequency: 0.01, phase: 0.3, phase_step: 0.2 },
             ] {
                 for limit in [None, Some(0.8)] {
-                    let sensor = Sensor { free_response: &free, noise: &noise, reference: &reference };
+                    let sensor = Sensor { free_response: &free, noise: &noise, reference: &reference, skip: 0 };
                     let (beta, trial) = (0.37, 4);
                     let mut separate = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
                     for i in 0..n {
@@ -701,7 +749,11 @@ mod tests {
                         &mut fused.1,
                         &mut fused.2,
                     );
-                    assert_eq!(fused_sum.to_bits(), sum.to_bits(), "order {order} {noise:?} {limit:?}");
+                    assert_eq!(
+                        (fused_sum.0.to_bits(), fused_sum.1.to_bits()),
+                        (sum.0.to_bits(), sum.1.to_bits()),
+                        "order {order} {noise:?} {limit:?}"
+                    );
                     assert_eq!(fused, separate, "order {order} {noise:?} {limit:?}");
                 }
             }
@@ -711,7 +763,7 @@ mod tests {
     fn run(model: &LiftedOperator, plant: &LiftedOperator, r: &[f64], law: &Law, trials: usize) -> TrialHistory {
         let d = vec![0.0; r.len()];
         let p = Plant { operator: plant, free_response: &d };
-        let opts = TrialOptions { trials, tol: None, record_outputs: false };
+        let opts = TrialOptions { trials, tol: None, record_outputs: false, run_in: 0 };
         run_trials(model, &p, r, law, None, &MeasurementNoise::None, &opts).unwrap()
     }
 
@@ -769,7 +821,7 @@ mod tests {
         let d = vec![0.0; n];
         let p = Plant { operator: &model, free_response: &d };
         let tol = 1e-10 * norm2(&r).sqrt();
-        let opts = TrialOptions { trials: 400, tol: Some(tol), record_outputs: false };
+        let opts = TrialOptions { trials: 400, tol: Some(tol), record_outputs: false, run_in: 0 };
         let law = Law::new(LawKind::OwensFeng { w: 0.0 }, None).unwrap();
         let h = run_trials(&model, &p, &r, &law, None, &MeasurementNoise::None, &opts).unwrap();
         assert_eq!(h.stop, StopReason::Tolerance);
@@ -797,11 +849,49 @@ mod tests {
         let d = vec![0.0; 400];
         let p = Plant { operator: &model, free_response: &d };
         let tol = 1e-9 * norm2(&r).sqrt();
-        let opts = TrialOptions { trials: 300, tol: Some(tol), record_outputs: false };
+        let opts = TrialOptions { trials: 300, tol: Some(tol), record_outputs: false, run_in: 0 };
         let law = Law::new(LawKind::NormOptimal { w: 1.0, input_weight: 0.0 }, None).unwrap();
         let h = run_trials(&model, &p, &r, &law, None, &MeasurementNoise::None, &opts).unwrap();
         assert!(h.theorem_held.iter().all(|&t| t));
         assert!(h.beta.is_none() && h.cost.is_none());
+    }
+
+    #[test]
+    fn a_run_in_is_left_out_of_the_reported_norms_only() {
+        // (T1): the history's norms are over the samples after the run-in; the law (here with a
+        // zero error weight over the run-in) and the signals span the whole horizon.
+        use crate::constrained::Limit;
+        use crate::filters::SampleWeights;
+        let (n, s) = (60, 15);
+        let plant =
+            crate::plant::StateSpace::siso(&[0.6, 0.2, -0.1, 0.5], &[1.0, 0.0], &[1.0, -1.2], 0.0, None).unwrap();
+        let model = LiftedOperator::from_plant(&plant, n).unwrap();
+        let r: Vec<f64> = (0..n).map(|i| ((i.max(s) - s) as f64 * 0.1).sin()).collect();
+        let q: Vec<f64> = (0..n).map(|i| if i < s { 0.0 } else { 1.0 }).collect();
+        let weights = SampleWeights { error: Some(Limit::PerSample(q)), change: None };
+        let law = Law::new(LawKind::Gradient { w: 0.0 }, None).unwrap().with_weights(weights).unwrap();
+        let d = vec![0.0; n];
+        let p = Plant { operator: &model, free_response: &d };
+        let whole = TrialOptions { trials: 12, tol: None, record_outputs: true, run_in: 0 };
+        let cut = TrialOptions { run_in: s, ..whole.clone() };
+        let a = run_trials(&model, &p, &r, &law, None, &MeasurementNoise::None, &whole).unwrap();
+        let b = run_trials(&model, &p, &r, &law, None, &MeasurementNoise::None, &cut).unwrap();
+        assert_eq!(a.final_input, b.final_input); // the same law, the same iterates
+        let outputs = b.outputs.as_ref().unwrap();
+        for (j, norm) in b.error_norm.iter().enumerate() {
+            let y = &outputs[j * n..(j + 1) * n];
+            let tail: f64 = (s..n).map(|i| (r[i] - y[i]).powi(2)).sum();
+            assert!((norm - tail.sqrt()).abs() <= 1e-14 * b.error_norm[0], "{j}");
+            assert!(a.error_norm[j] >= *norm);
+        }
+        // J of (W4) is ‖E_{j+1}‖²_Q + w β²: the command's norm here, whatever the run-in.
+        let cost = b.cost.as_ref().unwrap();
+        for j in 0..cost.len() {
+            assert!((cost[j] - b.error_norm[j + 1].powi(2)).abs() <= 1e-12 * b.error_norm[0].powi(2));
+        }
+        let too_long = TrialOptions { run_in: n, ..whole };
+        let err = run_trials(&model, &p, &r, &law, None, &MeasurementNoise::None, &too_long).unwrap_err();
+        assert!(err.to_string().starts_with("run_in:"), "{err}");
     }
 
     #[test]

@@ -585,6 +585,58 @@ CASES = [
         "Q",
         lambda t: run(model=mimo(), reference=np.ones((N, 2)), law=poilc_rs.GradientILC(0.1, ([0.5], [1.0, -0.5]))),
     ),
+    # error and change weights of the gradient-type laws, run-in windows (issue 15 item 5)
+    E("weight-error-negative", ValueError, "error_weight", lambda t: poilc_rs.GradientILC(0.1, error_weight=-1.0)),
+    E(
+        "weight-error-nan",
+        ValueError,
+        "error_weight",
+        lambda t: poilc_rs.GradientPOILC(error_weight=np.r_[np.ones(N - 1), np.nan]),
+    ),
+    E("weight-error-complex", TypeError, "error_weight", lambda t: poilc_rs.ModelFreeILC(error_weight=1j)),
+    E("weight-error-2d", ValueError, "error_weight", lambda t: poilc_rs.GradientPOILC(error_weight=np.ones((N, 1)))),
+    E(
+        "weight-error-wrong-length",
+        ValueError,
+        "error_weight",
+        lambda t: run(law=poilc_rs.GradientPOILC(error_weight=np.ones(N - 1))),
+    ),
+    E("weight-change-zero", ValueError, "change_weight", lambda t: poilc_rs.GradientILC(0.1, change_weight=0.0)),
+    E(
+        "weight-change-negative-entry",
+        ValueError,
+        "change_weight",
+        lambda t: poilc_rs.ModelFreeILC(change_weight=np.r_[np.ones(N - 1), -1.0]),
+    ),
+    E(
+        "weight-change-wrong-length",
+        ValueError,
+        "change_weight",
+        lambda t: run(law=poilc_rs.GradientILC(0.1, change_weight=np.ones(N + 1))),
+    ),
+    E("run-in-zero", ValueError, "samples", lambda t: poilc_rs.with_run_in(np.ones(N), 0)),
+    E("run-in-float", TypeError, "samples", lambda t: poilc_rs.with_run_in(np.ones(N), 2.5)),
+    E("run-in-reference-nan", ValueError, "reference", lambda t: poilc_rs.with_run_in(np.r_[1.0, np.nan], 3)),
+    E(
+        "run-in-weight-nonzero",
+        ValueError,
+        "error_weight",
+        lambda t: run(
+            reference=poilc_rs.with_run_in(np.ones(N - 2), 2), law=poilc_rs.GradientPOILC(error_weight=np.ones(N))
+        ),
+    ),
+    E(
+        "run-in-weight-wrong-length",
+        ValueError,
+        "Q",
+        lambda t: run(reference=poilc_rs.with_run_in(np.ones(N - 2), 2), law=poilc_rs.NormOptimalILC(Q=np.ones(3))),
+    ),
+    E(
+        "run-in-learner",
+        TypeError,
+        "reference",
+        lambda t: poilc_rs.Learner(plant(), poilc_rs.with_run_in(np.ones(N - 2), 2), poilc_rs.GradientPOILC()),
+    ),
     E("inverse-gain-nan", ValueError, "gain", lambda t: poilc_rs.InverseModelILC(np.nan)),
     E(
         "inverse-non-minimum-phase",

@@ -111,7 +111,7 @@ pub fn check(input: Input) {
         3 => MeasurementNoise::Sinusoid { amplitude: q1, frequency: q2, phase: q3, phase_step: q4 },
         _ => MeasurementNoise::Gaussian { variance: q1, seed: input.seed, same_every_trial: input.same_every_trial },
     };
-    let options = TrialOptions { trials, tol: input.tol, record_outputs: input.record_outputs };
+    let options = TrialOptions { trials, tol: input.tol, record_outputs: input.record_outputs, run_in: 0 };
     let plant = Plant { operator: &plant_op, free_response: &d };
     if let Ok(h) = run_trials(&model, &plant, &reference, &law, u0.as_deref(), &noise, &options) {
         let k = h.ratio.len();

@@ -9,6 +9,7 @@ parameters using novel parameter-optimal iterative learning control", Robotica (
 from . import hssv, reference, sweeps, uncertainty
 from ._core import __version__
 from ._history import StopReason
+from ._run_in import RunIn, with_run_in
 from ._types import SystemLike, TransferFunctionLike
 from .analysis import Convergence, FrequencyCheck, LiftedBound, convergence
 from .laws import (
@@ -73,6 +74,7 @@ __all__ = [
     "OwensFengPOILC",
     "PTypeILC",
     "Perturbations",
+    "RunIn",
     "SinusoidNoise",
     "SpectralBounds",
     "StateSpace",
@@ -106,4 +108,5 @@ __all__ = [
     "uncertainty",
     "uncertainty_column",
     "uncertainty_measure",
+    "with_run_in",
 ]

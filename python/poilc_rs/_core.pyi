@@ -351,7 +351,13 @@ class Law:
     @staticmethod
     def owens_feng(w: float, u_max: float | None = None) -> Law: ...
     @staticmethod
-    def gradient(w: float, u_max: float | None = None) -> Law: ...
+    def gradient(
+        w: float,
+        u_max: float | None = None,
+        error_weight: float | _F | None = None,
+        change_weight: float | _F | None = None,
+    ) -> Law:
+        """β of (W4) with g = G* E_j (rust/filters/weights.rs); no weights: the unweighted law."""
     @staticmethod
     def norm_optimal(w: float, input_weight: float, u_max: float | None = None) -> Law: ...
     @staticmethod
@@ -381,8 +387,14 @@ class Law:
         u_max: float | None = None,
     ) -> Law: ...
     @staticmethod
-    def model_free(step: float | None, method: _ModelFreeMethod, u_max: float | None = None) -> Law:
-        """Gᵀ E_j (and G p) measured on the plant (eqs. M1–M3)."""
+    def model_free(
+        step: float | None,
+        method: _ModelFreeMethod,
+        u_max: float | None = None,
+        error_weight: float | _F | None = None,
+        change_weight: float | _F | None = None,
+    ) -> Law:
+        """G* E_j (and G p) measured on the plant (eqs. M1–M3, W5–W6)."""
     @staticmethod
     def check_adaptive(
         w: float, psi: _Psi, f0: _F0Rule | float, f_sign: _FSign, u_max: float | None = None
@@ -396,8 +408,15 @@ class Law:
     def inverse_model(gain: float, q: tuple[_F, _F] | None, q_mode: _QMode, u_max: float | None = None) -> Law:
         """U_{j+1} = Q (U_j + γ G⁻¹ E_j) (eq. I1)."""
     @staticmethod
-    def gradient_fixed(step: float, q: tuple[_F, _F] | None, q_mode: _QMode, u_max: float | None = None) -> Law:
-        """U_{j+1} = Q (U_j + β Gᵀ E_j) with a fixed β (eq. G1)."""
+    def gradient_fixed(
+        step: float,
+        q: tuple[_F, _F] | None,
+        q_mode: _QMode,
+        u_max: float | None = None,
+        error_weight: float | _F | None = None,
+        change_weight: float | _F | None = None,
+    ) -> Law:
+        """U_{j+1} = Q (U_j + β G* E_j) with a fixed β (eqs. G1, W3)."""
 
 @final
 class Noise:
@@ -448,6 +467,7 @@ def run_trials_core(
     noise: Noise | None = None,
     tol: float | None = None,
     record_outputs: bool = False,
+    run_in: int = 0,
 ) -> _TrialsResult: ...
 def adaptive_f_core(lambda_max: float, lambda_min: float, phi: float) -> float:
     """F_{j+1} of eq. 28."""
@@ -509,6 +529,7 @@ class Sweep:
         mu_method: _SpectralMethod = ...,
         mu_tol: float = ...,
         mu_max_iterations: int = ...,
+        run_in: int = 0,
     ) -> Sweep: ...
     @property
     def rows(self) -> int: ...

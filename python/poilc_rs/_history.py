@@ -54,6 +54,11 @@ class TrialHistory:
     ``ConstrainedILC`` ``cost`` is J of its update (eq. C1) at the new input, from the model's
     prediction. ``experiments`` (model-free
     laws only) counts, per update, the plant experiments it cost besides the trial itself.
+
+    ``run_in`` is s, the run-in samples of a reference made by :func:`poilc_rs.with_run_in`
+    (0 without): every error norm here (``error_norm``, ``ratio``, ``theorem_held``) is then
+    over the command samples only, ‖E_j‖² = Σ_{t ≥ s} |e_j(t)|² (eq. T1 of ``rust/trials.rs``),
+    while the signals (``final_*``, ``outputs``) span the whole horizon of s + N samples.
     """
 
     error_norm: FloatArray
@@ -73,6 +78,7 @@ class TrialHistory:
     outputs: FloatArray | None = None
     experiments: np.ndarray | None = None
     message: str | None = None
+    run_in: int = 0
 
     @property
     def rho(self) -> FloatArray | None:

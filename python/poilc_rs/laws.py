@@ -103,6 +103,41 @@ class _ArrayFields:
         return hash((type(self).__name__, *map(_key, self._fields())))
 
 
+def _sample_weight(value: Any, name: str) -> float | FloatArray | None:
+    """An ``error_weight`` or ``change_weight``: None, a number, or a read-only finite (N,) array
+    (``TypeError``/``ValueError`` naming ``name``; the signs and the length are the core's to
+    check)."""
+    if value is None:
+        return None
+    if np.ndim(value) == 0:
+        return as_float(value, name)
+    return _frozen_array(value, name, ndim=1)
+
+
+class _SampleWeights(_ArrayFields):
+    """The error and change weights of the gradient-type laws (eqs. W1–W6 of
+    ``rust/filters/weights.rs``): ``error_weight`` Q_t ≥ 0 and ``change_weight`` R_t > 0, each
+    None (the identity), a number (every sample) or an (N,) array (one value per sample, the same
+    on every channel of a sample). Zeros in Q_t mark samples whose error does not count. They
+    turn Gᵀ into the weighted adjoint
+
+    G* = R⁻¹ Gᵀ Q   (eq. W2),
+
+    the steepest-descent direction of ‖E‖²_Q = Σ_t Q_t |e(t)|² in ‖Δ‖²_R = Σ_t R_t |δ(t)|²
+    (eq. W1; Owens, "Iterative Learning Control", Springer 2016, ch. 7). Without them the law
+    is the unweighted one, bit for bit."""
+
+    error_weight: float | FloatArray | None
+    change_weight: float | FloatArray | None
+
+    def _check_weights(self) -> None:
+        for name in ("error_weight", "change_weight"):
+            _set(self, name, _sample_weight(getattr(self, name), name))
+
+    def _weight_fields(self) -> tuple[Any, ...]:
+        return (self.error_weight, self.change_weight)
+
+
 @dataclass(frozen=True, eq=False)
 class PTypeILC(_ArrayFields):
     """Arimoto P-type ILC: U_{j+1} = U_j + γ E_j with a fixed gain γ = ``gain`` (eq. 8 with a
@@ -205,17 +240,35 @@ class AdaptiveWeightPOILC:
         return _core.Law.adaptive(self.w, self.psi, self.f0, self.f_sign, bounds, self.u_max)  # type: ignore[arg-type]
 
 
-@dataclass(frozen=True)
-class GradientPOILC(_StepLaw):
+@dataclass(frozen=True, eq=False)
+class GradientPOILC(_SampleWeights, _StepLaw):
     """Gradient parameter-optimal ILC: U_{j+1} = U_j + β Gᵀ E_j with
 
     β = ‖GᵀE_j‖² / (w + ‖G GᵀE_j‖²),
 
     the minimiser of ‖E_{j+1}‖² + w β² (reported as J, from the measured next error). Monotone
-    for any nonsingular G (GᵀE_j ≠ 0 whenever E_j ≠ 0)."""
+    for any nonsingular G (GᵀE_j ≠ 0 whenever E_j ≠ 0).
+
+    With ``error_weight`` Q and ``change_weight`` R (see :class:`GradientILC`): g = G* E_j =
+    R⁻¹ Gᵀ Q E_j and
+
+    β = ‖g‖²_R / (w + ‖G g‖²_Q)   (eq. W4 of ``rust/filters/weights.rs``),
+
+    the minimiser of ‖E_{j+1}‖²_Q + w β² (J reported with ‖E_{j+1}‖²_Q): monotone in the
+    Q-norm. The penalty stays w β² (not w ‖β g‖²_R), so that Q = R = I is the law above."""
+
+    error_weight: float | FloatArray | None = field(default=None, kw_only=True)
+    change_weight: float | FloatArray | None = field(default=None, kw_only=True)
+
+    def __post_init__(self) -> None:
+        self._check_weights()
+        super().__post_init__()
+
+    def _fields(self) -> tuple[Any, ...]:
+        return (self.w, self.u_max, *self._weight_fields())
 
     def _core_law(self, constants: Constants | None) -> _core.Law:
-        return _core.Law.gradient(self.w, self.u_max)
+        return _core.Law.gradient(self.w, self.u_max, self.error_weight, self.change_weight)
 
 
 @dataclass(frozen=True, eq=False)
@@ -408,7 +461,7 @@ class InverseModelILC(_QFiltered):
 
 
 @dataclass(frozen=True, eq=False)
-class GradientILC(_QFiltered):
+class GradientILC(_SampleWeights, _QFiltered):
     """Fixed-step gradient ILC (Owens, "Iterative Learning Control", Springer 2016, ch. 7; the
     gradient law of IterativeLearningControl2.jl and of the MathWorks block's model-based mode;
     eq. G1 of ``rust/filters/gradient.rs``):
@@ -418,32 +471,47 @@ class GradientILC(_QFiltered):
     beside :class:`GradientPOILC`, which chooses β each trial. Without Q, E_{j+1} = (I − β GGᵀ)
     E_j: monotone in the 2-norm for 0 < β < 2 / ‖G‖² (S² of :func:`poilc_rs.spectral_bounds`),
     for any numbers of inputs and outputs; a ``Q`` (as in :class:`FilteredILC`) needs a
-    single-input single-output model. The step is recorded as β."""
+    single-input single-output model. The step is recorded as β.
+
+    ``error_weight`` Q_t ≥ 0 and ``change_weight`` R_t > 0 (keywords; each None, a number or an
+    (N,) array, one value per sample and the same on every channel; note that ``Q`` here is the Q
+    *filter*) replace Gᵀ by the weighted adjoint G* = R⁻¹ Gᵀ Q (eq. W2):
+
+    U_{j+1} = Q (U_j + β R⁻¹ Gᵀ Q_e E_j)   (eq. W3 of ``rust/filters/weights.rs``),
+
+    Q_e the diagonal error weight: samples with Q_t = 0 (a run-in window, see
+    :func:`poilc_rs.with_run_in`) do not count, R_t scales the step per sample. Without Q filter
+    the update is monotone in ‖·‖_Q for 0 < β < 2 / ‖G‖²_{R→Q}."""
 
     step: float
     Q: FilterLike | None = None
     q_zero_phase: bool | ZeroPhaseOrder = field(default=True, kw_only=True)
     u_max: float | None = field(default=None, kw_only=True)
+    error_weight: float | FloatArray | None = field(default=None, kw_only=True)
+    change_weight: float | FloatArray | None = field(default=None, kw_only=True)
 
     def __post_init__(self) -> None:
         _set(self, "step", as_float(self.step, "step"))
         self._check_q()
         _set(self, "u_max", as_optional_float(self.u_max, "u_max"))
+        self._check_weights()
         self._core_law(None)
 
     def _fields(self) -> tuple[Any, ...]:
-        return (self.step, self.Q, self.q_zero_phase, self.u_max)
+        return (self.step, self.Q, self.q_zero_phase, self.u_max, *self._weight_fields())
 
     def _core_law(self, constants: Constants | None) -> _core.Law:
-        return _core.Law.gradient_fixed(self.step, self.Q, self._q_mode(), self.u_max)
+        return _core.Law.gradient_fixed(
+            self.step, self.Q, self._q_mode(), self.u_max, self.error_weight, self.change_weight
+        )
 
 
 ModelFreeMethodName = Literal["gradient", "conjugate-gradient"]
 """The search of :class:`ModelFreeILC` (``_core.MODEL_FREE_METHODS``)."""
 
 
-@dataclass(frozen=True)
-class ModelFreeILC:
+@dataclass(frozen=True, eq=False)
+class ModelFreeILC(_SampleWeights):
     """Model-free (experiment-based) ILC (eqs. M1–M3 of ``rust/filters/model_free.rs``): the
     gradient g_j = Gᵀ E_j is *measured*, as the time reversal of the plant's response to the
     time-reversed error (Gᵀ = R G R for a time-invariant plant, eq. G2), by an extra experiment:
@@ -461,19 +529,32 @@ class ModelFreeILC:
     linear plant). Needs a time-invariant single-input single-output plant; a noise that repeats
     every trial (:class:`FixedNoise`) cancels in the differences, other noise is refused for now
     (it would need a draw of its own for every experiment). The :class:`Learner` does not run the
-    experiments yet."""
+    experiments yet.
+
+    ``error_weight`` Q_t ≥ 0 and ``change_weight`` R_t > 0 (keywords, as in
+    :class:`GradientILC`): the measured direction becomes g_j = R⁻¹ · rev(G · rev(Q E_j))
+    (eq. W5 of ``rust/filters/weights.rs``: the experiment's input is the reversed *weighted*
+    error), and the optimal and conjugate-gradient steps use ‖g‖²_R, ‖G p‖²_Q and ⟨g, p⟩_R
+    (eq. W6); with the plant as model, :class:`GradientILC` and :class:`GradientPOILC` (w = 0)
+    with the same weights."""
 
     step: float | None = None
     method: ModelFreeMethodName = "gradient"
     u_max: float | None = None
+    error_weight: float | FloatArray | None = field(default=None, kw_only=True)
+    change_weight: float | FloatArray | None = field(default=None, kw_only=True)
 
     def __post_init__(self) -> None:
         _set(self, "step", as_optional_float(self.step, "step"))
         _set(self, "u_max", as_optional_float(self.u_max, "u_max"))
+        self._check_weights()
         self._core_law(None)
 
+    def _fields(self) -> tuple[Any, ...]:
+        return (self.step, self.method, self.u_max, *self._weight_fields())
+
     def _core_law(self, constants: Constants | None) -> _core.Law:
-        return _core.Law.model_free(self.step, self.method, self.u_max)
+        return _core.Law.model_free(self.step, self.method, self.u_max, self.error_weight, self.change_weight)
 
 
 def _limit(value: Any, name: str) -> float | FloatArray | None:

@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike
 from . import _core
 from ._history import CERTIFICATE_RTOL, DIVERGENCE_FACTOR, TrialHistory
 from ._learner_file import LearnerFile, model_fingerprint
+from ._run_in import RunIn, refuse_run_in, split_run_in
 from ._trial_signals import TrialShape, flat_signal, trial_shape
 from ._types import Bounds, Law, Noise
 from ._types import System as SystemInput
@@ -85,7 +86,7 @@ def _array(value: Any) -> FloatArray | None:
 
 def run_trials(
     model: SystemInput,
-    reference: ArrayLike,
+    reference: ArrayLike | RunIn,
     law: Law,
     trials: int,
     x0: ArrayLike | None = None,
@@ -104,7 +105,9 @@ def run_trials(
     * ``model``: what the law knows — a :class:`StateSpace` (G over N = len(reference) samples),
       a :class:`TimeVaryingStateSpace` (its own horizon) or a :class:`LiftedOperator`;
       ``plant``: what produces the output (default the model), with the same inputs and outputs.
-    * ``reference``: the (N, p) output signal to track (1-D for one output).
+    * ``reference``: the (N, p) output signal to track (1-D for one output), or a command with a
+      run-in window from :func:`poilc_rs.with_run_in` (the horizon is then s + N samples, the
+      law's error weight 0 over the run-in, and the history's error norms over the command).
     * ``x0``: the plant's initial state (default zero; d = free response, eq. 12).
     * ``disturbance``: a repeating (N, p) output disturbance added to the plant's output every
       trial (what ILC removes in practice); default none.
@@ -121,7 +124,7 @@ def run_trials(
     The final signals come back in the reference's shapes: inputs (N, m), outputs and errors
     (N, p), 1-D for one channel; ``outputs`` is (K+1, N) or (K+1, N, p).
     """
-    law = check_law(law)
+    reference, law, run_in = split_run_in(reference, check_law(law))
     trials = check_trials(trials)
     tol = check_tol(tol)
     seed = as_seed(seed)
@@ -135,7 +138,7 @@ def run_trials(
     u0 = flat_signal(u0, "u0", shape, output=False)
     core_law, _ = _core_law(law, G, bounds)
     out = _core.run_trials_core(
-        G._core, Gp._core, d, r.ravel(), core_law, trials, u0, noise_core, tol, bool(record_outputs)
+        G._core, Gp._core, d, r.ravel(), core_law, trials, u0, noise_core, tol, bool(record_outputs), run_in
     )
     outputs = out["outputs"]
     return TrialHistory(
@@ -156,6 +159,7 @@ def run_trials(
         outputs=None if outputs is None else shape.output_signals(outputs),
         experiments=None if out["experiments"] is None else np.asarray(out["experiments"], dtype=np.int64),
         message=out["message"],
+        run_in=run_in,
     )
 
 
@@ -261,6 +265,7 @@ class Learner(LearnerFile):
         u0: ArrayLike | None = None,
     ):
         self._law = check_law(law)
+        refuse_run_in(reference)
         model = _system(model, "model")
         self._shape, self._reference = trial_shape(model, model, reference)
         self._reference = self._shape.output_signal(self._reference.ravel())

@@ -19,7 +19,8 @@
 //!
 //! and Q = I, a causal filter or a zero-phase filter (Fᵀ F, or F Fᵀ in the other order). The
 //! model-free laws measure β Gᵀ E_j (and G p) on the plant by experiments instead
-//! ([`model_free`]). Each learning operator is a [`LinearOperator`] with its
+//! ([`model_free`]). The gradient-type laws take an error and a change weight, with which Gᵀ
+//! becomes the weighted adjoint G* = R⁻¹ Gᵀ Q ([`weights`]). Each learning operator is a [`LinearOperator`] with its
 //! transpose, so that the maps that govern convergence,
 //!
 //! ```text
@@ -37,9 +38,11 @@ pub mod gradient;
 pub mod inverse;
 pub mod model_free;
 pub mod update;
+pub mod weights;
 
 pub use filter::{Filter, FilterMode, FilterOperator};
 pub use gradient::{time_reversed_response, Adjoint, Scaled};
 pub use inverse::{InverseModel, MINIMUM_PHASE_MARGIN};
 pub use model_free::{ModelFreeMethod, ModelFreeState, ModelFreeStep};
 pub use update::{pd_coefficients, q_operator, ErrorMap, FilteredUpdate, InputMap};
+pub use weights::{SampleWeights, WeightedNorms};

@@ -36,10 +36,15 @@
 //!
 //! With experiments on the model instead of the plant the iterates are those of the model-based
 //! twins: (M1) is `GradientILC(β)`, (M2) is `GradientPOILC(w = 0)`.
+//!
+//! With an error weight Q and a change weight R ([`super::weights`]) the measured direction is
+//! g_j = R⁻¹ · rev(G · rev(Q E_j)) (W5) and the norms and inner products of (M2), (M3) are the
+//! weighted ones (W6): ‖g‖²_R, ‖G p‖²_Q, ⟨g, p⟩_R.
 
 use crate::error::{Error, Result};
 
 use super::gradient::time_reversed_response;
+use super::weights::WeightedNorms;
 
 /// The search of a model-free update: (M1)/(M2) or (M3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -61,6 +66,10 @@ pub struct ModelFreeState {
     q: Vec<f64>,
     scratch: Vec<f64>,
     previous_g2: Option<f64>,
+    /// The weights of (W5)–(W6) (identity by default).
+    weights: WeightedNorms,
+    /// Q E_j when an error weight is given.
+    weighted_error: Vec<f64>,
 }
 
 /// What one model-free update did.
@@ -106,7 +115,18 @@ impl ModelFreeState {
             q: vec![0.0; q_len],
             scratch: vec![0.0; dim],
             previous_g2: None,
+            weights: WeightedNorms::identity(1, 1),
+            weighted_error: Vec::new(),
         })
+    }
+
+    /// The state with the error and change weights of (W5)–(W6).
+    pub fn with_weights(mut self, weights: WeightedNorms) -> Self {
+        if weights.has_error_weight() {
+            self.weighted_error = vec![0.0; self.g.len()];
+        }
+        self.weights = weights;
+        self
     }
 
     /// Writes U_{j+1} into `u_next` from U_j = `u` and E_j = `e` by (M1)–(M3), with
@@ -120,8 +140,10 @@ impl ModelFreeState {
         e: &[f64],
         u_next: &mut [f64],
     ) -> Option<ModelFreeStep> {
-        time_reversed_response(&mut experiment, e, &mut self.scratch, &mut self.g).ok()?; // (G2)
-        let g2: f64 = self.g.iter().map(|v| v * v).sum();
+        let weighted = self.weights.weigh_error(e, &mut self.weighted_error);
+        time_reversed_response(&mut experiment, weighted, &mut self.scratch, &mut self.g).ok()?; // (G2), (W5)
+        self.weights.unweigh_change(&mut self.g);
+        let g2 = self.weights.change_dot(&self.g, &self.g);
         if !g2.is_finite() {
             return None;
         }
@@ -142,8 +164,8 @@ impl ModelFreeState {
             }
         };
         experiment(direction, &mut self.q);
-        let q2: f64 = self.q.iter().map(|v| v * v).sum();
-        let gp: f64 = self.g.iter().zip(direction).map(|(a, b)| a * b).sum();
+        let q2 = self.weights.error_norm2(&self.q);
+        let gp = self.weights.change_dot(&self.g, direction);
         let alpha = if q2 > 0.0 { gp / q2 } else { 0.0 };
         if !alpha.is_finite() {
             return None;

@@ -22,7 +22,7 @@ fn limit(value: &Bound<'_, PyAny>, argument: &str) -> PyResult<Limit> {
     }
 }
 
-fn optional_limit(value: Option<&Bound<'_, PyAny>>, argument: &str) -> PyResult<Option<Limit>> {
+pub(super) fn optional_limit(value: Option<&Bound<'_, PyAny>>, argument: &str) -> PyResult<Option<Limit>> {
     value.map(|v| limit(v, argument)).transpose()
 }
 

@@ -5,12 +5,12 @@ use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn, Py
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::constrained::constrained_spec;
+use super::constrained::{constrained_spec, optional_limit};
 use super::convert::{QMode, Wrap};
 use super::lifted::PyLiftedOperator;
 use super::norm_optimal::weights_from_arrays;
 use super::{to_py, to_py_err, to_vec};
-use crate::filters::{pd_coefficients, Filter, ModelFreeMethod};
+use crate::filters::{pd_coefficients, Filter, ModelFreeMethod, SampleWeights};
 use crate::laws::{
     adaptive_f, check_adaptive, check_input_limit, FSign, InitialF, Law, LawKind, Learning, PlantConstants, Psi, Step,
     StepRecord,
@@ -54,6 +54,20 @@ pub struct PyLaw {
 
 fn law(kind: LawKind, u_max: Option<f64>) -> PyResult<PyLaw> {
     Ok(PyLaw { inner: Law::new(kind, u_max).map_err(to_py_err)? })
+}
+
+/// `law` with the error and change weights of (W1)–(W6) of rust/filters/weights.rs (each None,
+/// a float or a 1-D float64 array of one value per sample).
+fn weighted(
+    law: PyLaw,
+    error_weight: Option<&Bound<'_, PyAny>>,
+    change_weight: Option<&Bound<'_, PyAny>>,
+) -> PyResult<PyLaw> {
+    let weights = SampleWeights {
+        error: optional_limit(error_weight, "error_weight")?,
+        change: optional_limit(change_weight, "change_weight")?,
+    };
+    Ok(PyLaw { inner: law.inner.with_weights(weights).map_err(to_py_err)? })
 }
 
 /// Transfer-function coefficients (num, den), descending powers of z (eq. L4), as a filter
@@ -101,11 +115,16 @@ impl PyLaw {
         law(LawKind::OwensFeng { w }, u_max)
     }
 
-    /// Gradient POILC with weight `w` ≥ 0.
+    /// Gradient POILC with weight `w` ≥ 0 and the optional error and change weights (W4).
     #[staticmethod]
-    #[pyo3(signature = (w, u_max=None))]
-    fn gradient(w: f64, u_max: Option<f64>) -> PyResult<Self> {
-        law(LawKind::Gradient { w }, u_max)
+    #[pyo3(signature = (w, u_max=None, error_weight=None, change_weight=None))]
+    fn gradient(
+        w: f64,
+        u_max: Option<f64>,
+        error_weight: Option<&Bound<'_, PyAny>>,
+        change_weight: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        weighted(law(LawKind::Gradient { w }, u_max)?, error_weight, change_weight)
     }
 
     /// Norm-optimal ILC with weights `w`, `input_weight` ≥ 0, not both 0.
@@ -189,23 +208,33 @@ impl PyLaw {
         filter_law(Learning::Inverse { gain }, q, q_mode, u_max)
     }
 
-    /// GradientILC: U_{j+1} = Q (U_j + β Gᵀ E_j) with a fixed step β = `step` > 0 (eq. G1).
+    /// GradientILC: U_{j+1} = Q (U_j + β G* E_j) with a fixed step β = `step` > 0 (eqs. G1,
+    /// W3), G* = R⁻¹ Gᵀ Q of the optional error and change weights.
     #[staticmethod]
-    #[pyo3(signature = (step, q, q_mode, u_max=None))]
+    #[pyo3(signature = (step, q, q_mode, u_max=None, error_weight=None, change_weight=None))]
     fn gradient_fixed(
         step: f64,
         q: Option<Coefficients<'_>>,
         q_mode: Wrap<QMode>,
         u_max: Option<f64>,
+        error_weight: Option<&Bound<'_, PyAny>>,
+        change_weight: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        filter_law(Learning::Gradient { step }, q, q_mode, u_max)
+        weighted(filter_law(Learning::Gradient { step }, q, q_mode, u_max)?, error_weight, change_weight)
     }
 
-    /// ModelFreeILC: Gᵀ E_j (and G p for the optimal step) measured on the plant (eqs. M1–M3).
+    /// ModelFreeILC: G* E_j (and G p for the optimal step) measured on the plant (eqs. M1–M3,
+    /// W5–W6).
     #[staticmethod]
-    #[pyo3(signature = (step, method, u_max=None))]
-    fn model_free(step: Option<f64>, method: Wrap<ModelFreeMethod>, u_max: Option<f64>) -> PyResult<Self> {
-        law(LawKind::ModelFree { step, method: method.0 }, u_max)
+    #[pyo3(signature = (step, method, u_max=None, error_weight=None, change_weight=None))]
+    fn model_free(
+        step: Option<f64>,
+        method: Wrap<ModelFreeMethod>,
+        u_max: Option<f64>,
+        error_weight: Option<&Bound<'_, PyAny>>,
+        change_weight: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        weighted(law(LawKind::ModelFree { step, method: method.0 }, u_max)?, error_weight, change_weight)
     }
 
     /// Checks the adaptive law's own parameters, before a model gives its constants.
@@ -292,7 +321,7 @@ fn opt_array<'py>(py: Python<'py>, v: Option<Vec<f64>>) -> Option<Bound<'py, PyA
 
 /// Runs the trial loop with the GIL released; returns a dict of arrays (None where undefined).
 #[pyfunction]
-#[pyo3(signature = (model, plant, free_response, reference, law, trials, u0=None, noise=None, tol=None, record_outputs=false))]
+#[pyo3(signature = (model, plant, free_response, reference, law, trials, u0=None, noise=None, tol=None, record_outputs=false, run_in=0))]
 #[allow(clippy::too_many_arguments)]
 fn run_trials_core<'py>(
     py: Python<'py>,
@@ -306,13 +335,14 @@ fn run_trials_core<'py>(
     noise: Option<&PyNoise>,
     tol: Option<f64>,
     record_outputs: bool,
+    run_in: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = to_vec(&free_response, "x0")?;
     let r = to_vec(&reference, "reference")?;
     let u0 = u0.map(|u| to_vec(&u, "u0")).transpose()?;
     let none = MeasurementNoise::None;
     let noise = noise.map_or(&none, |n| &n.inner);
-    let options = TrialOptions { trials, tol, record_outputs };
+    let options = TrialOptions { trials, tol, record_outputs, run_in };
     let history = py
         .detach(|| {
             let p = Plant { operator: &plant.inner, free_response: &d };

@@ -88,7 +88,7 @@ impl PySweep {
     /// continuous_domain, noise, seeds, trials, tol, disturbance, mu, mu_method, mu_tol,
     /// mu_max_iterations): validates everything (every perturbed plant) without running.
     #[new]
-    #[pyo3(signature = (model, continuous, reference, x0, laws, deltas, continuous_domain, noise, seeds, trials, tol=None, disturbance=None, mu=false, mu_method=Wrap(SpectralMethod::Auto), mu_tol=crate::spectral::DEFAULT_TOL, mu_max_iterations=crate::spectral::DEFAULT_MAX_ITERATIONS))]
+    #[pyo3(signature = (model, continuous, reference, x0, laws, deltas, continuous_domain, noise, seeds, trials, tol=None, disturbance=None, mu=false, mu_method=Wrap(SpectralMethod::Auto), mu_tol=crate::spectral::DEFAULT_TOL, mu_max_iterations=crate::spectral::DEFAULT_MAX_ITERATIONS, run_in=0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -108,6 +108,7 @@ impl PySweep {
         mu_method: Wrap<SpectralMethod>,
         mu_tol: f64,
         mu_max_iterations: usize,
+        run_in: usize,
     ) -> PyResult<Self> {
         let laws = laws
             .iter()
@@ -147,6 +148,7 @@ impl PySweep {
             trials,
             tol,
             mu,
+            run_in,
         };
         let inner = py.detach(|| Sweep::new(spec)).map_err(to_py_err)?;
         Ok(PySweep { inner })

@@ -8,6 +8,11 @@ lifted matrix, entry (i·p + r, k·m + c). The P-type gain matrix Γ (m×p) acts
 U_{j+1} = U_j + (I_N ⊗ Γ) E_j, formed densely. Norm-optimal ILC with weights solves eq. N2 with
 the dense block-diagonal Q and R of :func:`poilc_rs.reference.norm_optimal.dense_weights`.
 Constrained ILC solves its QP (eq. C1) densely with :func:`poilc_rs.reference.constrained_update`.
+
+The gradient-type laws' ``error_weight`` Q and ``change_weight`` R (eqs. W1–W6 of
+``rust/filters/weights.rs``) are the diagonal matrices of :func:`entry_weights`, one entry per
+flat signal entry: the direction is G* E = R⁻¹ Gᵀ Q E (W2), the norms ‖E‖²_Q = Eᵀ Q E and
+‖Δ‖²_R = Δᵀ R Δ (W1).
 """
 
 from __future__ import annotations
@@ -54,14 +59,39 @@ def _eq28(lmax: float, lmin: float, s: float) -> float:
     return -lmin if s > 0 else -lmax
 
 
+def entry_weights(law: Any, rows: int, cols: int, horizon: int) -> tuple[FloatArray, FloatArray]:
+    """The diagonals (N·p entries, N·m entries) of the error weight Q and the change weight R of
+    a gradient-type law over ``horizon`` samples (ones where a law has none), a sample's weight
+    repeated on its channels. ``ValueError`` naming the weight for a wrong length or a sign
+    (Q ≥ 0, R > 0)."""
+    out = []
+    for name, size, strict in (("error_weight", rows, False), ("change_weight", cols, True)):
+        value: Any = getattr(law, name, None)
+        if np.ndim(value) == 1 and np.size(value) != horizon:
+            raise ValueError(f"{name}: has {np.size(value)} entries, expected one per sample ({horizon})")
+        w = np.ones(horizon) if value is None else np.broadcast_to(np.asarray(value, dtype=np.float64), (horizon,))
+        if np.any(w < 0) or (strict and np.any(w == 0)):
+            raise ValueError(f"{name}: must be {'> 0' if strict else '≥ 0'} at every sample")
+        out.append(np.repeat(w, size // horizon))
+    return out[0], out[1]
+
+
 class LawState:
     """A law with its state (F_j of the adaptive law) over a dense model matrix G."""
 
     def __init__(
-        self, law: Any, G: FloatArray, constants: tuple[float, float, float] | None, plant: FloatArray | None = None
+        self,
+        law: Any,
+        G: FloatArray,
+        constants: tuple[float, float, float] | None,
+        plant: FloatArray | None = None,
+        horizon: int | None = None,
     ):
         self.law = law
         self.G = G
+        # Q and R of the gradient-type laws (eq. W1), as diagonals; ones for the other laws.
+        rows, cols = G.shape
+        self.q, self.r = entry_weights(law, rows, cols, cols if horizon is None else horizon)
         # The dense plant G_plant the model-free laws experiment on (default: the model).
         self.plant = G if plant is None else plant
         self._direction: FloatArray | None = None  # p_{j−1} of the conjugate-gradient law
@@ -76,6 +106,14 @@ class LawState:
         self._noilc: tuple[FloatArray, FloatArray] | None = None
         self._weighted: tuple[FloatArray, FloatArray, FloatArray] | None = None
         self._filtered: tuple[FloatArray, FloatArray | None] | None = None
+
+    def error_norm2(self, e: FloatArray) -> float:
+        """‖e‖²_Q of (W1), ‖e‖² without an error weight."""
+        return float(e @ (self.q * e))
+
+    def _adjoint(self, G: FloatArray, e: FloatArray) -> FloatArray:
+        """G* e = R⁻¹ Gᵀ Q e (W2) with the dense G."""
+        return (G.T @ (self.q * e)) / self.r
 
     def step(
         self, u: FloatArray, e: FloatArray, y: FloatArray | None = None
@@ -109,10 +147,10 @@ class LawState:
             u_next = u + beta * e  # eq. 8
             rec["beta"] = beta
         elif isinstance(law, GradientPOILC):
-            d = G.T @ e
+            d = self._adjoint(G, e)  # g = G* E_j (W2)
             GGd = G @ d
-            den = law.w + float(GGd @ GGd)
-            beta = float(d @ d) / den if den > 0 else 0.0
+            den = law.w + float(GGd @ (self.q * GGd))
+            beta = float(d @ (self.r * d)) / den if den > 0 else 0.0  # (W4)
             u_next = u + beta * d
             rec["beta"] = beta
         elif isinstance(law, NormOptimalILC) and (law.Q is not None or law.R is not None):
@@ -141,7 +179,7 @@ class LawState:
             if self._filtered is None:
                 self._filtered = (learning_matrix(law, G), q_matrix(law, G.shape[1]))
             L, Q = self._filtered
-            u_next = u + L @ e
+            u_next = u + (L @ (self.q * e)) / self.r if isinstance(law, GradientILC) else u + L @ e  # (W3)
             if Q is not None:
                 u_next = Q @ u_next
             if isinstance(law, InverseModelILC):
@@ -149,9 +187,9 @@ class LawState:
             elif isinstance(law, GradientILC):
                 rec["beta"] = law.step
         elif isinstance(law, ModelFreeILC):
-            # eqs. M1–M3: g = R G_plant R e measured (eq. G2), then the step.
-            g = (self.plant @ e[::-1])[::-1]
-            g2 = float(g @ g)
+            # eqs. M1–M3, W5–W6: g = R⁻¹ rev(G_plant rev(Q e)) measured (eq. G2), then the step.
+            g = (self.plant @ (self.q * e)[::-1])[::-1] / self.r
+            g2 = float(g @ (self.r * g))
             if law.step is not None:
                 beta, direction, count = law.step, g, 1  # (M1)
             else:
@@ -162,8 +200,8 @@ class LawState:
                 else:
                     direction = g  # (M2)
                 q = self.plant @ direction
-                q2 = float(q @ q)
-                beta = float(g @ direction) / q2 if q2 > 0 else 0.0
+                q2 = float(q @ (self.q * q))
+                beta = float(g @ (self.r * direction)) / q2 if q2 > 0 else 0.0
                 count = 2
             u_next = u + beta * direction
             rec.update(beta=beta, experiments=count)

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from .._run_in import RunIn
 from .._validation import as_choice, as_count, as_vector
 from ..laws import check_law
 from ..noise import GaussianNoise, as_noise, as_seed
@@ -100,8 +101,9 @@ def sweep(
     if len(seeds) > 1 and not isinstance(noise, GaussianNoise):
         raise ValueError("seeds: only GaussianNoise uses a seed")
     nominal = _plant(model)
-    r = as_vector(reference, "reference")
-    n = r.shape[0]
+    # A run-in (poilc_rs.with_run_in) goes to run_trials as it is; μ is over its whole horizon.
+    r: Any = reference if isinstance(reference, RunIn) else as_vector(reference, "reference")
+    n = r.horizon if isinstance(r, RunIn) else r.shape[0]
     columns = empty_columns()
     errors = []
     row = 0
@@ -153,7 +155,7 @@ def sweep(
 def _run(
     nominal: Any,
     perturbed: Any,
-    r: np.ndarray,
+    r: Any,
     law: Any,
     trials: int,
     x0: Any,

@@ -24,6 +24,7 @@ from .._history import (
 from .._learner_file import RECORD_KEYS, LearnerFile
 from .._operator_base import LiftedOperatorBase
 from .._plant_base import TimeVaryingStateSpaceBase
+from .._run_in import refuse_run_in, split_run_in
 from .._trial_signals import TrialShape, flat_signal, trial_shape
 from .._validation import FloatArray, check_tol, check_trials
 from ..laws import (
@@ -141,8 +142,9 @@ def run_trials(
     record_outputs: bool = False,
     disturbance: Any = None,
 ) -> TrialHistory:
-    """Reference twin of :func:`poilc_rs.run_trials`."""
-    law = check_law(law)
+    """Reference twin of :func:`poilc_rs.run_trials` (a :func:`poilc_rs.with_run_in` reference
+    too: the reported norms are over the command samples, eq. T1)."""
+    reference, law, run_in = split_run_in(reference, check_law(law))
     trials = check_trials(trials)
     tol = check_tol(tol)
     seed = as_seed(seed)
@@ -163,16 +165,17 @@ def run_trials(
     constants = None
     if isinstance(law, AdaptiveWeightPOILC):
         constants = dense_constants(G) if bounds is None else as_constants(bounds)
-    state = LawState(law, G, constants, plant=Gp)
+    state = LawState(law, G, constants, plant=Gp, horizon=shape.horizon)
+    skip = run_in * shape.outputs  # the run-in's entries, left out of the reported norm (T1)
 
     def measure(j: int, u: FloatArray):
         with np.errstate(over="ignore", invalid="ignore"):
             y = Gp @ u + d + noise_values(noise, j, n, seed)
             e = r - y
-            return y, e, float(e @ e)
+            return y, e, float(e @ e), float(e[skip:] @ e[skip:])
 
-    y, e, e2 = measure(0, u)
-    if not np.isfinite(e2):
+    y, e, e2_law, e2 = measure(0, u)
+    if not np.isfinite(e2_law):
         raise FloatingPointError("the first trial's output is not finite")
     norms = [np.sqrt(e2)]
     outputs = [y] if record_outputs else None
@@ -205,8 +208,8 @@ def run_trials(
             stop = STOP_INFEASIBLE
             message = "the limits cannot all be met (the dense reference QP is primal infeasible)"
             break
-        y_n, e_n, e2_n = measure(j + 1, u_next)
-        if not np.isfinite(e2_n):
+        y_n, e_n, e2_law_n, e2_n = measure(j + 1, u_next)
+        if not np.isfinite(e2_law_n):
             stop = STOP_DIVERGED
             break
         norms.append(np.sqrt(e2_n))
@@ -215,12 +218,12 @@ def run_trials(
         for k, v in rec.items():
             recs[k].append(v)
         if "rho_squared" in rec:
-            lemma.append(e2_n <= rec["rho_squared"] * e2 * (1.0 + CERTIFICATE_RTOL))  # eq. 31
+            lemma.append(e2_law_n <= rec["rho_squared"] * e2_law * (1.0 + CERTIFICATE_RTOL))  # eq. 31
         if cost_after:
-            recs["cost"].append(e2_n + law.w * rec["beta"] ** 2)  # eq. 10
+            recs["cost"].append(state.error_norm2(e_n) + law.w * rec["beta"] ** 2)  # eq. 10, (W4)
         ratio.append(np.sqrt(e2_n) / norm)
         theorem.append(np.sqrt(e2_n) < norm)  # eq. 37
-        u, y, e, e2 = u_next, y_n, e_n, e2_n
+        u, y, e, e2, e2_law = u_next, y_n, e_n, e2_n, e2_law_n
         j += 1
 
     adaptive = isinstance(law, AdaptiveWeightPOILC)
@@ -251,6 +254,7 @@ def run_trials(
         outputs=shape.output_signals(np.vstack(outputs)) if outputs is not None else None,
         experiments=np.asarray(recs["experiments"], dtype=np.int64) if isinstance(law, ModelFreeILC) else None,
         message=message,
+        run_in=run_in,
     )
 
 
@@ -260,6 +264,7 @@ class Learner(LearnerFile):
 
     def __init__(self, model: Any, reference: Any, law: Any, bounds: Any = None, u0: Any = None):
         self._law = check_law(law)
+        refuse_run_in(reference)
         if isinstance(self._law, ModelFreeILC):
             raise ValueError(
                 "law: ModelFreeILC needs plant experiments between trials, which the Learner does not ask for"
@@ -271,7 +276,7 @@ class Learner(LearnerFile):
         self._constants = None
         if isinstance(self._law, AdaptiveWeightPOILC):
             self._constants = dense_constants(self._G) if bounds is None else as_constants(bounds)
-        self._state = LawState(self._law, self._G, self._constants)
+        self._state = LawState(self._law, self._G, self._constants, horizon=self._shape.horizon)
         u0_flat = flat_signal(u0, "u0", self._shape, output=False)
         self._u = np.zeros(self._G.shape[1]) if u0_flat is None else u0_flat
         self._trial = 0

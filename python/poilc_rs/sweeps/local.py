@@ -47,7 +47,10 @@ def sweep(
     """Runs every (law, perturbation, seed) combination and returns a :class:`SweepResult`.
 
     * ``model``: the nominal discrete :class:`StateSpace` (what every law knows; its horizon
-      N = len(reference)). ``reference``: r. ``laws``: one law or a sequence (``poilc_rs.laws``).
+      N = len(reference)). ``reference``: r, or a command with a run-in from
+      :func:`poilc_rs.with_run_in` (every run over s + N samples, the laws' error weights 0 over
+      the run-in, the table's error norms over the command). ``laws``: one law or a sequence
+      (``poilc_rs.laws``).
     * ``perturbations``: :class:`~poilc_rs.uncertainty.Perturbations` (from
       :func:`~poilc_rs.grid`, :func:`~poilc_rs.box_vertices`, :func:`~poilc_rs.random_box`) or a (P, 3) array of (δ_a, δ_b, δ_c) in the discrete domain.
       Continuous-domain perturbations need ``continuous_model``: the continuous-time (A, B, C, D)

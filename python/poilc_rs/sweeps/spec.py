@@ -23,6 +23,7 @@ import numpy as np
 
 from .. import _core
 from .._plant_base import normalize_matrices
+from .._run_in import RunIn
 from .._validation import FloatArray, as_count, as_real, as_vector, check_tol, check_trials
 from ..laws import AdaptiveWeightPOILC, check_law
 from ..lifted import LiftedOperator
@@ -92,6 +93,7 @@ class SweepSpec:
     mu_method: SpectralMethodName
     mu_tol: float
     mu_max_iterations: int
+    run_in: int = 0
 
     @property
     def rows_per_perturbation(self) -> int:
@@ -129,6 +131,7 @@ class SweepSpec:
             self.mu_method,
             self.mu_tol,
             self.mu_max_iterations,
+            self.run_in,
         )
 
     def chunks(self, chunk_size: int | None = None) -> list[tuple[int, int]]:
@@ -231,6 +234,10 @@ def make_spec(
     from ..trials import plant_constants
 
     laws = _as_laws(laws)
+    run_in = 0
+    if isinstance(reference, RunIn):  # the whole horizon, the laws' error weights 0 over the run-in
+        laws = tuple(reference.law(law) for law in laws)
+        reference, run_in = reference.signal, reference.samples
     perturbations = as_perturbations(perturbations)
     trials = check_trials(trials)
     tol = check_tol(tol)
@@ -283,6 +290,7 @@ def make_spec(
         mu_method=mu_method,
         mu_tol=mu_tol,
         mu_max_iterations=mu_max_iterations,
+        run_in=run_in,
     )
 
 
