@@ -886,8 +886,8 @@ mod tests {
         }
         // J of (W4) is ‖E_{j+1}‖²_Q + w β²: the command's norm here, whatever the run-in.
         let cost = b.cost.as_ref().unwrap();
-        for j in 0..cost.len() {
-            assert!((cost[j] - b.error_norm[j + 1].powi(2)).abs() <= 1e-12 * b.error_norm[0].powi(2));
+        for (c, next) in cost.iter().zip(&b.error_norm[1..]) {
+            assert!((c - next.powi(2)).abs() <= 1e-12 * b.error_norm[0].powi(2));
         }
         let too_long = TrialOptions { run_in: n, ..whole };
         let err = run_trials(&model, &p, &r, &law, None, &MeasurementNoise::None, &too_long).unwrap_err();
