@@ -12,7 +12,7 @@ import poilc_rs
 import pytest
 from helpers.profiles import examples
 from helpers.systems import stable_systems
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 from poilc_rs import reference
 
@@ -22,6 +22,11 @@ pytest.importorskip("clarabel")
 # updates keep the histories well inside this.
 HISTORY_RTOL = 1e-6
 LIMIT_ATOL = 1e-9
+
+
+def _first_order(a: float) -> tuple[np.ndarray, ...]:
+    """The first-order plant x⁺ = a x − 0.13210486 u, y = 0.64042265 x of the examples below."""
+    return (np.array([[a]]), np.array([[-0.13210486]]), np.array([[0.64042265]]), np.array([[0.0]]))
 
 
 def _reference_system(system: poilc_rs.StateSpace) -> reference.StateSpace:
@@ -58,6 +63,11 @@ def _assert_limits(spec: dict[str, Any], u: np.ndarray, y: np.ndarray | None = N
     input_weight=st.sampled_from([0.0, 0.05]),
     kinds=st.sets(st.sampled_from(["u", "du", "y"]), min_size=1),
 )
+# Found by this test: the interior-point answer alone was 2e-6 from the QP's minimiser, and the
+# polish's first guess of the active set was wrong (rust/constrained/riccati.rs, eq. R8).
+@example(system=_first_order(0.25), n=5, seed=0, R=0.1, input_weight=0.0, kinds={"u", "du", "y"})
+@example(system=_first_order(0.125), n=10, seed=0, R=0.1, input_weight=0.0, kinds={"u", "du", "y"})
+@example(system=_first_order(0.125), n=41, seed=0, R=0.1, input_weight=0.0, kinds={"u", "du", "y"})
 def test_history_matches_the_dense_reference_and_respects_every_limit(system, n, seed, R, input_weight, kinds):
     # Normalised to Σ|g_k| = 1 (so |y| ≤ max|u|): both solvers then see data of order 1 (the
     # dense oracle at its 1e-12 tolerances stalls on inputs of 1e3 against a gain of 1e-3).

@@ -91,10 +91,12 @@
 //!
 //! The minimiser is one step (R5)–(R7) with δ = ρ on the rows of 𝒜 and the gradient of the
 //! augmented Lagrangian for g, the gains (R6) factored once. The polished point replaces the
-//! interior-point answer when it meets the KKT conditions of (C3) to rounding: the dual
-//! residual (R4) within [`POLISH_DUAL_TOLERANCE`] of its scale, every row within its limit,
-//! every y_i ≥ 0 (complementarity then holds exactly). Otherwise (a wrong guess of 𝒜) the
-//! interior-point answer stands.
+//! interior-point answer when it meets the KKT conditions of (C3): the dual residual (R4)
+//! within the interior-point method's own [`IPM_DUAL_TOLERANCE`] of its scale, every row
+//! within its limit (to [`super::FEASIBILITY_TOLERANCE`]), every y_i ≥ 0 (complementarity then
+//! holds exactly). When the guess of 𝒜 was wrong, the rows with y_i < 0 leave it and the rows
+//! the polished point violates join it, and the polish runs again from the interior-point
+//! answer, up to [`POLISH_ROUNDS`] rounds; if none is accepted the interior-point answer stands.
 //!
 //! # When it does not converge
 //!
@@ -150,12 +152,16 @@ pub const ROUNDING_UNITS: f64 = 16.0;
 pub const POLISH_PENALTY: f64 = 1e4;
 
 /// Iterations of the polish (R8) at most: each is one solve (R7) and one adjoint pass; it
-/// stops early at the rounding floor or once the dual residual no longer halves (1–3 on the
+/// stops early at the rounding floor or once the residuals no longer halve (1–4 on the
 /// problems of the tests).
 pub const POLISH_ITERATIONS: usize = 6;
 
-/// The polish (R8) stops early once the dual residual (R4) is within this many units of
-/// rounding of its scale.
+/// Rounds of the polish (R8): the first on the guess λ_i > s_i, each further one on the active
+/// set corrected by the previous round's result.
+pub const POLISH_ROUNDS: usize = 3;
+
+/// The polish (R8) stops early once the dual residual (R4) relative to its scale plus the
+/// largest relative residual of an active row is within this many units of rounding.
 pub const POLISH_ROUNDING: f64 = 64.0;
 
 /// A step length below this is a stall.
@@ -480,6 +486,30 @@ impl StructuredIpm {
         self.kept_v.copy_from_slice(&self.v);
         self.kept_z.copy_from_slice(&self.z);
         self.kept_lambda.copy_from_slice(&self.lambda);
+        for i in 0..rows {
+            self.active[i] = self.lambda[i] > self.s[i];
+        }
+        for _ in 0..POLISH_ROUNDS {
+            let (accepted, changed) = self.polish_on_active_set(realization);
+            if accepted {
+                self.lambda.iter_mut().for_each(|l| *l = l.max(0.0));
+                return true;
+            }
+            self.v.copy_from_slice(&self.kept_v);
+            self.z.copy_from_slice(&self.kept_z);
+            self.lambda.copy_from_slice(&self.kept_lambda);
+            if !changed {
+                break;
+            }
+        }
+        false
+    }
+
+    /// One round of (R8) on `self.active`, from the interior-point answer: whether the result
+    /// meets the KKT conditions and, when it does not, whether the active set was corrected
+    /// (rows with y_i < 0 leave it, rows the result violates join it) for another round.
+    fn polish_on_active_set(&mut self, realization: &LiftedRealization) -> (bool, bool) {
+        let rows = self.b.len();
         let mut scale = 1.0f64;
         for t in 0..self.dim {
             scale = scale.max(self.weight_v[t]).max(self.weight_y[t]);
@@ -487,15 +517,14 @@ impl StructuredIpm {
         let rho = POLISH_PENALTY * scale;
         self.delta.fill(0.0);
         for i in 0..rows {
-            self.active[i] = self.lambda[i] > self.s[i];
-            self.y[i] = if self.active[i] { self.lambda[i] } else { 0.0 };
+            self.y[i] = if self.active[i] { self.kept_lambda[i] } else { 0.0 };
             if self.active[i] {
                 let t = self.stage[i] as usize;
                 self.delta[3 * t + self.basis[i] as usize] += rho;
             }
         }
         self.factor();
-        let mut rd_norm = f64::INFINITY;
+        let (mut rd_norm, mut progress) = (f64::INFINITY, f64::INFINITY);
         for _ in 0..POLISH_ITERATIONS {
             // The exact minimiser of the augmented Lagrangian at y: one Newton step from v.
             self.lambda.copy_from_slice(&self.y);
@@ -509,14 +538,19 @@ impl StructuredIpm {
             self.lq.solve(&self.g, &mut self.feed, &mut self.dv, &mut self.dz);
             self.v.iter_mut().zip(&self.dv).for_each(|(v, d)| *v += d);
             self.z.iter_mut().zip(&self.dz).for_each(|(z, d)| *z += d);
+            let mut primal = 0.0f64;
             for i in (0..rows).filter(|&i| self.active[i]) {
-                self.y[i] += rho * (self.row_value(i, &self.v, &self.z) - self.b[i]);
+                let residual = self.row_value(i, &self.v, &self.z) - self.b[i];
+                self.y[i] += rho * residual;
+                primal = primal.max(residual.abs() / (1.0 + self.b[i].abs()));
             }
             self.lambda.copy_from_slice(&self.y);
             self.stage_terms();
-            let previous = rd_norm;
             rd_norm = self.dual_residual(realization);
-            if rd_norm <= POLISH_ROUNDING * f64::EPSILON * self.dual_scale(self.c_norm) || rd_norm > 0.5 * previous {
+            // Stop at the rounding floor of both residuals, or once their sum no longer halves.
+            let previous = progress;
+            progress = rd_norm / self.dual_scale(self.c_norm) + primal;
+            if progress <= POLISH_ROUNDING * f64::EPSILON || progress > 0.5 * previous {
                 break;
             }
         }
@@ -524,20 +558,19 @@ impl StructuredIpm {
         // y ≥ 0 (y = 0 off the active set, so complementarity holds exactly).
         let rd_scale = self.dual_scale(self.c_norm);
         let mut accepted = rd_norm.is_finite() && rd_norm <= IPM_DUAL_TOLERANCE * rd_scale;
+        let mut changed = false;
         for i in 0..rows {
             let excess = self.row_value(i, &self.v, &self.z) - self.b[i];
-            accepted &= excess <= super::FEASIBILITY_TOLERANCE * (1.0 + self.b[i].abs());
-            accepted &= self.y[i] >= -IPM_DUAL_TOLERANCE * rd_scale;
+            let violated = excess > super::FEASIBILITY_TOLERANCE * (1.0 + self.b[i].abs());
+            let negative = self.y[i] < -IPM_DUAL_TOLERANCE * rd_scale;
+            accepted &= !violated && !negative;
+            if (self.active[i] && negative) || (!self.active[i] && violated) {
+                self.active[i] = !self.active[i];
+                changed = true;
+            }
             self.s[i] = (-excess).max(0.0);
         }
-        if accepted {
-            self.lambda.iter_mut().for_each(|l| *l = l.max(0.0));
-        } else {
-            self.v.copy_from_slice(&self.kept_v);
-            self.z.copy_from_slice(&self.kept_z);
-            self.lambda.copy_from_slice(&self.kept_lambda);
-        }
-        accepted
+        (accepted, changed)
     }
 
     /// Ends a solve that did not meet the full tolerances: at the best acceptable iterate if
