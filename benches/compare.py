@@ -1,13 +1,21 @@
 """Side-by-side timings in one run: poilc_rs, the NumPy reference and SciPy's best pipeline.
 
     python benches/compare.py [--sizes 1000 5000 20000] [--json out.json] [--repeat 7]
-                              [--rows operators spectral trials convergence paper memory]
+                              [--rows floor operators spectral trials laws300 convergence paper memory]
 
 Every row is the same work done three ways; the table prints medians and the ratios
 (reference / poilc_rs, scipy / poilc_rs). These machines are noisy: compare ratios within one
 run, not absolute times across runs. Rows that would not fit (dense at large N) are skipped.
+The load average is printed before and after the run. A row of trials runs once before it is
+timed and must not stop early (it would time other work than it names); rows whose laws may
+stop (``laws``) divide by the updates they ran.
 
 Rows:
+* ``floor``: the floors of ``benches/floor.rs`` (``cargo bench --bench floor``, run first, in
+  this run): the plain dependent state-space recursion (latency floor) and 8 independent chains
+  of it (throughput floor, a sample a chain) for n = 2, 4, 8 and MIMO 2×2, in ns a sample.
+  After the table, every row that says how many samples it recurses (``samples``) is printed
+  in ns a sample and as a multiple of the n = 2 latency floor (the HSSV model has n = 2).
 * ``operators``: G u (recursion) against the dense reference, ``lfilter`` and ``matmul_toeplitz``.
 * ``spectral``: the bounds (S², λ_min, λ_max of G + Gᵀ) against dense ``numpy.linalg`` and
   ARPACK ``eigsh`` on ``LinearOperator``s whose products are ``lfilter`` passes.
@@ -15,6 +23,8 @@ Rows:
   reference loop and a Python loop of ``lfilter`` trials; and one trial against the bare G u.
 * ``convergence``: the certified bracket of ‖Q (I − L G_p)‖₂ for one perturbed plant
   (``poilc_rs.convergence``) against the dense SVD of the reference (N ≤ 2000).
+* ``laws300``: 300 trials of norm-optimal ILC, Owens–Feng and gradient POILC (HSSV,
+  paper-consistent, w = 1), each checked to run all 300 updates before it is timed.
 * ``paper``: the whole paper case, bounds + 300 trials of the adaptive law, HSSV (both presets).
 * ``memory``: peak RSS of 300 trials at the largest N in a fresh process, against its inputs.
 """
@@ -24,12 +34,15 @@ from __future__ import annotations
 import argparse
 import functools
 import json
+import os
 import platform
+import re
 import statistics
 import subprocess
 import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import poilc_rs
@@ -52,6 +65,15 @@ def median_time(fn: Callable[[], object], repeat: int, budget: float = 20.0) -> 
         if sum(times) > budget:
             break
     return statistics.median(times)
+
+
+def full_run(name: str, run: Callable[[], poilc_rs.TrialHistory], trials: int) -> int:
+    """Runs ``run`` once and checks that it made all ``trials`` updates (a row that stops early
+    would time other work than it names); returns the measured trials, ``trials + 1``."""
+    history = run()
+    if history.updates != trials:
+        raise RuntimeError(f"{name}: stops after {history.updates} of {trials} updates ({history.stop_reason})")
+    return trials + 1
 
 
 def hssv_plant(preset: str = "paper-consistent") -> poilc_rs.StateSpace:
@@ -125,13 +147,47 @@ def scipy_adaptive_trials(
     return e
 
 
+FLOOR_SAMPLES = 5000  # N of benches/floor.rs
+FLOOR_LANES = 8  # its independent chains (common::floor::LANES)
+
+
+def rows_floor() -> list[dict[str, object]]:
+    """The floor loops of ``benches/floor.rs``, timed by criterion in a subprocess of this run
+    (``cargo bench --bench floor``, bencher output: median ns an iteration); a row's time is
+    one recursion of N samples (throughput: one chain's share of the 8)."""
+    command = ["cargo", "bench", "--bench", "floor", "--", "--output-format", "bencher"]
+    command += ["--warm-up-time", "1", "--measurement-time", "3"]
+    out = subprocess.run(command, cwd=Path(__file__).resolve().parent.parent, capture_output=True, text=True)
+    if out.returncode != 0:
+        raise RuntimeError(f"{' '.join(command)} failed:\n{out.stderr[-2000:]}")
+    rows: list[dict[str, object]] = []
+    for line in out.stdout.splitlines():
+        match = re.match(r"test floor/(latency|throughput)/(\S+)/(\d+)\s+\.\.\. bench:\s+([\d,.]+) ns/iter", line)
+        if not match:
+            continue
+        kind, name, samples = match[1], match[2], int(match[3])
+        seconds = float(match[4].replace(",", "")) * 1e-9
+        chains = FLOOR_LANES if kind == "throughput" else 1
+        rows.append(
+            {
+                "work": f"floor: {kind} {name}",
+                "N": samples,
+                "poilc_rs": seconds / chains,
+                "samples": samples,
+            }
+        )
+    if not rows:
+        raise RuntimeError(f"no floor rows in the output of {' '.join(command)}:\n{out.stdout[-2000:]}")
+    return rows
+
+
 def rows_operators(n: int, repeat: int) -> list[dict[str, object]]:
     plant = hssv_plant()
     g = plant.markov_parameters(n)
     u = np.sin(np.arange(n) * 1e-3)
     G = poilc_rs.LiftedOperator.from_plant(plant, n)
     rows = []
-    row: dict[str, object] = {"work": "G u", "N": n, "poilc_rs": median_time(lambda: G @ u, repeat)}
+    row: dict[str, object] = {"work": "G u", "N": n, "poilc_rs": median_time(lambda: G @ u, repeat), "samples": n}
     if n <= 5000:
         Gref = reference.LiftedOperator.from_markov(g)
         row["reference"] = median_time(lambda: Gref @ u, repeat)
@@ -146,6 +202,7 @@ def rows_operators(n: int, repeat: int) -> list[dict[str, object]]:
             lambda: scipy.linalg.matmul_toeplitz((g, np.r_[g[0], np.zeros(n - 1)]), u), repeat
         )
     rows.append(row)
+    rows.append({"work": "Gᵀ v", "N": n, "poilc_rs": median_time(lambda: G.rmatvec(u), repeat), "samples": n})
     return rows
 
 
@@ -174,10 +231,12 @@ def rows_trials(n: int, repeat: int, preset: str = "physical") -> list[dict[str,
     bounds = poilc_rs.spectral_bounds(G, method="matrix-free")
     constants = (bounds.s2.estimate, bounds.lambda_max.estimate, bounds.lambda_min.estimate)
     run = lambda: poilc_rs.run_trials(G, r, LAW, TRIALS, plant=plant, x0=x0, bounds=constants)  # noqa: E731
+    measured = full_run(f"300 trials, adaptive law ({preset}), N = {n}", run, TRIALS)
     row: dict[str, object] = {
         "work": f"300 trials, adaptive law ({preset})",
         "N": n,
         "poilc_rs": median_time(run, repeat),
+        "samples": n * measured,
     }
     if n <= 5000:
         model = reference.StateSpace(plant)
@@ -190,8 +249,32 @@ def rows_trials(n: int, repeat: int, preset: str = "physical") -> list[dict[str,
         )
     u = np.sin(np.arange(n) * 1e-3)
     bare = median_time(lambda: G @ u, repeat)
-    per_trial = row["poilc_rs"] / (TRIALS + 1)  # type: ignore[operator]
-    return [row, {"work": "one trial / bare G u (ratio)", "N": n, "poilc_rs": per_trial, "bare G u": bare}]
+    per_trial = row["poilc_rs"] / measured  # type: ignore[operator]
+    return [
+        row,
+        {"work": "one trial / bare G u (ratio)", "N": n, "poilc_rs": per_trial, "bare G u": bare, "samples": n},
+    ]
+
+
+def rows_laws300(n: int, repeat: int, preset: str = "paper-consistent") -> list[dict[str, object]]:
+    """300 trials of norm-optimal ILC, Owens–Feng and gradient POILC (w = 1) on the HSSV, the
+    plant also the model; each must run all 300 updates (checked before it is timed). Issue 19:
+    norm-optimal ILC at N = 5000 in at most 15 ms."""
+    plant, r, x0 = hssv_case(n, preset)
+    G = poilc_rs.LiftedOperator.from_plant(plant, n)
+    laws = {
+        "norm-optimal ILC": poilc_rs.NormOptimalILC(w=1.0),
+        "Owens–Feng POILC": poilc_rs.OwensFengPOILC(w=1.0),
+        "gradient POILC": poilc_rs.GradientPOILC(w=1.0),
+    }
+    rows: list[dict[str, object]] = []
+    for name, law in laws.items():
+        run = functools.partial(poilc_rs.run_trials, G, r, law, TRIALS, plant=plant, x0=x0)
+        measured = full_run(f"300 trials, {name} ({preset}), N = {n}", run, TRIALS)
+        rows.append(
+            {"work": f"300 trials, {name}", "N": n, "poilc_rs": median_time(run, repeat), "samples": n * measured}
+        )
+    return rows
 
 
 def rows_paper(n: int, repeat: int) -> list[dict[str, object]]:
@@ -200,9 +283,11 @@ def rows_paper(n: int, repeat: int) -> list[dict[str, object]]:
     for preset in ("physical", "paper-consistent"):
         plant, r, x0 = hssv_case(n, preset)
 
-        def fast() -> None:
+        def fast() -> poilc_rs.TrialHistory:
             G = poilc_rs.LiftedOperator.from_plant(plant, n)
-            poilc_rs.run_trials(G, r, LAW, TRIALS, plant=plant, x0=x0, bounds=poilc_rs.spectral_bounds(G))
+            return poilc_rs.run_trials(G, r, LAW, TRIALS, plant=plant, x0=x0, bounds=poilc_rs.spectral_bounds(G))
+
+        full_run(f"paper case ({preset}), N = {n}", fast, TRIALS)
 
         row: dict[str, object] = {
             "work": f"paper case: bounds + 300 trials ({preset})",
@@ -266,6 +351,7 @@ def rows_mimo(n: int, repeat: int) -> list[dict[str, object]]:
         G = poilc_rs.LiftedOperator.from_plant(plant, horizon)
         runs[name] = functools.partial(poilc_rs.run_trials, G, reference, law, TRIALS)
         horizons[name] = horizon
+        full_run(f"gradient trials, {name}, N = {horizon}", runs[name], TRIALS)
     # The three plants take turns within each repetition, so that a change of the machine's load
     # during the measurement falls on all of them and the ratios stay meaningful.
     times: dict[str, list[float]] = {name: [] for name in runs}
@@ -277,7 +363,12 @@ def rows_mimo(n: int, repeat: int) -> list[dict[str, object]]:
     trial = {name: statistics.median(t) for name, t in times.items()}
     siso = trial["SISO n4"]
     return [
-        {"work": f"grad. trial {name} ({trial[name] / siso:.2f}×)", "N": horizons[name], "poilc_rs": trial[name]}
+        {
+            "work": f"grad. trial {name} ({trial[name] / siso:.2f}×)",
+            "N": horizons[name],
+            "poilc_rs": trial[name],
+            "samples": horizons[name],
+        }
         for name in runs
     ]
 
@@ -300,7 +391,7 @@ def rows_laws(n: int, repeat: int) -> list[dict[str, object]]:
         "ModelFreeILC (fixed step)": poilc_rs.ModelFreeILC(1.0 / s2),
         "ModelFreeILC (conjugate gradient)": poilc_rs.ModelFreeILC(method="conjugate-gradient"),
     }
-    rows: list[dict[str, object]] = [{"work": "plain simulation G u", "N": n, "poilc_rs": simulation}]
+    rows: list[dict[str, object]] = [{"work": "plain simulation G u", "N": n, "poilc_rs": simulation, "samples": n}]
     for name, law in laws.items():
         try:
             history = poilc_rs.run_trials(G, r, law, TRIALS, plant=plant, x0=x0)
@@ -310,7 +401,8 @@ def rows_laws(n: int, repeat: int) -> list[dict[str, object]]:
         runs = 1 + (int(history.experiments[0]) if history.experiments is not None else 0)
         trial = median_time(lambda law=law: poilc_rs.run_trials(G, r, law, TRIALS, plant=plant, x0=x0), repeat)
         per_run = trial / (history.updates + 1) / runs
-        rows.append({"work": f"{name} ({per_run / simulation:.2f}× a simulation)", "N": n, "poilc_rs": per_run})
+        work = f"{name} ({per_run / simulation:.2f}× a simulation, {history.updates} updates)"
+        rows.append({"work": work, "N": n, "poilc_rs": per_run, "samples": n})
     return rows
 
 
@@ -323,6 +415,7 @@ def rows_constrained(n: int, repeat: int) -> list[dict[str, object]]:
     r = np.where((np.arange(n) // 1000) % 2 == 0, 0.2, -0.2)
     law = poilc_rs.ConstrainedILC(1.0, 1e-3, u_min=-0.1, u_max=0.1, du_max=1e-3, y_min=-0.25, y_max=0.25)
     trials = 2
+    full_run(f"constrained trials, N = {n}", lambda: poilc_rs.run_trials(plant, r, law, trials), trials)
     row: dict[str, object] = {
         "work": "constrained trial, input + rate + output limits",
         "N": n,
@@ -373,7 +466,9 @@ def rows_memory(n: int) -> list[dict[str, object]]:
 
 
 def print_table(rows: list[dict[str, object]]) -> None:
-    columns = sorted({k for r in rows for k in r} - {"work", "N", "n_vectors"}, key=lambda c: (c != "poilc_rs", c))
+    columns = sorted(
+        {k for r in rows for k in r} - {"work", "N", "n_vectors", "samples"}, key=lambda c: (c != "poilc_rs", c)
+    )
     header = f"{'work':<34}{'N':>9}" + "".join(f"{c:>26}" for c in columns)
     print(header)
     for r in rows:
@@ -392,6 +487,34 @@ def print_table(rows: list[dict[str, object]]) -> None:
         print(f"{r['work']:<34}{r['N']:>9}" + "".join(cells))
 
 
+ROWS = (
+    "floor",
+    "operators",
+    "spectral",
+    "trials",
+    "laws300",
+    "convergence",
+    "paper",
+    "mimo",
+    "laws",
+    "constrained",
+    "memory",
+)
+
+
+def print_per_sample(rows: list[dict[str, object]]) -> None:
+    """poilc_rs's time of every row that says how many samples it recurses (``samples``: N per
+    trial, simulation or product), in ns a sample and as a multiple of the n = 2 latency floor."""
+    floor = next((r["poilc_rs"] for r in rows if r["work"] == "floor: latency n2"), None)
+    print(f"\n{'work':<58}{'N':>9}{'ns/sample':>12}{'× floor n2':>12}")
+    for r in rows:
+        if "samples" not in r or r.get("poilc_rs") is None:
+            continue
+        ns = r["poilc_rs"] / r["samples"] * 1e9  # type: ignore[operator]
+        ratio = f"{r['poilc_rs'] / r['samples'] / (floor / FLOOR_SAMPLES):>12.2f}" if floor else f"{'—':>12}"  # type: ignore[operator]
+        print(f"{r['work']:<58}{r['N']:>9}{ns:>12.2f}{ratio}")
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--sizes", type=int, nargs="+", default=[1000, 5000, 20000, 100_000, 1_000_000])
@@ -400,12 +523,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--rows",
         nargs="+",
-        default=["operators", "spectral", "trials", "convergence", "paper", "mimo", "laws", "constrained", "memory"],
-        choices=["operators", "spectral", "trials", "convergence", "paper", "mimo", "laws", "constrained", "memory"],
+        default=list(ROWS),
+        choices=list(ROWS),
     )
     parser.add_argument("--paper-sizes", type=int, nargs="+", default=[5000, 1_000_000])
     args = parser.parse_args(argv)
+    load_before = os.getloadavg()
     rows: list[dict[str, object]] = []
+    if "floor" in args.rows:
+        rows += rows_floor()
     for n in args.sizes:
         if "operators" in args.rows:
             rows += rows_operators(n, args.repeat)
@@ -413,6 +539,8 @@ def main(argv: list[str] | None = None) -> None:
             rows += rows_spectral(n, args.repeat)
         if "trials" in args.rows:
             rows += rows_trials(n, args.repeat)
+        if "laws300" in args.rows:
+            rows += rows_laws300(n, args.repeat)
         if "convergence" in args.rows and n <= 100_000:
             rows += rows_convergence(n, args.repeat)
         if "mimo" in args.rows and n <= 100_000:
@@ -429,10 +557,14 @@ def main(argv: list[str] | None = None) -> None:
     print(
         f"machine: {platform.machine()} {platform.processor() or ''}, python {platform.python_version()}, numpy {np.__version__}"
     )
+    load_after = os.getloadavg()
+    print(f"load average (1, 5, 15 min): before {load_before}, after {load_after}")
     print_table(rows)
+    print_per_sample(rows)
     if args.json:
         with open(args.json, "w") as fh:
-            json.dump({"machine": platform.uname()._asdict(), "rows": rows}, fh, indent=2)
+            record = {"machine": platform.uname()._asdict(), "load": [load_before, load_after], "rows": rows}
+            json.dump(record, fh, indent=2)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
 //! The norm-optimal update on the 2-state HSSV model at N = 5000 and 10⁶: the Riccati sweep
 //! (`new`, once per model and weights), one trial's update (`update_with_scratch`: a backward
-//! and a forward sweep) and, for scale, one bare `LiftedRealization::apply` (G u) at the same N.
-//! Run: `cargo bench --bench norm_optimal`.
+//! and a forward sweep) and, for scale, one bare `LiftedRealization::apply` (G u) and the n = 2
+//! latency floor of `benches/floor.rs` (`floor_latency_n2`) at the same N, in the same run: an
+//! update is two recursions, so its floor is twice that row. Run: `cargo bench --bench norm_optimal`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use poilc_rs::norm_optimal::NormOptimalUpdate;
@@ -30,6 +31,7 @@ fn norm_optimal(c: &mut Criterion) {
             })
         });
         group.bench_with_input(BenchmarkId::new("apply_G", n), &n, |b, _| b.iter(|| realization.apply(&u0, &mut y)));
+        common::floor::bench_latency_n2(&mut group, n);
         eprintln!("N = {n}: {} of {n} Riccati steps stored", update.stored_gains());
     }
     group.finish();

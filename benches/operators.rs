@@ -1,5 +1,6 @@
-//! G v and Gᵀ v by recursion, FFT and dense at N = 1000 … 10⁶ (dense only where it fits).
-//! Run: `cargo bench --bench operators`.
+//! G v and Gᵀ v by recursion, FFT and dense at N = 1000 … 10⁶ (dense only where it fits), beside
+//! the n = 2 latency floor of `benches/floor.rs` (`floor_latency_n2`) at the same N, in the same
+//! run. Run: `cargo bench --bench operators`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use poilc_rs::lifted::{LiftedOperator, LinearOperator, Method};
@@ -18,6 +19,7 @@ fn operators(c: &mut Criterion) {
         group.bench_with_input(BenchmarkId::new("recursion/GT", n), &n, |b, _| {
             b.iter(|| rec.apply_transpose(&x, &mut y))
         });
+        common::floor::bench_latency_n2(&mut group, n);
         let fft = LiftedOperator::from_markov(rec.markov_blocks().unwrap(), Method::Fft).unwrap();
         group.bench_with_input(BenchmarkId::new("fft/G", n), &n, |b, _| b.iter(|| fft.apply(&x, &mut y)));
         if n <= 5_000 {

@@ -4,6 +4,8 @@
 
 use poilc_rs::StateSpace;
 
+pub mod floor;
+
 /// The HSSV model from its physical constants (m = 22, I = 5.1847, u = 77):
 /// A = [−0.84546 0.99224; −195.340 −1.79393], B = [−1.69092; 603.777] to six digits.
 /// `paper_consistent` flips the sign of every force term in the α̇ row (the reading with the
