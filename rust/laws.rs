@@ -741,9 +741,8 @@ impl LawRunner {
                 (record, along_error(beta)) // eq. 8
             }
             LawKind::NormOptimal { .. } | LawKind::NormOptimalWeighted { .. } => {
-                u_next.copy_from_slice(u);
                 let noilc = self.noilc.as_ref().expect("LawRunner::new builds the solver");
-                noilc.update_with_scratch(u_next, e, &mut self.scratch);
+                noilc.update_into(u, e, u_next, &mut self.scratch);
                 (StepRecord::default(), InputUpdate::Written)
             }
             LawKind::Filtered { learning: Learning::Gradient { step }, .. } => {

@@ -92,7 +92,7 @@
 //! inverse system run over N samples); the result would not be trustworthy. Use a small w > 0.
 
 use crate::error::{ensure_finite, ensure_len, Error, Result};
-use crate::plant::{dot, flush_tiny, positive, LiftedRealization};
+use crate::plant::{dispatch, dot, fixed_rows, flush_tiny, positive, Fixed, LiftedRealization};
 
 /// A weight of the cost (N1): Q (k = p, the outputs) or R (k = m, the inputs), at every sample
 /// or one per sample. Matrices are row-major and symmetric.
@@ -660,6 +660,19 @@ impl NormOptimalUpdate {
         self.forward_sweep(scratch, |k, delta| u[k] += delta);
     }
 
+    /// `u_next` ← u_{j+1} from u_j = `u`: [`NormOptimalUpdate::update_with_scratch`] without
+    /// the copy of u_j, u_{j+1,k} = u_{j,k} + Δ_k (the same bits). Lengths as there.
+    pub fn update_into(&self, u: &[f64], e: &[f64], u_next: &mut [f64], scratch: &mut Vec<f64>) {
+        assert_eq!(u.len(), self.dim * self.m, "norm-optimal update: u has the wrong length");
+        assert_eq!(u_next.len(), self.dim * self.m, "norm-optimal update: u_next has the wrong length");
+        assert_eq!(e.len(), self.dim * self.p, "norm-optimal update: e has the wrong length");
+        scratch.resize(self.dim * self.m, 0.0);
+        let rho = self.weights.input_weight;
+        // Δ solves (N2): r = e, β = −ρ u (N3).
+        self.backward_sweep(|k| e[k], |k| -rho * u[k], scratch);
+        self.forward_sweep(scratch, |k, delta| u_next[k] = u[k] + delta);
+    }
+
     /// [`NormOptimalUpdate::update`] with the lengths and finiteness checked, and the result too.
     pub fn checked_update(&self, u: &mut [f64], e: &[f64]) -> Result<()> {
         ensure_len("u", u, self.dim * self.m)?;
@@ -725,8 +738,66 @@ impl NormOptimalUpdate {
 
     /// f_i = H_i⁻¹ h_i with h_i = DᵀQ r_i + β_i + Bᵀ p_{i+1}, p_i = Aᵀ p_{i+1} + CᵀQ r_i − K_iᵀ h_i
     /// (N7, N8), backwards from p_N = 0; writes f into `f` (N·m). `r(k)`, `beta(k)` are the flat
-    /// entries of r (N·p) and β (N·m).
+    /// entries of r (N·p) and β (N·m). Plants with n ≤ 4 and m, p ≤ 2 run the fixed-size kernel
+    /// ([`Self::backward_fixed`]), every other the dynamic one; both do the same arithmetic in
+    /// the same order (a unit test compares them bit for bit).
     fn backward_sweep(&self, r: impl Fn(usize) -> f64, beta: impl Fn(usize) -> f64, f: &mut [f64]) {
+        dispatch!(self.realization.dimensions(), self, backward_fixed, backward_dynamic(r, beta, f))
+    }
+
+    /// Step i's gain K_i (m×n) and factor of H_i (m×m), as fixed-size arrays.
+    #[inline(always)]
+    fn gains_fixed<const K: usize, const M: usize>(&self, i: usize) -> ([[f64; K]; M], [[f64; M]; M]) {
+        let t = self.step_index(i);
+        (fixed_rows(&self.gains[t * M * K..]), fixed_rows(&self.factors[t * M * M..]))
+    }
+
+    /// Q_i C_i (p×n) and Q_i D_i (p×m) of sample i, as fixed-size arrays.
+    #[inline(always)]
+    fn weighted_fixed<const K: usize, const M: usize, const P: usize>(
+        &self,
+        i: usize,
+    ) -> ([[f64; K]; P], [[f64; M]; P]) {
+        let w = if self.weighted_varying { i } else { 0 };
+        (fixed_rows(&self.qc[w * P * K..]), fixed_rows(&self.qd[w * P * M..]))
+    }
+
+    /// [`Self::backward_sweep`] with the costate, the coefficients and the gains in registers:
+    /// the dynamic kernel's arithmetic, expression for expression.
+    #[inline(always)]
+    fn backward_fixed<const K: usize, const M: usize, const P: usize>(
+        &self,
+        r: impl Fn(usize) -> f64,
+        beta: impl Fn(usize) -> f64,
+        f: &mut [f64],
+    ) {
+        let invariant = self.realization.horizon().is_none();
+        let first = Fixed::<K, M, P>::load(self.realization.at(0));
+        let mut costate = [0.0; K];
+        for (i, fi) in f[..self.dim * M].chunks_exact_mut(M).enumerate().rev() {
+            let (k, factor) = self.gains_fixed::<K, M>(i);
+            let s = if invariant { first } else { Fixed::<K, M, P>::load(self.realization.at(i)) };
+            let (qc, qd) = self.weighted_fixed::<K, M, P>(i);
+            let ri: [f64; P] = std::array::from_fn(|c| r(i * P + c));
+            let mut h: [f64; M] = std::array::from_fn(|a| {
+                (0..P).map(|c| qd[c][a] * ri[c]).sum::<f64>()
+                    + beta(i * M + a)
+                    + (0..K).map(|c| s.b[c][a] * costate[c]).sum::<f64>()
+            });
+            let mut next: [f64; K] = std::array::from_fn(|j| {
+                (0..P).map(|c| qc[c][j] * ri[c]).sum::<f64>() - (0..M).map(|c| k[c][j] * h[c]).sum::<f64>()
+            });
+            solve_curvature(factor.as_flattened(), M, &mut h);
+            for (row, pr) in s.a.iter().zip(&costate) {
+                next.iter_mut().zip(row).for_each(|(x, a)| *x += a * pr);
+            }
+            fi.copy_from_slice(&h);
+            costate = next.map(flush_tiny); // no subnormal costates
+        }
+    }
+
+    /// The backward sweep for any size (see [`Self::backward_sweep`]).
+    fn backward_dynamic(&self, r: impl Fn(usize) -> f64, beta: impl Fn(usize) -> f64, f: &mut [f64]) {
         let (n, m, p) = (self.n, self.m, self.p);
         let mut costate = vec![0.0; n];
         let mut next = vec![0.0; n];
@@ -760,8 +831,36 @@ impl NormOptimalUpdate {
     }
 
     /// Δ_i = f_i − K_i s(i), s(i+1) = A s(i) + B Δ_i from s(0) = 0 (N9); overwrites `f` with Δ
-    /// and hands each entry Δ_k (k = i·m + channel) to `out`.
-    fn forward_sweep(&self, f: &mut [f64], mut out: impl FnMut(usize, f64)) {
+    /// and hands each entry Δ_k (k = i·m + channel) to `out`. Fixed-size or dynamic kernel as
+    /// in [`Self::backward_sweep`].
+    fn forward_sweep(&self, f: &mut [f64], out: impl FnMut(usize, f64)) {
+        dispatch!(self.realization.dimensions(), self, forward_fixed, forward_dynamic(f, out))
+    }
+
+    /// [`Self::forward_sweep`] with the state, the coefficients and the gains in registers.
+    #[inline(always)]
+    fn forward_fixed<const K: usize, const M: usize, const P: usize>(
+        &self,
+        f: &mut [f64],
+        mut out: impl FnMut(usize, f64),
+    ) {
+        let invariant = self.realization.horizon().is_none();
+        let first = Fixed::<K, M, P>::load(self.realization.at(0));
+        let mut state = [0.0; K];
+        for (i, fi) in f[..self.dim * M].chunks_exact_mut(M).enumerate() {
+            let (k, _) = self.gains_fixed::<K, M>(i);
+            let s = if invariant { first } else { Fixed::<K, M, P>::load(self.realization.at(i)) };
+            for (a, delta) in fi.iter_mut().enumerate() {
+                *delta -= dot(&k[a], &state);
+                out(i * M + a, *delta);
+            }
+            let delta: [f64; M] = std::array::from_fn(|j| fi[j]);
+            state = std::array::from_fn(|row| flush_tiny(dot(&s.a[row], &state) + dot(&s.b[row], &delta)));
+        }
+    }
+
+    /// The forward sweep for any size (see [`Self::forward_sweep`]).
+    fn forward_dynamic(&self, f: &mut [f64], mut out: impl FnMut(usize, f64)) {
         let (n, m) = (self.n, self.m);
         let mut state = vec![0.0; n];
         let mut next = vec![0.0; n];
@@ -1483,6 +1582,46 @@ mod tests {
         // Per-sample weights store every step.
         let varying = NormOptimalWeights { q: Weight::ScalarPerSample(vec![1.0; dim]), ..weights };
         assert_eq!(NormOptimalUpdate::with_weights(&r, dim, &varying).unwrap().stored_gains(), dim);
+    }
+
+    #[test]
+    fn fixed_size_sweeps_are_bit_for_bit_the_dynamic_ones() {
+        // Every size the fixed kernels serve (n ≤ 4, m = p ∈ {1, 2}), time-invariant and
+        // time-varying, with every kind of weight: the same bits (signs of zeros included).
+        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        let mut next = test_rng(2612);
+        let mut seed = 700u64;
+        for n in 1..=4 {
+            for channels in [1, 2] {
+                seed += 1;
+                let lti = random_stable_mimo(n, channels, channels, seed, seed % 2 == 0).lifted_realization().unwrap();
+                let ltv = TimeVaryingStateSpace::random_stable(n, channels, channels, 43, seed + 1000)
+                    .lifted_realization()
+                    .unwrap();
+                for r in [lti, ltv] {
+                    let dim = r.horizon().unwrap_or(40);
+                    for weights in weight_cases(&mut next, channels, channels, dim) {
+                        let update = NormOptimalUpdate::with_weights(&r, dim, &weights).unwrap();
+                        let u: Vec<f64> = (0..dim * channels).map(|_| next()).collect();
+                        let e: Vec<f64> = (0..dim * channels).map(|_| next()).collect();
+                        let rho = weights.input_weight;
+                        let (mut fixed, mut dynamic) = (vec![0.0; dim * channels], vec![0.0; dim * channels]);
+                        update.backward_sweep(|k| e[k], |k| -rho * u[k], &mut fixed);
+                        update.backward_dynamic(|k| e[k], |k| -rho * u[k], &mut dynamic);
+                        let case = format!("n={n} m=p={channels} N={dim} {weights:?}");
+                        assert_eq!(bits(&fixed), bits(&dynamic), "backward sweep, {case}");
+                        let (mut a, mut b) = (u.clone(), u.clone());
+                        update.forward_sweep(&mut fixed, |k, delta| a[k] += delta);
+                        update.forward_dynamic(&mut dynamic, |k, delta| b[k] += delta);
+                        assert_eq!(bits(&fixed), bits(&dynamic), "forward sweep, {case}");
+                        assert_eq!(bits(&a), bits(&b), "update, {case}");
+                        let (mut into, mut scratch) = (vec![0.0; dim * channels], Vec::new());
+                        update.update_into(&u, &e, &mut into, &mut scratch);
+                        assert_eq!(bits(&into), bits(&a), "update_into, {case}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -307,6 +307,10 @@ pub fn run_trials(
                 let limit = law.input_limit;
                 sensor.measure_updated(realization, j + 1, (u_cur, beta, d, limit), u_next, y_next, e_next)
             }
+            // The law wrote U_{j+1}: its clamp and the next trial in one pass (same arithmetic).
+            (Some(realization), InputUpdate::Written) => {
+                sensor.measure_written(realization, j + 1, law.input_limit, u_next, y_next, e_next)
+            }
             _ => {
                 runner.apply(update, u_cur, e_cur, u_next);
                 measure(j + 1, u_next, y_next, e_next)
@@ -464,44 +468,73 @@ impl Sensor<'_> {
         y: &mut [f64],
         e: &mut [f64],
     ) -> f64 {
+        let (u, beta, d, limit) = update;
+        assert!(u.len() == u_next.len() && d.len() == u_next.len());
+        let input = |i: usize| {
+            let v = updated_input(u[i], beta, d[i], limit);
+            u_next[i] = v;
+            v
+        };
+        self.measure_streamed(realization, trial, input, y, e)
+    }
+
+    /// Trial `trial` measured with the input a law wrote into `u_next` ([`InputUpdate::Written`]),
+    /// clamped to ±`limit` on the way, in one pass as [`Self::measure_updated`]: the clamp of
+    /// [`LawRunner::apply`] followed by the plant's product and [`Self::finish`], same arithmetic.
+    fn measure_written(
+        &self,
+        realization: &LiftedRealization,
+        trial: usize,
+        limit: Option<f64>,
+        u_next: &mut [f64],
+        y: &mut [f64],
+        e: &mut [f64],
+    ) -> f64 {
+        let input = |i: usize| {
+            let v = limit.map_or(u_next[i], |m| u_next[i].clamp(-m, m));
+            u_next[i] = v;
+            v
+        };
+        self.measure_streamed(realization, trial, input, y, e)
+    }
+
+    /// y = G U + d + Q, e = r − y and ‖e‖² of trial `trial`, U entry i from `input(i)` (called
+    /// once each, in increasing i), inside the plant's recursion. Returns ‖e‖².
+    fn measure_streamed(
+        &self,
+        realization: &LiftedRealization,
+        trial: usize,
+        mut input: impl FnMut(usize) -> f64,
+        y: &mut [f64],
+        e: &mut [f64],
+    ) -> f64 {
         // Without noise the sample loop stays small enough to be inlined into the recursion.
         match self.noise.for_trial(trial, y.len()) {
-            TrialNoise::None => self.fused(realization, update, u_next, y, e, |_, v| v),
-            q => self.fused(realization, update, u_next, y, e, |i, v| q.add(i, v)),
+            TrialNoise::None => self.fused(realization, &mut input, y, e, |_, v| v),
+            q => self.fused(realization, &mut input, y, e, |i, v| q.add(i, v)),
         }
     }
 
-    /// [`Self::measure_updated`] with the noise of the trial as `add_noise(i, y_i)`.
+    /// [`Self::measure_streamed`] with the noise of the trial as `add_noise(i, y_i)`.
     #[inline(always)]
     fn fused(
         &self,
         realization: &LiftedRealization,
-        update: (&[f64], f64, &[f64], Option<f64>),
-        u_next: &mut [f64],
+        input: impl FnMut(usize) -> f64,
         y: &mut [f64],
         e: &mut [f64],
         add_noise: impl Fn(usize, f64) -> f64,
     ) -> f64 {
-        let (u, beta, d, limit) = update;
-        let (cols, rows) = (u.len(), y.len());
-        assert!(d.len() == cols && u_next.len() == cols && e.len() == rows && self.reference.len() == rows);
+        let rows = y.len();
+        assert!(e.len() == rows && self.reference.len() == rows && self.free_response.len() == rows);
         let mut state = vec![0.0; realization.order()];
         let mut sum = 0.0;
-        realization.stream(
-            &mut state,
-            cols / realization.inputs(),
-            |i| {
-                let v = updated_input(u[i], beta, d[i], limit);
-                u_next[i] = v;
-                v
-            },
-            |i, g| {
-                let (yi, ei) = self.sample(&add_noise, i, g);
-                y[i] = yi;
-                e[i] = ei;
-                sum += ei * ei;
-            },
-        );
+        realization.stream(&mut state, rows / realization.outputs(), input, |i, g| {
+            let (yi, ei) = self.sample(&add_noise, i, g);
+            y[i] = yi;
+            e[i] = ei;
+            sum += ei * ei;
+        });
         sum
     }
 }

@@ -21,7 +21,7 @@
 mod realization;
 mod time_varying;
 
-pub(crate) use realization::{dot, flush_tiny};
+pub(crate) use realization::{dispatch, dot, fixed_rows, flush_tiny, Fixed};
 pub use realization::{LiftedRealization, Sample, STATE_FLUSH};
 pub use time_varying::TimeVaryingStateSpace;
 

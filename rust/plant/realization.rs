@@ -72,13 +72,14 @@ pub struct LiftedRealization {
     d_l: Vec<f64>,
 }
 
-/// (A, B, C_l, D_l) of one sample as fixed-size arrays, for the unrolled kernels.
+/// (A, B, C_l, D_l) of one sample as fixed-size arrays, for the unrolled kernels (here and
+/// in the norm-optimal sweeps of [`crate::norm_optimal`]).
 #[derive(Clone, Copy)]
-struct Fixed<const K: usize, const M: usize, const P: usize> {
-    a: [[f64; K]; K],
-    b: [[f64; M]; K],
-    c: [[f64; K]; P],
-    d: [[f64; M]; P],
+pub(crate) struct Fixed<const K: usize, const M: usize, const P: usize> {
+    pub(crate) a: [[f64; K]; K],
+    pub(crate) b: [[f64; M]; K],
+    pub(crate) c: [[f64; K]; P],
+    pub(crate) d: [[f64; M]; P],
 }
 
 impl<const K: usize, const M: usize, const P: usize> Fixed<K, M, P> {
@@ -98,7 +99,7 @@ impl<const K: usize, const M: usize, const P: usize> Fixed<K, M, P> {
     }
 
     #[inline(always)]
-    fn load(s: Sample<'_>) -> Self {
+    pub(crate) fn load(s: Sample<'_>) -> Self {
         Fixed {
             a: std::array::from_fn(|r| std::array::from_fn(|j| s.a[r * K + j])),
             b: std::array::from_fn(|r| std::array::from_fn(|j| s.b[r * M + j])),
@@ -108,11 +109,18 @@ impl<const K: usize, const M: usize, const P: usize> Fixed<K, M, P> {
     }
 }
 
-/// Calls `$body` with the kernel instantiated for the realisation's (n, m, p) when n ≤ 4 and
-/// m, p ≤ 2, else with the dynamic kernel.
+/// A row-major R×C block of `values` as a fixed-size array (one bounds check).
+#[inline(always)]
+pub(crate) fn fixed_rows<const R: usize, const C: usize>(values: &[f64]) -> [[f64; C]; R] {
+    let values = &values[..R * C];
+    std::array::from_fn(|r| std::array::from_fn(|j| values[r * C + j]))
+}
+
+/// Calls `$self.$fixed::<n, m, p>(args)`, the kernel instantiated for the dimensions `$dims`
+/// (n, m, p) when n ≤ 4 and m, p ≤ 2, else `$self.$dynamic(args)`.
 macro_rules! dispatch {
-    ($self:ident, $fixed:ident, $dynamic:ident ( $($arg:expr),* )) => {{
-        let d = $self.dims;
+    ($dims:expr, $self:ident, $fixed:ident, $dynamic:ident ( $($arg:expr),* )) => {{
+        let d: $crate::plant::Dimensions = $dims;
         match (d.states, d.inputs, d.outputs) {
             (1, 1, 1) => $self.$fixed::<1, 1, 1>($($arg),*),
             (2, 1, 1) => $self.$fixed::<2, 1, 1>($($arg),*),
@@ -126,6 +134,7 @@ macro_rules! dispatch {
         }
     }};
 }
+pub(crate) use dispatch;
 
 impl LiftedRealization {
     /// A time-invariant realisation; the coefficients are row-major and already checked.
@@ -300,7 +309,7 @@ impl LiftedRealization {
         if let Some(h) = self.horizon {
             assert!(len <= h, "stream: {len} samples exceed the time-varying horizon {h}");
         }
-        dispatch!(self, forward_fixed, forward_dynamic(state, len, input, output))
+        dispatch!(self.dims, self, forward_fixed, forward_dynamic(state, len, input, output))
     }
 
     /// `y = G u`.
@@ -313,7 +322,7 @@ impl LiftedRealization {
     pub fn apply_transpose(&self, v: &[f64], y: &mut [f64]) {
         let len = v.len() / self.dims.outputs;
         assert_eq!(len * self.dims.inputs, y.len(), "apply_transpose: v and y differ in samples");
-        dispatch!(self, adjoint_fixed, adjoint_dynamic(v, y, len))
+        dispatch!(self.dims, self, adjoint_fixed, adjoint_dynamic(v, y, len))
     }
 
     /// The forward recursion with the state and the coefficients in registers.
