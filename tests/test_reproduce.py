@@ -147,6 +147,7 @@ def test_tiny_run_covers_every_experiment_with_numbers_claims_and_figures(tiny_r
 def test_tiny_run_law_numbers_are_consistent(tiny_run):
     _, results, _ = tiny_run
     numbers = {(r["name"], r["preset"]): r["numbers"] for r in results["experiments"]}
+    claims = {(r["name"], r["preset"]): r["claims"] for r in results["experiments"]}
     for preset in hssv.PRESETS:
         case1 = numbers[("fig4_fig5_case1", preset)]
         assert case1["updates"] == 2 and case1["theorem_violations"] <= 2 and case1["lemma_violations"] <= 2
@@ -163,6 +164,22 @@ def test_tiny_run_law_numbers_are_consistent(tiny_run):
         for case in ("case1", "case2_eq66", "case2_eq67", "case3"):
             for law in ("gradient_limited", "noilc_limited"):
                 assert ext[f"{case}_{law}_max_abs_input"] <= ext["u_max"] * (1 + 1e-12)
+        for case in experiments.EXACT_LIMIT_CASES:
+            assert ext[f"{case}_noilc_constrained_stop_reason"] == "trials"
+            assert ext[f"{case}_noilc_constrained_max_abs_input"] <= ext["u_max"] + experiments.EXACT_LIMIT_TOLERANCE
+        assert ext["exact_limit_trials"] == min(2, experiments.EXACT_LIMIT_TRIALS)
+        ext_claims = {c["label"]: c["held"] for c in claims[("ext_gradient_noilc_limits", preset)]}
+        assert ext_claims["the exact constrained law respects the deflection limit"] is True
+        assert ext_claims["the exact limit beats clipping"] == all(
+            ext[f"{case}_noilc_constrained_final_ratio"] < ext[f"{case}_noilc_limited_ratio_at_exact_trials"]
+            for case in experiments.EXACT_LIMIT_CASES
+        )
+        for fraction in experiments.INPUT_LIMIT_FRACTIONS:
+            assert ext[f"tradeoff_exact_umax={fraction:g}peak_stop_reason"] == "trials"
+            limit = fraction * ext["noilc_peak_abs_input_nominal"]
+            assert (
+                ext[f"tradeoff_exact_umax={fraction:g}peak_max_abs_input"] <= limit + experiments.EXACT_LIMIT_TOLERANCE
+            )
         assert ext["u_max"] == pytest.approx(
             experiments.DEFLECTION_LIMIT_FRACTION * ext["noilc_peak_abs_input_nominal"]
         )

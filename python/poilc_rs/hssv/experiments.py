@@ -28,6 +28,7 @@ from ..laws import (
     F_SIGN_CHOICES,
     PSI_CHOICES,
     AdaptiveWeightPOILC,
+    ConstrainedILC,
     GradientPOILC,
     NormOptimalILC,
     OwensFengPOILC,
@@ -125,6 +126,13 @@ INPUT_LIMIT_FRACTIONS: tuple[float, ...] = (1.0, 0.8, 0.6, 0.4, 0.2)
 #: The deflection limit of the limited runs, as a fraction of that peak; and the penalty used.
 DEFLECTION_LIMIT_FRACTION: float = 0.5
 EFFORT_PENALTY: float = 1e-2
+#: How far past u_max the exact constrained law's max |δ_c| may be and still respect the limit.
+EXACT_LIMIT_TOLERANCE: float = 1e-9
+#: The exact constrained law (a QP a trial, ~0.05–0.15 s at N = 5000 on a loaded 2-core machine)
+#: runs on these cases only and for at most this many trials; it is compared with the clipped
+#: law's error at the same trial.
+EXACT_LIMIT_CASES: tuple[str, ...] = ("case1", "case2_eq66")
+EXACT_LIMIT_TRIALS: int = 30
 
 #: The extension's laws in words (figure legends).
 LAW_LABELS: dict[str, str] = {
@@ -132,6 +140,7 @@ LAW_LABELS: dict[str, str] = {
     "gradient_limited": "gradient, |δ_c| limited",
     "noilc": "NOILC",
     "noilc_limited": "NOILC, |δ_c| limited",
+    "noilc_constrained": "NOILC, |δ_c| limited exactly (QP)",
     "noilc_penalty": f"NOILC, effort penalty {EFFORT_PENALTY:g}",
 }
 
@@ -286,6 +295,12 @@ def _true_error(preset: str, config: ReproduceConfig, u: np.ndarray, perturbatio
     setup = _setup(preset, config.horizon, config.dt)
     plant = setup["plant"] if perturbation is None else _perturbed_plant(preset, config, *perturbation)
     return setup["reference"] - plant.simulate(u, vehicle.INITIAL_STATE)
+
+
+def _constrained_noilc(u_max: float) -> ConstrainedILC:
+    """The box |u| <= u_max as a constraint of NOILC's (w = 1) QP: ConstrainedILC with
+    Q = R = 1, NormOptimalILC(w=1)'s update when the box is inactive."""
+    return ConstrainedILC(Q=1.0, R=1.0, u_min=-u_max, u_max=u_max)
 
 
 def _series(history: Any) -> list[float]:
@@ -1086,10 +1101,12 @@ def gradient_and_noilc_with_limits(preset: str | None, config: ReproduceConfig) 
     """Extension (not in the paper): gradient POILC and norm-optimal ILC (NOILC) on Case 1
     (nominal), Case 2 (eqs. 66 and 67, default choice) and Case 3 (situation 3), each without
     and with a cavitator deflection limit |u| <= u_max (DEFLECTION_LIMIT_FRACTION of the peak
-    |delta_c| of the unconstrained NOILC on the nominal plant) and, for NOILC, with an effort
-    penalty (input_weight). Measures final ||E_J||, monotonicity and max |delta_c| per law and
-    setting, and the trade-off of final error against max |delta_c| over sweeps of
-    input_weight and u_max."""
+    |delta_c| of the unconstrained NOILC on the nominal plant) applied by clipping, for NOILC
+    also applied exactly (ConstrainedILC with NOILC's weights Q = R = 1: the box is a
+    constraint of each trial's QP) and with an effort penalty (input_weight). Measures final
+    ||E_J||, monotonicity, max |delta_c| and the stop reason per law and setting, and the
+    trade-off of final error against max |delta_c| over sweeps of input_weight and of u_max
+    (clipped and exact)."""
     assert preset is not None
     cases: dict[str, dict[str, Any]] = {
         "case1": {},
@@ -1116,14 +1133,23 @@ def gradient_and_noilc_with_limits(preset: str | None, config: ReproduceConfig) 
         "gradient_limited": GradientPOILC(w=1.0, u_max=u_max),
         "noilc": NormOptimalILC(w=1.0),
         "noilc_limited": NormOptimalILC(w=1.0, u_max=u_max),
+        "noilc_constrained": _constrained_noilc(u_max),
         "noilc_penalty": NormOptimalILC(w=1.0, input_weight=EFFORT_PENALTY),
     }
     monotone_gradient = True
     box_respected = True
+    exact_respected = True
+    exact_stops: dict[str, str] = {}
+    exact_lower: dict[str, bool] = {}
     histories = {}
+    exact_trials = min(config.trials, EXACT_LIMIT_TRIALS)
+    numbers["exact_limit_trials"] = exact_trials
     for case, kwargs in cases.items():
         for name, law in laws.items():
-            h = _run(preset, config, law, **kwargs)
+            if name == "noilc_constrained" and case not in EXACT_LIMIT_CASES:
+                continue
+            trials = exact_trials if name == "noilc_constrained" else None
+            h = _run(preset, config, law, trials=trials, **kwargs)
             histories[(case, name)] = h
             s = _summary(h)
             numbers[f"{case}_{name}_final_ratio"] = s["final_ratio"]
@@ -1135,6 +1161,13 @@ def gradient_and_noilc_with_limits(preset: str | None, config: ReproduceConfig) 
                 monotone_gradient &= s["monotone"]
             if name.endswith("_limited"):
                 box_respected &= s["max_abs_input"] <= u_max * (1 + 1e-12)
+            if name == "noilc_constrained":
+                exact_respected &= s["max_abs_input"] <= u_max + EXACT_LIMIT_TOLERANCE
+                exact_stops[case] = s["stop_reason"]
+                clipped = np.asarray(histories[(case, "noilc_limited")].error_norm)
+                clipped_ratio = float(clipped[exact_trials] / clipped[0]) if clipped[0] > 0 else 0.0
+                numbers[f"{case}_noilc_limited_ratio_at_exact_trials"] = clipped_ratio
+                exact_lower[case] = s["final_ratio"] < clipped_ratio
     trade_q = []
     for q in INPUT_WEIGHT_SWEEP:
         h = _run(preset, config, NormOptimalILC(w=1.0, input_weight=q))
@@ -1147,6 +1180,14 @@ def gradient_and_noilc_with_limits(preset: str | None, config: ReproduceConfig) 
         trade_box.append((fraction, float(np.max(np.abs(h.final_input))), float(h.error_norm[-1])))
         numbers[f"tradeoff_umax={fraction:g}peak_max_abs_input"] = trade_box[-1][1]
         numbers[f"tradeoff_umax={fraction:g}peak_final_error_norm"] = trade_box[-1][2]
+        numbers[f"tradeoff_umax={fraction:g}peak_error_norm_at_exact_trials"] = float(h.error_norm[exact_trials])
+    trade_exact = []
+    for fraction in INPUT_LIMIT_FRACTIONS:
+        h = _run(preset, config, _constrained_noilc(fraction * peak if peak > 0 else 1.0), trials=exact_trials)
+        trade_exact.append((fraction, float(np.max(np.abs(h.final_input))), float(h.error_norm[-1])))
+        numbers[f"tradeoff_exact_umax={fraction:g}peak_max_abs_input"] = trade_exact[-1][1]
+        numbers[f"tradeoff_exact_umax={fraction:g}peak_final_error_norm"] = trade_exact[-1][2]
+        numbers[f"tradeoff_exact_umax={fraction:g}peak_stop_reason"] = h.stop_reason
     choice = (
         f"{preset_choice(preset)}; w = 1; u_max = {DEFLECTION_LIMIT_FRACTION:g} x peak |delta_c| of the "
         f"unconstrained nominal NOILC = {format_value(u_max)} rad; input_weight {EFFORT_PENALTY:g}"
@@ -1187,6 +1228,36 @@ def gradient_and_noilc_with_limits(preset: str | None, config: ReproduceConfig) 
             number=f"limit {short_value(u_max)} rad",
             decided_by=f"limit = {DEFLECTION_LIMIT_FRACTION:g} x the unconstrained NOILC's peak deflection",
         ),
+        claim(
+            "the exact constrained NOILC (ConstrainedILC, the box as a QP constraint) respects |delta_c| <= u_max",
+            "poilc_rs.ConstrainedILC docs (not the paper)",
+            "max |delta_c| - u_max per case: "
+            + ", ".join(
+                f"{case} {format_value(numbers[f'{case}_noilc_constrained_max_abs_input'] - u_max)} "
+                f"(stop: {exact_stops[case]})"
+                for case in EXACT_LIMIT_CASES
+            ),
+            exact_respected,
+            choice,
+            label="the exact constrained law respects the deflection limit",
+            number=f"limit {short_value(u_max)} rad, tolerance {EXACT_LIMIT_TOLERANCE:g}",
+            decided_by=f"held = max |delta_c| <= u_max + {EXACT_LIMIT_TOLERANCE:g} rad in every case",
+        ),
+        claim(
+            "at the same deflection limit the exact constrained NOILC reaches a lower final error than clipped NOILC",
+            "poilc_rs.ConstrainedILC docs (not the paper)",
+            f"||E_j||/||E_0|| at trial {exact_trials}, clipped vs exact: "
+            + ", ".join(
+                f"{case} {format_value(numbers[f'{case}_noilc_limited_ratio_at_exact_trials'])} vs "
+                f"{format_value(numbers[f'{case}_noilc_constrained_final_ratio'])}"
+                for case in EXACT_LIMIT_CASES
+            ),
+            all(exact_lower.values()),
+            choice,
+            label="the exact limit beats clipping",
+            number=f"lower in {sum(exact_lower.values())} of {len(exact_lower)} cases",
+            decided_by=f"held = the exact law's ratio strictly below the clipped law's at trial {exact_trials} in every case",
+        ),
     ]
     figure = new_figure(config.figures, figsize=(10, 4))
     if figure is not None:
@@ -1197,12 +1268,23 @@ def gradient_and_noilc_with_limits(preset: str | None, config: ReproduceConfig) 
             f"Extension, case 1: error norm, preset {preset}",
         )
         axes = figure.add_subplot(122)
-        points = [(p[1], max(p[2], 1e-300)) for p in trade_q + trade_box]
+        points = [(p[1], max(p[2], 1e-300)) for p in trade_q + trade_box + trade_exact]
         choose_scale(axes, "x", [p[0] for p in points])
         choose_scale(axes, "y", [p[1] for p in points])
         axes.plot([p[1] for p in trade_q], [max(p[2], 1e-300) for p in trade_q], "o-", label="effort penalty swept")
         axes.plot(
-            [p[1] for p in trade_box], [max(p[2], 1e-300) for p in trade_box], "s--", label="deflection limit swept"
+            [p[1] for p in trade_box],
+            [max(p[2], 1e-300) for p in trade_box],
+            "s--",
+            label="deflection limit swept, clipping",
+        )
+        axes.plot(
+            [p[1] for p in trade_exact],
+            [max(p[2], 1e-300) for p in trade_exact],
+            "^:",
+            markerfacecolor="none",
+            markersize=8,
+            label=f"deflection limit swept, exact QP ({exact_trials} trials)",
         )
         axes.set_xlabel("largest cavitator deflection |δ_c| (rad)")
         axes.set_ylabel("final error ||E_J|| (rad/s)")
@@ -1214,7 +1296,11 @@ def gradient_and_noilc_with_limits(preset: str | None, config: ReproduceConfig) 
         "numbers": numbers,
         "claims": claims,
         "figure": figure,
-        "series": {"tradeoff_input_weight": trade_q, "tradeoff_u_max_fraction": trade_box},
+        "series": {
+            "tradeoff_input_weight": trade_q,
+            "tradeoff_u_max_fraction": trade_box,
+            "tradeoff_u_max_fraction_exact": trade_exact,
+        },
     }
 
 
@@ -1364,19 +1450,27 @@ EXPERIMENTS: list[Experiment] = [
         gradient_and_noilc_with_limits,
         setup="Not in the paper: gradient POILC and norm-optimal ILC (NOILC), w = 1, {trials} trials, on the "
         "perfect model, the eq. 66 and 67 plants and with fresh noise; each also with the cavitator "
-        f"deflection limited to {DEFLECTION_LIMIT_FRACTION:g} x the unconstrained NOILC's peak, and NOILC with "
-        f"an effort penalty {EFFORT_PENALTY:g}. The right panel trades the final error against the largest "
-        "deflection.",
+        f"deflection limited to {DEFLECTION_LIMIT_FRACTION:g} x the unconstrained NOILC's peak by clipping, NOILC "
+        "also with that limit as an exact constraint of each trial's QP (ConstrainedILC, Q = R = 1; perfect model "
+        f"and eq. 66 plant only, {EXACT_LIMIT_TRIALS} trials, to keep the run short), and NOILC "
+        f"with an effort penalty {EFFORT_PENALTY:g}. The right panel trades the final error against the largest "
+        "deflection, the limit swept with clipping and exactly.",
         quantities=(
             ("deflection limit (rad)", "u_max"),
             (f"gradient, perfect model: {_RATIO}", "case1_gradient_final_ratio"),
             (f"NOILC, perfect model: {_RATIO}", "case1_noilc_final_ratio"),
             (f"NOILC with the limit, perfect model: {_RATIO}", "case1_noilc_limited_final_ratio"),
+            (f"NOILC with the exact limit (QP), perfect model: {_RATIO}", "case1_noilc_constrained_final_ratio"),
+            (
+                "NOILC with the exact limit, perfect model: largest deflection (rad)",
+                "case1_noilc_constrained_max_abs_input",
+            ),
             (f"NOILC with the penalty, perfect model: {_RATIO}", "case1_noilc_penalty_final_ratio"),
             (f"gradient, eq. 66 plant: {_RATIO}", "case2_eq66_gradient_final_ratio"),
             (f"gradient with the limit, eq. 66 plant: {_RATIO}", "case2_eq66_gradient_limited_final_ratio"),
             (f"NOILC, eq. 66 plant: {_RATIO}", "case2_eq66_noilc_final_ratio"),
             (f"NOILC with the limit, eq. 66 plant: {_RATIO}", "case2_eq66_noilc_limited_final_ratio"),
+            (f"NOILC with the exact limit (QP), eq. 66 plant: {_RATIO}", "case2_eq66_noilc_constrained_final_ratio"),
             (f"NOILC, fresh noise: {_RATIO}", "case3_noilc_final_ratio"),
         ),
     ),
@@ -1386,6 +1480,9 @@ EXPERIMENTS: list[Experiment] = [
 __all__ = [
     "DEFLECTION_LIMIT_FRACTION",
     "EFFORT_PENALTY",
+    "EXACT_LIMIT_CASES",
+    "EXACT_LIMIT_TOLERANCE",
+    "EXACT_LIMIT_TRIALS",
     "EXPERIMENTS",
     "INPUT_LIMIT_FRACTIONS",
     "INPUT_WEIGHT_SWEEP",
