@@ -1175,12 +1175,16 @@ def gradient_and_noilc_with_limits(preset: str | None, config: ReproduceConfig) 
         numbers[f"tradeoff_q={q:g}_max_abs_input"] = trade_q[-1][1]
         numbers[f"tradeoff_q={q:g}_final_error_norm"] = trade_q[-1][2]
     trade_box = []
+    trade_box_short = []  # the clipped sweep at the exact law's trial count, to compare like with like
     for fraction in INPUT_LIMIT_FRACTIONS:
         h = _run(preset, config, NormOptimalILC(w=1.0, u_max=fraction * peak if peak > 0 else 1.0))
         trade_box.append((fraction, float(np.max(np.abs(h.final_input))), float(h.error_norm[-1])))
         numbers[f"tradeoff_umax={fraction:g}peak_max_abs_input"] = trade_box[-1][1]
         numbers[f"tradeoff_umax={fraction:g}peak_final_error_norm"] = trade_box[-1][2]
-        numbers[f"tradeoff_umax={fraction:g}peak_error_norm_at_exact_trials"] = float(h.error_norm[exact_trials])
+        h = _run(preset, config, NormOptimalILC(w=1.0, u_max=fraction * peak if peak > 0 else 1.0), trials=exact_trials)
+        trade_box_short.append((fraction, float(np.max(np.abs(h.final_input))), float(h.error_norm[-1])))
+        numbers[f"tradeoff_umax={fraction:g}peak_max_abs_input_at_exact_trials"] = trade_box_short[-1][1]
+        numbers[f"tradeoff_umax={fraction:g}peak_error_norm_at_exact_trials"] = trade_box_short[-1][2]
     trade_exact = []
     for fraction in INPUT_LIMIT_FRACTIONS:
         h = _run(preset, config, _constrained_noilc(fraction * peak if peak > 0 else 1.0), trials=exact_trials)
@@ -1268,7 +1272,7 @@ def gradient_and_noilc_with_limits(preset: str | None, config: ReproduceConfig) 
             f"Extension, case 1: error norm, preset {preset}",
         )
         axes = figure.add_subplot(122)
-        points = [(p[1], max(p[2], 1e-300)) for p in trade_q + trade_box + trade_exact]
+        points = [(p[1], max(p[2], 1e-300)) for p in trade_q + trade_box + trade_box_short + trade_exact]
         choose_scale(axes, "x", [p[0] for p in points])
         choose_scale(axes, "y", [p[1] for p in points])
         axes.plot([p[1] for p in trade_q], [max(p[2], 1e-300) for p in trade_q], "o-", label="effort penalty swept")
@@ -1277,6 +1281,13 @@ def gradient_and_noilc_with_limits(preset: str | None, config: ReproduceConfig) 
             [max(p[2], 1e-300) for p in trade_box],
             "s--",
             label="deflection limit swept, clipping",
+        )
+        axes.plot(
+            [p[1] for p in trade_box_short],
+            [max(p[2], 1e-300) for p in trade_box_short],
+            "x-.",
+            alpha=0.7,
+            label=f"deflection limit swept, clipping ({exact_trials} trials)",
         )
         axes.plot(
             [p[1] for p in trade_exact],
@@ -1299,6 +1310,7 @@ def gradient_and_noilc_with_limits(preset: str | None, config: ReproduceConfig) 
         "series": {
             "tradeoff_input_weight": trade_q,
             "tradeoff_u_max_fraction": trade_box,
+            "tradeoff_u_max_fraction_at_exact_trials": trade_box_short,
             "tradeoff_u_max_fraction_exact": trade_exact,
         },
     }
@@ -1454,13 +1466,21 @@ EXPERIMENTS: list[Experiment] = [
         "also with that limit as an exact constraint of each trial's QP (ConstrainedILC, Q = R = 1; perfect model "
         f"and eq. 66 plant only, {EXACT_LIMIT_TRIALS} trials, to keep the run short), and NOILC "
         f"with an effort penalty {EFFORT_PENALTY:g}. The right panel trades the final error against the largest "
-        "deflection, the limit swept with clipping and exactly.",
+        f"deflection, the limit swept with clipping ({{trials}} and {EXACT_LIMIT_TRIALS} trials) and exactly "
+        f"({EXACT_LIMIT_TRIALS} trials).",
         quantities=(
             ("deflection limit (rad)", "u_max"),
             (f"gradient, perfect model: {_RATIO}", "case1_gradient_final_ratio"),
             (f"NOILC, perfect model: {_RATIO}", "case1_noilc_final_ratio"),
             (f"NOILC with the limit, perfect model: {_RATIO}", "case1_noilc_limited_final_ratio"),
-            (f"NOILC with the exact limit (QP), perfect model: {_RATIO}", "case1_noilc_constrained_final_ratio"),
+            (
+                f"NOILC with the limit, perfect model, at trial {EXACT_LIMIT_TRIALS}: {_RATIO}",
+                "case1_noilc_limited_ratio_at_exact_trials",
+            ),
+            (
+                f"NOILC with the exact limit (QP), perfect model, {EXACT_LIMIT_TRIALS} trials: {_RATIO}",
+                "case1_noilc_constrained_final_ratio",
+            ),
             (
                 "NOILC with the exact limit, perfect model: largest deflection (rad)",
                 "case1_noilc_constrained_max_abs_input",
@@ -1470,7 +1490,14 @@ EXPERIMENTS: list[Experiment] = [
             (f"gradient with the limit, eq. 66 plant: {_RATIO}", "case2_eq66_gradient_limited_final_ratio"),
             (f"NOILC, eq. 66 plant: {_RATIO}", "case2_eq66_noilc_final_ratio"),
             (f"NOILC with the limit, eq. 66 plant: {_RATIO}", "case2_eq66_noilc_limited_final_ratio"),
-            (f"NOILC with the exact limit (QP), eq. 66 plant: {_RATIO}", "case2_eq66_noilc_constrained_final_ratio"),
+            (
+                f"NOILC with the limit, eq. 66 plant, at trial {EXACT_LIMIT_TRIALS}: {_RATIO}",
+                "case2_eq66_noilc_limited_ratio_at_exact_trials",
+            ),
+            (
+                f"NOILC with the exact limit (QP), eq. 66 plant, {EXACT_LIMIT_TRIALS} trials: {_RATIO}",
+                "case2_eq66_noilc_constrained_final_ratio",
+            ),
             (f"NOILC, fresh noise: {_RATIO}", "case3_noilc_final_ratio"),
         ),
     ),
