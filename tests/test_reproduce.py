@@ -283,8 +283,9 @@ def test_report_first_screen_holds_every_verdict(tiny_run):
 def test_report_is_short_and_plain(tiny_run):
     _, _results, report = tiny_run
     # The report before issue 18 was 75 KB at the paper's settings and dumped every key; the
-    # tiny run has the same structure (the numbers only differ in their digits).
-    assert len(report.encode()) <= 75155 // 4
+    # tiny run has the same structure (the numbers only differ in their digits). Issue 17 added
+    # the tracking study's section (2.4 KB: one row a design), on top of that budget.
+    assert len(report.encode()) <= 75155 // 4 + 2500
     text = re.sub(r"\]\([^)]*\)|<!--.*?-->", "", report)  # figure paths and section markers hold names
     assert not re.findall(r"\b[a-z0-9]+_[a-z0-9]+_[a-z0-9_]+\b", text), "snake_case keys leak into the report"
     for fragment in ("config.", "index 26", "= horizon", "the notes'", "WEIGHT_SWEEP", "DEFLECTION_LIMIT"):

@@ -136,6 +136,14 @@ def add_reproduce_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--store-outputs", action="store_true", help="save every trial's output of Case 1 to outputs/case1-<preset>.npz"
     )
+    parser.add_argument(
+        "--box-samples",
+        type=non_negative_int,
+        default=8,
+        metavar="M",
+        help="random samples of the eq. 66/67 box the tracking study runs besides its 8 vertices "
+        "(default: %(default)s; the full study: 1000)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar (default: one on a terminal)")
 
 
@@ -164,6 +172,7 @@ def reproduce_command(args: argparse.Namespace, parser: argparse.ArgumentParser)
         seed=args.seed,
         figures=not args.no_figures,
         store_outputs=args.store_outputs,
+        box_samples=args.box_samples,
     )
     try:
         results = reproduce.run(config, progress=False if args.no_progress else None)

@@ -23,6 +23,7 @@ from typing import Any, Literal, cast
 import numpy as np
 
 from .._history import STOP_DIVERGED, STOP_F_ZERO
+from .._run_in import with_run_in
 from ..laws import (
     F0_RULES,
     F_SIGN_CHOICES,
@@ -30,6 +31,7 @@ from ..laws import (
     AdaptiveWeightPOILC,
     ConstrainedILC,
     GradientPOILC,
+    ModelFreeILC,
     NormOptimalILC,
     OwensFengPOILC,
 )
@@ -37,9 +39,17 @@ from ..lifted import LiftedOperator
 from ..noise import GaussianNoise
 from ..plant import StateSpace
 from ..spectral import spectral_bounds
+from ..sweeps import sweep
 from ..trials import run_trials
-from ..uncertainty import PERTURBATION_DOMAINS, THEOREM2_MU_BOUND, uncertainty_measure
-from . import vehicle
+from ..uncertainty import (
+    PERTURBATION_DOMAINS,
+    THEOREM2_MU_BOUND,
+    Perturbations,
+    box_vertices,
+    random_box,
+    uncertainty_measure,
+)
+from . import tracking, vehicle
 from .criteria import (
     BETA_VANISHED_RATIO,
     BOUNDED_FACTOR,
@@ -70,6 +80,9 @@ class ReproduceConfig:
         seed: seed of the measurement-noise generator (Case 3).
         figures: whether to draw PNG figures.
         store_outputs: save every trial's output of Case 1 to ``outputs/case1-<preset>.npz``.
+        box_samples: random samples of the uncertainty box (``random_box``, seed 0) the tracking
+            study runs besides the 8 vertices (the reproduction's default keeps it short; the
+            full study is 1000).
     """
 
     out: Path
@@ -80,6 +93,7 @@ class ReproduceConfig:
     seed: int = 0
     figures: bool = True
     store_outputs: bool = False
+    box_samples: int = 8
 
     def to_json(self) -> dict[str, Any]:
         data = asdict(self)
@@ -102,8 +116,8 @@ class Experiment:
     title: str
     function: ExperimentFunction
     per_preset: bool = True
-    #: What was run, in plain words for REPORT.md (``{trials}``, ``{horizon}``, ``{dt_ms}`` and
-    #: ``{duration_s}`` are filled in from the configuration).
+    #: What was run, in plain words for REPORT.md (``{trials}``, ``{horizon}``, ``{dt_ms}``,
+    #: ``{duration_s}`` and ``{box_samples}`` are filled in from the configuration).
     setup: str = ""
     #: The quantities REPORT.md tables for this experiment: (name in words with unit, key of
     #: the numbers); every other number is in results.json only.
@@ -1316,6 +1330,272 @@ def gradient_and_noilc_with_limits(preset: str | None, config: ReproduceConfig) 
     }
 
 
+#: The tracking study: the tighter deflection limit of its clipped variant of the design, rad.
+TRACKING_TIGHT_LIMIT: float = 0.1
+
+#: The tracking study's designs in words (REPORT.md and figure legends); ``design`` is
+#: :func:`poilc_rs.hssv.design`.
+TRACKING_LABELS: dict[str, str] = {
+    "paper": "paper's law (adaptive-weight POILC, w = 1)",
+    "paper_run_in": "paper's law, run-in",
+    "noilc": "NOILC (w = 1)",
+    "noilc_run_in": "NOILC, run-in",
+    "gradient": "gradient POILC (w = 1)",
+    "gradient_run_in": "gradient POILC, run-in",
+    "mf_gradient": "model-free gradient",
+    "mf_gradient_run_in": "model-free gradient, run-in",
+    "mf_cg": "model-free CG",
+    "design": "the design: model-free CG, run-in, |δ_c| clipped at 0.15",
+    "design_tight": f"model-free CG, run-in, |δ_c| clipped at {TRACKING_TIGHT_LIMIT:g}",
+}
+
+#: The tracking study's model-based designs, also run under the measurement noise of Case 3
+#: (the model-free laws take only a noise that repeats every trial for now).
+TRACKING_NOISE_DESIGNS: tuple[str, ...] = (
+    "paper",
+    "paper_run_in",
+    "noilc",
+    "noilc_run_in",
+    "gradient",
+    "gradient_run_in",
+)
+
+
+#: The designs rerun on their worst point of the box (the figure, the deflection rate and the
+#: plant runs).
+TRACKING_RERUN: tuple[str, ...] = ("paper", "noilc_run_in", "mf_cg", "design")
+
+
+def _tracking_laws(preset: str) -> dict[str, tuple[Any, int]]:
+    """name -> (law, run-in samples) of every design of the tracking study (one setting each;
+    every run-in is the shipped design's)."""
+    chosen = tracking.design(cast(vehicle.Preset, preset))
+    s = chosen.run_in
+    return {
+        "paper": (AdaptiveWeightPOILC(w=1.0), 0),
+        "paper_run_in": (AdaptiveWeightPOILC(w=1.0), s),
+        "noilc": (NormOptimalILC(w=1.0), 0),
+        "noilc_run_in": (NormOptimalILC(w=1.0), s),
+        "gradient": (GradientPOILC(w=1.0), 0),
+        "gradient_run_in": (GradientPOILC(w=1.0), s),
+        "mf_gradient": (ModelFreeILC(), 0),
+        "mf_gradient_run_in": (ModelFreeILC(), s),
+        "mf_cg": (ModelFreeILC(method="conjugate-gradient"), 0),
+        "design": (chosen.law, s),
+        "design_tight": (ModelFreeILC(method="conjugate-gradient", u_max=TRACKING_TIGHT_LIMIT), s),
+    }
+
+
+def _box(bounds: Sequence[float], samples: int) -> Perturbations:
+    """The 8 vertices of the box and ``samples`` random points of it (seed 0), continuous domain."""
+    points = box_vertices(bounds, domain="continuous")
+    return points + random_box(bounds, samples, 0, domain="continuous") if samples > 0 else points
+
+
+def _reference(preset: str, config: ReproduceConfig, run_in: int) -> Any:
+    command = _setup(preset, config.horizon, config.dt)["reference"]
+    return command if run_in == 0 else with_run_in(command, run_in)
+
+
+def _box_sweep(preset: str, config: ReproduceConfig, laws: Sequence[Any], run_in: int, box: Perturbations) -> Any:
+    """The (perturbation x law) runs of one run-in on the box, in Rust on all cores."""
+    setup = _setup(preset, config.horizon, config.dt)
+    adaptive = any(isinstance(law, AdaptiveWeightPOILC) for law in laws)
+    return sweep(
+        setup["plant"],
+        _reference(preset, config, run_in),
+        list(laws),
+        box,
+        config.trials,
+        x0=vehicle.INITIAL_STATE,
+        mu=False,
+        continuous_model=vehicle.continuous_matrices(None, cast(vehicle.Preset, preset)),
+        bounds=_bounds(preset, config) if adaptive and run_in == 0 else None,
+    )
+
+
+def _box_numbers(result: Any, index: int) -> dict[str, Any]:
+    """Share monotone / at the target, worst and median ratio, max |δ_c| of one law's rows."""
+    mask = result.law == index
+    ratio = np.where(np.isfinite(result.final_relative_error[mask]), result.final_relative_error[mask], np.inf)
+    monotone = np.asarray(result.monotone[mask], dtype=bool)
+    worst = int(np.flatnonzero(mask)[int(np.argmax(ratio))])
+    return {
+        "runs": int(mask.sum()),
+        "monotone_share": float(np.mean(monotone)),
+        "target_share": float(np.mean(ratio <= tracking.TARGET_RATIO)),
+        "worst_ratio": float(np.max(ratio)),
+        "median_ratio": float(np.median(ratio)),
+        "max_abs_input": float(np.nanmax(result.max_abs_input[mask])),
+        "diverged": int(np.count_nonzero(result.stop_reason[mask] == STOP_DIVERGED)),
+        "worst_deltas": [float(result.delta_a[worst]), float(result.delta_b[worst]), float(result.delta_c[worst])],
+    }
+
+
+def _summary_text(stats: dict[str, Any]) -> str:
+    """ "<share> % monotone, worst <ratio>" for REPORT.md."""
+    return f"{100 * stats['monotone_share']:.4g} % monotone, worst {stats['worst_ratio']:.4g}"
+
+
+def _plant_runs(history: Any) -> int:
+    """Plant runs of a history: its trials plus the model-free law's extra experiments."""
+    extra = 0 if history.experiments is None else int(np.sum(history.experiments))
+    return int(history.updates) + 1 + extra
+
+
+def _max_rate(history: Any, dt: float) -> float:
+    """max |δ_c(t+1) − δ_c(t)| / dt of the final input, rad/s."""
+    u = np.asarray(history.final_input, dtype=float).reshape(-1)
+    return float(np.max(np.abs(np.diff(u))) / dt) if u.size > 1 else 0.0
+
+
+def _box_run(preset: str, config: ReproduceConfig, law: Any, run_in: int, deltas: Sequence[float]) -> Any:
+    """One run of a tracking design on the eq. 65 plant of ``deltas`` (continuous domain)."""
+    setup = _setup(preset, config.horizon, config.dt)
+    return run_trials(
+        setup["plant"],
+        _reference(preset, config, run_in),
+        law,
+        config.trials,
+        x0=vehicle.INITIAL_STATE,
+        plant=_perturbed_plant(preset, config, tuple(deltas), "continuous"),
+        bounds=_bounds(preset, config) if isinstance(law, AdaptiveWeightPOILC) and run_in == 0 else None,
+    )
+
+
+def _noise_numbers(preset: str, config: ReproduceConfig, law: Any, run_in: int) -> tuple[float, float]:
+    """(measured, noise-free) final ||E_K|| (rad/s, command samples) on the nominal plant under
+    the fresh Gaussian noise of Case 3."""
+    setup = _setup(preset, config.horizon, config.dt)
+    reference = _reference(preset, config, run_in)
+    history = run_trials(
+        setup["plant"],
+        reference,
+        law,
+        config.trials,
+        x0=vehicle.INITIAL_STATE,
+        noise=GaussianNoise(vehicle.MEASUREMENT_NOISE_VARIANCE),
+        seed=config.seed,
+        bounds=_bounds(preset, config) if isinstance(law, AdaptiveWeightPOILC) and run_in == 0 else None,
+    )
+    output = setup["plant"].simulate(history.final_input, vehicle.INITIAL_STATE)
+    true_error = setup["reference"] - np.asarray(output)[run_in:]
+    return float(history.error_norm[-1]), float(np.linalg.norm(true_error))
+
+
+def tracking_study(preset: str | None, config: ReproduceConfig) -> dict:
+    """Extension (issue 17): what tracking is achievable on the uncertainty box of eq. 66 with
+    the nominal model. Each design (the paper's law, NOILC, gradient POILC, model-free gradient
+    and conjugate-gradient ILC, each without and with the design's run-in, and the design
+    clipped at two deflection limits) runs config.trials updates on the 8 vertices of the box
+    and config.box_samples random samples of it (continuous domain, one Rust sweep per run-in),
+    from x0 = [0, 0.1]. Reports per design the share of the box converging monotonically (and
+    to ||E_K||/||E_0|| <= 1e-3), the worst and median ratio, max |delta_c|, and, on its worst
+    perturbation, the deflection rate and the plant runs; the design also on the eq. 67 box;
+    the model-based designs under the noise of Case 3 (nominal plant). Figure: error over trials
+    at each design's worst perturbation, and the deflection the design needs there."""
+    assert preset is not None
+    setup = _setup(preset, config.horizon, config.dt)
+    laws = _tracking_laws(preset)
+    chosen = tracking.design(cast(vehicle.Preset, preset))
+    box = _box(vehicle.UNCERTAINTY_BOUNDS_EQ66, config.box_samples)
+    numbers: dict[str, Any] = {
+        "run_in": chosen.run_in,
+        "u_max": chosen.u_max,
+        "target_ratio": tracking.TARGET_RATIO,
+        "box_points": len(box.deltas),
+        "box_samples": config.box_samples,
+    }
+    vertices = _box(vehicle.UNCERTAINTY_BOUNDS_EQ66, 0)
+    groups: list[tuple[int, list[str], Perturbations]] = [
+        (0, [n for n, (_, r) in laws.items() if r == 0], vertices),
+        (chosen.run_in, [n for n, (_, r) in laws.items() if r > 0 and n != "design"], vertices),
+        (chosen.run_in, ["design"], box),
+    ]
+    histories: dict[str, Any] = {}
+    for run_in, names, points in groups:
+        result = _box_sweep(preset, config, [laws[n][0] for n in names], run_in, points)
+        for index, name in enumerate(names):
+            stats = _box_numbers(result, index)
+            numbers.update({f"{name}_{key}": value for key, value in stats.items()})
+            numbers[f"{name}_summary"] = _summary_text(stats)
+            if name in TRACKING_RERUN:
+                h = _box_run(preset, config, laws[name][0], run_in, tuple(stats["worst_deltas"]))
+                histories[name] = h
+                numbers[f"{name}_worst_max_rate"] = _max_rate(h, config.dt)
+                numbers[f"{name}_plant_runs"] = _plant_runs(h)
+    box67 = _box(vehicle.UNCERTAINTY_BOUNDS_EQ67, config.box_samples)
+    e67 = _box_numbers(_box_sweep(preset, config, [chosen.law], chosen.run_in, box67), 0)
+    numbers.update({f"eq67_design_{key}": value for key, value in e67.items()})
+    numbers["eq67_design_summary"] = _summary_text(e67) + f", max |δ_c| {e67['max_abs_input']:.4g} rad"
+    for name in TRACKING_NOISE_DESIGNS:
+        law, run_in = laws[name]
+        measured, true = _noise_numbers(preset, config, law, run_in)
+        numbers[f"noise_{name}_measured_final_error_norm"] = measured
+        numbers[f"noise_{name}_true_final_error_norm"] = true
+    numbers["noise_noilc_run_in_summary"] = (
+        f"{numbers['noise_noilc_run_in_measured_final_error_norm']:.4g} / "
+        f"{numbers['noise_noilc_run_in_true_final_error_norm']:.4g}"
+    )
+    numbers["noise_model_free"] = "pending: model-free laws take only FixedNoise"
+    held = bool(
+        numbers["design_monotone_share"] == 1.0
+        and numbers["design_worst_ratio"] <= tracking.TARGET_RATIO
+        and numbers["design_max_abs_input"] <= chosen.u_max
+    )
+    choice = (
+        f"{preset_choice(preset)}; model = nominal, plant = perturbed (continuous A, B, C of eq. 65); "
+        f"{numbers['box_points']} points of the eq. 66 box (8 vertices + {config.box_samples} random, seed 0); "
+        f"{chosen.describe()}"
+    )
+    claims = [
+        claim(
+            "High-performance tracking of high-speed supercavitating vehicles with uncertain parameters",
+            "title; Sec. 5, Case 2 (eq. 66)",
+            f"the design (model-free CG, run-in {chosen.run_in}, clip {chosen.u_max:g} rad): monotone on "
+            f"{format_value(100 * numbers['design_monotone_share'])} % of {numbers['box_points']} box points, worst "
+            f"||E_K||/||E_0|| = {format_value(numbers['design_worst_ratio'])}, max |delta_c| = "
+            f"{format_value(numbers['design_max_abs_input'])} rad; the paper's law: worst "
+            f"{format_value(numbers['paper_worst_ratio'])}",
+            held,
+            choice,
+            label="a design tracks on the whole eq. 66 box (not the paper's law)",
+            number=f"worst error ratio {short_value(numbers['design_worst_ratio'])}, "
+            f"{short_value(100 * numbers['design_monotone_share'])} % monotone",
+            decided_by=f"held = monotone everywhere, worst ratio <= {tracking.TARGET_RATIO:g}, max |delta_c| <= "
+            f"{chosen.u_max:g} rad on the vertices + {config.box_samples} samples",
+        )
+    ]
+    figure = new_figure(config.figures, figsize=(10, 4))
+    if figure is not None:
+        error_axes(
+            figure,
+            121,
+            {TRACKING_LABELS[name]: h for name, h in histories.items()},
+            f"Tracking: error at each design's worst point, preset {preset}",
+        )
+        axes = figure.add_subplot(122)
+        design_history = histories["design"]
+        u = np.asarray(design_history.final_input, dtype=float).reshape(-1)
+        times = (np.arange(u.size) - chosen.run_in + int(setup["plant"].relative_degree)) * config.dt
+        axes.plot(times, u, label="δ_c of the design, last trial")
+        axes.axhline(chosen.u_max, color="k", linestyle="--", linewidth=0.8, label=f"limit {chosen.u_max:g} rad")
+        axes.axhline(-chosen.u_max, color="k", linestyle="--", linewidth=0.8)
+        axes.axvline(0.0, color="grey", linestyle=":", linewidth=0.8, label="command starts")
+        axes.set_xlabel("t (s)")
+        axes.set_ylabel("cavitator deflection δ_c (rad)")
+        axes.set_title("the deflection the design needs (worst point)")
+        axes.grid(True, alpha=0.3)
+        axes.legend(fontsize=7)
+        figure.tight_layout()
+    return {
+        "numbers": numbers,
+        "claims": claims,
+        "figure": figure,
+        "series": {f"{name}_error_norm": _series(h) for name, h in histories.items()},
+    }
+
+
 _ERROR = "(rad/s)"
 _RATIO = "final / initial error"
 
@@ -1501,6 +1781,29 @@ EXPERIMENTS: list[Experiment] = [
             (f"NOILC, fresh noise: {_RATIO}", "case3_noilc_final_ratio"),
         ),
     ),
+    Experiment(
+        "ext_tracking",
+        "Extension: what tracking is achievable",
+        tracking_study,
+        setup="Not in the paper (issue 17): designs with the nominal model and one setting each, {trials} updates "
+        "on the eq. 66 box (continuous A, B, C): the design, poilc_rs.hssv.design, on its 8 vertices and "
+        "{box_samples} random samples (1000 with --box-samples 1000), the others on the vertices. The design is "
+        "model-free conjugate-gradient ILC (gradient and step measured on the plant), a run-in chosen on the "
+        "nominal model, the cavitator clipped at 0.15 rad. Rows: share of the points monotone (no rise at all, "
+        "so a run wobbling at the rounding floor is not), share at error ratio 1e-3, worst ratio. Model-free laws "
+        "take no fresh noise yet.",
+        quantities=(
+            ("box points, the design (vertices + samples)", "box_points"),
+            ("run-in (samples)", "run_in"),
+            *tuple((label, f"{name}_summary") for name, label in TRACKING_LABELS.items()),
+            ("the design: median error ratio", "design_median_ratio"),
+            ("the design: largest deflection (rad)", "design_max_abs_input"),
+            ("the design: largest deflection rate, worst point (rad/s)", "design_worst_max_rate"),
+            ("the design: plant runs", "design_plant_runs"),
+            ("the design, eq. 67 box", "eq67_design_summary"),
+            (f"NOILC, run-in, fresh noise: measured / noise-free final error {_ERROR}", "noise_noilc_run_in_summary"),
+        ),
+    ),
 ]
 
 
@@ -1515,6 +1818,10 @@ __all__ = [
     "INPUT_WEIGHT_SWEEP",
     "LAW_LABELS",
     "SURFACE_TRIALS",
+    "TRACKING_LABELS",
+    "TRACKING_NOISE_DESIGNS",
+    "TRACKING_RERUN",
+    "TRACKING_TIGHT_LIMIT",
     "WEIGHT_EFFECT_MIN",
     "WEIGHT_SWEEP",
     "Experiment",
@@ -1528,5 +1835,6 @@ __all__ = [
     "gradient_and_noilc_with_limits",
     "model_facts",
     "owens_feng_vs_adaptive_weight",
+    "tracking_study",
     "weight_effect",
 ]

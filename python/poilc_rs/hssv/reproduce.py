@@ -74,6 +74,7 @@ def run(
                 horizon=config.horizon,
                 dt_ms=f"{1e3 * config.dt:g}",
                 duration_s=f"{config.horizon * config.dt:g}",
+                box_samples=config.box_samples,
             ),
             "quantities": [list(q) for q in experiment.quantities],
         }
