@@ -927,6 +927,8 @@ CASES = [
     ),
     # hssv
     E("hssv-unknown-preset", ValueError, "preset", lambda t: hssv.model("nope"), names="preset"),
+    E("hssv-design-unknown-preset", ValueError, "preset", lambda t: hssv.design("nope")),  # type: ignore[arg-type]
+    E("hssv-design-horizon-zero", ValueError, "horizon", lambda t: hssv.design("physical", horizon=0)),
 ]
 
 

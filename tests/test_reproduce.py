@@ -42,6 +42,7 @@ def run_cli(capsys, *argv):
         (["--horizon", "2.5"], "--horizon", "positive integer"),
         (["--preset", "nonphysical"], "--preset", "invalid choice"),
         (["--seed", "-1"], "--seed", "non-negative integer"),
+        (["--box-samples", "-1"], "--box-samples", "non-negative integer"),
     ],
 )
 def test_bad_options_exit_2_naming_the_option(capsys, tmp_path, argv, option, words):
@@ -284,7 +285,7 @@ def test_report_is_short_and_plain(tiny_run):
     _, _results, report = tiny_run
     # The report before issue 18 was 75 KB at the paper's settings and dumped every key; the
     # tiny run has the same structure (the numbers only differ in their digits). Issue 17 added
-    # the tracking study's section (2.4 KB: one row a design), on top of that budget.
+    # the tracking study's section (2.8 KB, one row a design; the rest of the report had 0.6 KB spare).
     assert len(report.encode()) <= 75155 // 4 + 2500
     text = re.sub(r"\]\([^)]*\)|<!--.*?-->", "", report)  # figure paths and section markers hold names
     assert not re.findall(r"\b[a-z0-9]+_[a-z0-9]+_[a-z0-9_]+\b", text), "snake_case keys leak into the report"

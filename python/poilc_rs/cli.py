@@ -139,7 +139,7 @@ def add_reproduce_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--box-samples",
         type=non_negative_int,
-        default=8,
+        default=0,
         metavar="M",
         help="random samples of the eq. 66/67 box the tracking study runs besides its 8 vertices "
         "(default: %(default)s; the full study: 1000)",

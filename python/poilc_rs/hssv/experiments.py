@@ -81,8 +81,8 @@ class ReproduceConfig:
         figures: whether to draw PNG figures.
         store_outputs: save every trial's output of Case 1 to ``outputs/case1-<preset>.npz``.
         box_samples: random samples of the uncertainty box (``random_box``, seed 0) the tracking
-            study runs besides the 8 vertices (the reproduction's default keeps it short; the
-            full study is 1000).
+            study runs its design on besides the 8 vertices (default 0 keeps the reproduction
+            short; the full study is 1000, ``--box-samples 1000``).
     """
 
     out: Path
@@ -93,7 +93,7 @@ class ReproduceConfig:
     seed: int = 0
     figures: bool = True
     store_outputs: bool = False
-    box_samples: int = 8
+    box_samples: int = 0
 
     def to_json(self) -> dict[str, Any]:
         data = asdict(self)
@@ -1433,8 +1433,11 @@ def _box_numbers(result: Any, index: int) -> dict[str, Any]:
 
 
 def _summary_text(stats: dict[str, Any]) -> str:
-    """ "<share> % monotone, worst <ratio>" for REPORT.md."""
-    return f"{100 * stats['monotone_share']:.4g} % monotone, worst {stats['worst_ratio']:.4g}"
+    """The share monotone, the share at the target ratio and the worst ratio, for REPORT.md."""
+    return (
+        f"{100 * stats['monotone_share']:.4g} % monotone, {100 * stats['target_share']:.4g} % at "
+        f"{tracking.TARGET_RATIO:g}, worst {stats['worst_ratio']:.4g}"
+    )
 
 
 def _plant_runs(history: Any) -> int:
@@ -1488,12 +1491,14 @@ def tracking_study(preset: str | None, config: ReproduceConfig) -> dict:
     the nominal model. Each design (the paper's law, NOILC, gradient POILC, model-free gradient
     and conjugate-gradient ILC, each without and with the design's run-in, and the design
     clipped at two deflection limits) runs config.trials updates on the 8 vertices of the box
-    and config.box_samples random samples of it (continuous domain, one Rust sweep per run-in),
-    from x0 = [0, 0.1]. Reports per design the share of the box converging monotonically (and
-    to ||E_K||/||E_0|| <= 1e-3), the worst and median ratio, max |delta_c|, and, on its worst
-    perturbation, the deflection rate and the plant runs; the design also on the eq. 67 box;
-    the model-based designs under the noise of Case 3 (nominal plant). Figure: error over trials
-    at each design's worst perturbation, and the deflection the design needs there."""
+    (continuous domain, one Rust sweep per run-in), from x0 = [0, 0.1]; the shipped design
+    (poilc_rs.hssv.design) also on config.box_samples random samples of it (1000 for the full
+    study). Reports per design the share of the points converging monotonically and to
+    ||E_K||/||E_0|| <= 1e-3, the worst and median ratio, max |delta_c|, and, on its worst point
+    (designs of TRACKING_RERUN), the deflection rate and the plant runs; the design also on the
+    eq. 67 box; the model-based designs under the noise of Case 3 (nominal plant; the model-free
+    laws take only a noise that repeats every trial for now). Figure: error over trials at each
+    rerun design's worst point, and the deflection the design needs there."""
     assert preset is not None
     setup = _setup(preset, config.horizon, config.dt)
     laws = _tracking_laws(preset)
@@ -1512,7 +1517,7 @@ def tracking_study(preset: str | None, config: ReproduceConfig) -> dict:
         (chosen.run_in, [n for n, (_, r) in laws.items() if r > 0 and n != "design"], vertices),
         (chosen.run_in, ["design"], box),
     ]
-    histories: dict[str, Any] = {}
+    worst_points: dict[str, tuple[int, tuple[float, ...]]] = {}
     for run_in, names, points in groups:
         result = _box_sweep(preset, config, [laws[n][0] for n in names], run_in, points)
         for index, name in enumerate(names):
@@ -1520,17 +1525,20 @@ def tracking_study(preset: str | None, config: ReproduceConfig) -> dict:
             numbers.update({f"{name}_{key}": value for key, value in stats.items()})
             numbers[f"{name}_summary"] = _summary_text(stats)
             if name in TRACKING_RERUN:
-                h = _box_run(preset, config, laws[name][0], run_in, tuple(stats["worst_deltas"]))
-                histories[name] = h
-                numbers[f"{name}_worst_max_rate"] = _max_rate(h, config.dt)
-                numbers[f"{name}_plant_runs"] = _plant_runs(h)
+                worst_points[name] = (run_in, tuple(stats["worst_deltas"]))
+    reruns = _parallel_map(
+        lambda name: _box_run(preset, config, laws[name][0], *worst_points[name]), list(TRACKING_RERUN)
+    )
+    histories = dict(zip(TRACKING_RERUN, reruns, strict=True))
+    for name, h in histories.items():
+        numbers[f"{name}_worst_max_rate"] = _max_rate(h, config.dt)
+        numbers[f"{name}_plant_runs"] = _plant_runs(h)
     box67 = _box(vehicle.UNCERTAINTY_BOUNDS_EQ67, config.box_samples)
     e67 = _box_numbers(_box_sweep(preset, config, [chosen.law], chosen.run_in, box67), 0)
     numbers.update({f"eq67_design_{key}": value for key, value in e67.items()})
     numbers["eq67_design_summary"] = _summary_text(e67) + f", max |δ_c| {e67['max_abs_input']:.4g} rad"
-    for name in TRACKING_NOISE_DESIGNS:
-        law, run_in = laws[name]
-        measured, true = _noise_numbers(preset, config, law, run_in)
+    noisy = _parallel_map(lambda name: _noise_numbers(preset, config, *laws[name]), list(TRACKING_NOISE_DESIGNS))
+    for name, (measured, true) in zip(TRACKING_NOISE_DESIGNS, noisy, strict=True):
         numbers[f"noise_{name}_measured_final_error_norm"] = measured
         numbers[f"noise_{name}_true_final_error_norm"] = true
     numbers["noise_noilc_run_in_summary"] = (
