@@ -19,6 +19,24 @@
 //! Q_j(i) = σ √(−2 ln u₁) cos(2π u₂)             (Box–Muller, σ² the variance)
 //! ```
 //!
+//! # ln and cos, branch-free (so that a block of draws runs in SIMD lanes)
+//!
+//! The logarithm and the cosine of the draw are evaluated here, not by the platform's libm, with
+//! the same IEEE operations (+, −, ×, ÷, √, exact conversions; no fused multiply-add) on every
+//! machine, so that a draw is the same number whether it is computed one at a time
+//! ([`TrialNoise::add`]) or a block at a time in SIMD lanes ([`fill_standard_normal`], compiled
+//! for AVX-512 and AVX2 with run-time dispatch): the results are bit-identical across machines and
+//! paths, and within about 2 ulp of libm's (the NumPy reference, `np.log` and `np.cos`):
+//!
+//! ```text
+//! ln x:   x = 2^k m, m ∈ [√2/2, √2) (exact), f = m − 1 (exact), s = f / (2 + f), z = s²,
+//!         ln(1 + f) = 2 atanh s = (f − s f) + s T(z),  T(z) = 2 Σ_{i=1..10} z^i / (2i + 1),
+//!         ln x = k ln2_hi + (ln(1 + f) + k ln2_lo)          (|s| ≤ 0.1716: truncation < 1e−18)
+//! cos x:  k = ⌊x · 2/π + ½⌋, r = ((x − k P₁) − k P₂) − k P₃ (Cody–Waite, P₁ + P₂ + P₃ = π/2 to
+//!         119 bits, k P₁ and k P₂ exact), |r| ≤ π/4, and by the quadrant k mod 4
+//!         cos x = cos r, −sin r, −cos r, sin r,   Taylor series to r¹⁷ (sin) and r¹⁸ (cos)
+//! ```
+//!
 //! # Several output channels
 //!
 //! The output of a plant with p outputs is stacked time-major (entry i = t·p + r for sample t,
@@ -31,7 +49,7 @@
 use crate::error::{ensure_finite, Error, Result};
 
 /// SplitMix64 output for state `x` (see the module documentation).
-#[inline]
+#[inline(always)]
 pub fn splitmix64(x: u64) -> u64 {
     let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -40,14 +58,104 @@ pub fn splitmix64(x: u64) -> u64 {
 }
 
 /// The standard normal sample (seed, trial, sample) of the module documentation.
-#[inline]
+#[inline(always)]
 fn gaussian(key: u64, sample: u64) -> f64 {
     const SCALE: f64 = 1.0 / (1u64 << 53) as f64;
     let a = splitmix64(key ^ sample.wrapping_mul(2));
     let b = splitmix64(key ^ sample.wrapping_mul(2).wrapping_add(1));
-    let u1 = ((a >> 11) + 1) as f64 * SCALE;
-    let u2 = (b >> 11) as f64 * SCALE;
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    // (a >> 11) < 2⁵³: the conversion through i64 is exact (and vectorises).
+    let u1 = (((a >> 11) + 1) as i64) as f64 * SCALE;
+    let u2 = ((b >> 11) as i64) as f64 * SCALE;
+    (-2.0 * ln(u1)).sqrt() * cos(std::f64::consts::TAU * u2)
+}
+
+/// [`gaussian`] out of line: a sample loop that adds one draw at a time stays small.
+#[inline(never)]
+fn one_gaussian(key: u64, sample: u64) -> f64 {
+    gaussian(key, sample)
+}
+
+/// ln x for a positive normal x (module documentation; no branches).
+#[inline(always)]
+fn ln(x: f64) -> f64 {
+    const LN2_HI: f64 = f64::from_bits(0x3FE6_2E42_FEF0_0000); // ln 2 to 33 bits: k LN2_HI is exact
+    const LN2_LO: f64 = 7.440_617_110_012_397e-11; // ln 2 − LN2_HI, rounded
+    const T: [f64; 10] = [
+        2.0 / 21.0,
+        2.0 / 19.0,
+        2.0 / 17.0,
+        2.0 / 15.0,
+        2.0 / 13.0,
+        2.0 / 11.0,
+        2.0 / 9.0,
+        2.0 / 7.0,
+        2.0 / 5.0,
+        2.0 / 3.0,
+    ];
+    let bits = x.to_bits();
+    let mut k = ((bits >> 52) as i64 - 1023) as f64;
+    let mut m = f64::from_bits((bits & 0x000F_FFFF_FFFF_FFFF) | 0x3FF0_0000_0000_0000);
+    let big = m > std::f64::consts::SQRT_2;
+    m = if big { m * 0.5 } else { m };
+    k += if big { 1.0 } else { 0.0 };
+    let f = m - 1.0;
+    let s = f / (2.0 + f);
+    let z = s * s;
+    let t = T.iter().fold(0.0, |acc, c| acc * z + c) * z;
+    k * LN2_HI + ((f - s * f + s * t) + k * LN2_LO)
+}
+
+/// cos x for 0 ≤ x < 2π (module documentation; no branches).
+#[inline(always)]
+fn cos(x: f64) -> f64 {
+    const P1: f64 = f64::from_bits(0x3FF9_21FB_5440_0000); // π/2 to 33 bits
+    const P2: f64 = f64::from_bits(0x3DD0_B461_1A60_0000); // the next 33 bits
+    const P3: f64 = f64::from_bits(0x3BA3_198A_2E03_7073); // the rest, rounded
+                                                           // (−1)^i/(2i+1)! for i = 8 … 1 (sin) and (−1)^i/(2i)! for i = 9 … 1 (cos): the factorials
+                                                           // are exact in f64, so each coefficient is rounded once.
+    const SIN: [f64; 8] = [
+        1.0 / 355_687_428_096_000.0,
+        -1.0 / 1_307_674_368_000.0,
+        1.0 / 6_227_020_800.0,
+        -1.0 / 39_916_800.0,
+        1.0 / 362_880.0,
+        -1.0 / 5_040.0,
+        1.0 / 120.0,
+        -1.0 / 6.0,
+    ];
+    const COS: [f64; 9] = [
+        -1.0 / 6_402_373_705_728_000.0,
+        1.0 / 20_922_789_888_000.0,
+        -1.0 / 87_178_291_200.0,
+        1.0 / 479_001_600.0,
+        -1.0 / 3_628_800.0,
+        1.0 / 40_320.0,
+        -1.0 / 720.0,
+        1.0 / 24.0,
+        -1.0 / 2.0,
+    ];
+    let k = (x * std::f64::consts::FRAC_2_PI + 0.5) as i64;
+    let kf = k as f64;
+    let r = ((x - kf * P1) - kf * P2) - kf * P3;
+    let z = r * r;
+    let sin = r + r * z * SIN.iter().fold(0.0, |acc, c| acc * z + c);
+    let cos = 1.0 + z * COS.iter().fold(0.0, |acc, c| acc * z + c);
+    let value = if k & 1 == 0 { cos } else { sin };
+    if (k + 1) & 2 == 0 {
+        value
+    } else {
+        -value
+    }
+}
+
+/// `out[i]` = the standard normal draw of sample `first + i` for trial key `key` (the module
+/// documentation's formula without σ), a block at a time: the loop runs in SIMD lanes where the
+/// machine has AVX-512 or AVX2 (dispatched at run time), with the same values as [`gaussian`].
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512dq+avx512vl", "x86_64+avx2"))]
+pub fn fill_standard_normal(key: u64, first: u64, out: &mut [f64]) {
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = gaussian(key, first + i as u64);
+    }
 }
 
 /// The noise of one trial, sample by sample ([`MeasurementNoise::for_trial`]).
@@ -79,9 +187,9 @@ impl TrialNoise<'_> {
             TrialNoise::None => y,
             TrialNoise::Table(q) => y + q[i],
             TrialNoise::Sinusoid { amplitude, omega, offset } => y + amplitude * (omega * i as f64 + offset).sin(),
-            TrialNoise::Gaussian { sigma, key } => y + sigma * gaussian(key, i as u64),
+            TrialNoise::Gaussian { sigma, key } => y + sigma * one_gaussian(key, i as u64),
             TrialNoise::GaussianChannels { variances, key } => {
-                y + variances[i % variances.len()].sqrt() * gaussian(key, i as u64)
+                y + variances[i % variances.len()].sqrt() * one_gaussian(key, i as u64)
             }
         }
     }
@@ -251,6 +359,28 @@ impl MeasurementNoise {
         }
     }
 
+    /// [`Self::for_trial`] with a Gaussian trial drawn into `buffer` a block at a time
+    /// ([`fill_standard_normal`], SIMD) and returned as a table: the same values, computed
+    /// several times faster than one draw per [`TrialNoise::add`]. `buffer` is resized to `dim`
+    /// for a Gaussian noise and left alone otherwise.
+    pub fn for_trial_in<'a>(&'a self, trial: usize, dim: usize, buffer: &'a mut Vec<f64>) -> TrialNoise<'a> {
+        match self.for_trial(trial, dim) {
+            TrialNoise::Gaussian { sigma, key } => {
+                draw_into(buffer, dim, key);
+                buffer.iter_mut().for_each(|v| *v *= sigma);
+                TrialNoise::Table(buffer)
+            }
+            TrialNoise::GaussianChannels { variances, key } => {
+                draw_into(buffer, dim, key);
+                for (i, v) in buffer.iter_mut().enumerate() {
+                    *v *= variances[i % variances.len()].sqrt();
+                }
+                TrialNoise::Table(buffer)
+            }
+            other => other,
+        }
+    }
+
     /// `y += Q_trial`.
     pub fn add_to(&self, trial: usize, y: &mut [f64]) {
         let q = self.for_trial(trial, y.len());
@@ -260,6 +390,13 @@ impl MeasurementNoise {
             }
         }
     }
+}
+
+/// `buffer` = the `dim` standard normal draws of trial key `key`.
+fn draw_into(buffer: &mut Vec<f64>, dim: usize, key: u64) {
+    buffer.clear();
+    buffer.resize(dim, 0.0);
+    fill_standard_normal(key, 0, buffer);
 }
 
 /// Every variance finite and ≥ 0.
@@ -281,6 +418,55 @@ mod tests {
         // Reference values of SplitMix64 seeded with 0 (state advances by the golden gamma).
         assert_eq!(splitmix64(0), 0xE220_A839_7B1D_CDAF);
         assert_eq!(splitmix64(0x9E37_79B9_7F4A_7C15), 0x6E78_9E6A_A1B9_65F4);
+    }
+
+    #[test]
+    fn ln_and_cos_are_within_two_ulp_of_libm() {
+        // On the draw's whole domain and beyond: u₁ ∈ (0, 1] at every binade down to 2⁻¹⁰⁶, 2π u₂ over
+        // [0, 2π), including the points next to the zeros of cos, where only an accurate
+        // reduction keeps the relative error small.
+        let ulps = |a: f64, b: f64| ((a - b) / (b.abs() * f64::EPSILON)).abs();
+        let mut state = 17u64;
+        let mut next = || {
+            state = splitmix64(state);
+            state
+        };
+        for _ in 0..200_000 {
+            // A 53-bit fraction in (0, 1] moved into a random binade down to 2⁻¹⁰⁶ (still normal).
+            let u1 = (((next() >> 11) + 1) as f64) * 2f64.powi(-53) * 2f64.powi(-((next() % 54) as i32));
+            if u1 != 1.0 {
+                assert!(ulps(ln(u1), u1.ln()) <= 2.0, "ln {u1:e}: {} vs {}", ln(u1), u1.ln());
+            }
+            let x = std::f64::consts::TAU * ((next() >> 11) as f64) * 2f64.powi(-53);
+            assert!(ulps(cos(x), x.cos()) <= 2.0, "cos {x:e}: {} vs {}", cos(x), x.cos());
+        }
+        assert_eq!(ln(1.0), 0.0);
+        for k in 1..4 {
+            // The doubles nearest k π/2: cos there is about 6e−17 and must keep its digits.
+            let x = k as f64 * std::f64::consts::FRAC_PI_2;
+            for y in [f64::from_bits(x.to_bits() - 1), x, f64::from_bits(x.to_bits() + 1)] {
+                assert!(ulps(cos(y), y.cos()) <= 2.0, "cos {y:e}: {} vs {}", cos(y), y.cos());
+            }
+        }
+    }
+
+    #[test]
+    fn a_block_of_draws_is_the_draws_one_at_a_time() {
+        // fill_standard_normal (SIMD where the machine has it) against gaussian, bit for bit,
+        // on a length that is no multiple of the vector width and from an offset.
+        let key = splitmix64(splitmix64(9) ^ 4);
+        let mut block = vec![0.0; 1003];
+        fill_standard_normal(key, 5, &mut block);
+        for (i, v) in block.iter().enumerate() {
+            assert_eq!(v.to_bits(), gaussian(key, 5 + i as u64).to_bits(), "draw {i}");
+        }
+        let noise = MeasurementNoise::GaussianChannels { variances: vec![0.3, 2.0], seed: 9, same_every_trial: false };
+        let mut buffer = Vec::new();
+        let table = noise.for_trial_in(4, 1002, &mut buffer);
+        let direct = noise.for_trial(4, 1002);
+        for i in 0..1002 {
+            assert_eq!(table.add(i, 0.25).to_bits(), direct.add(i, 0.25).to_bits(), "entry {i}");
+        }
     }
 
     #[test]

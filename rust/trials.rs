@@ -37,6 +37,8 @@
 //! model products and a few O(N) passes, with no copies (inputs, outputs and errors are
 //! double-buffered and swapped).
 
+use std::cell::RefCell;
+
 use crate::error::{ensure_finite, ensure_len, try_with_capacity, Error, Result};
 use crate::laws::{updated_input, InputUpdate, Law, LawRunner, Step};
 use crate::lifted::{LiftedOperator, LinearOperator};
@@ -237,7 +239,8 @@ pub fn run_trials(
     };
     let mut experiments: Vec<u32> = try_with_capacity("trials", if model_free { k } else { 0 })?;
 
-    let sensor = Sensor { free_response: plant.free_response, noise, reference, skip };
+    let sensor =
+        Sensor { free_response: plant.free_response, noise, reference, skip, noise_buffer: RefCell::default() };
     // Measures trial j with input u into y, e; returns (‖E_j‖², ‖E_j‖²_cmd) (non-finite on
     // overflow).
     let measure = |j: usize, u: &[f64], y: &mut [f64], e: &mut [f64]| -> Norms {
@@ -469,6 +472,8 @@ struct Sensor<'a> {
     noise: &'a MeasurementNoise,
     reference: &'a [f64],
     skip: usize,
+    /// A Gaussian trial's noise, drawn a block at a time ([`MeasurementNoise::for_trial_in`]).
+    noise_buffer: RefCell<Vec<f64>>,
 }
 
 impl Sensor<'_> {
@@ -482,7 +487,8 @@ impl Sensor<'_> {
 
     /// With `y` = G U of trial `trial`: y += d + Q_trial, e = r − y; returns the norms.
     fn finish(&self, trial: usize, y: &mut [f64], e: &mut [f64]) -> Norms {
-        let q = self.noise.for_trial(trial, y.len());
+        let mut buffer = self.noise_buffer.borrow_mut();
+        let q = self.noise.for_trial_in(trial, y.len(), &mut buffer);
         let add_noise = |i, v| q.add(i, v);
         let (mut head, mut sum) = (0.0, 0.0);
         for (i, (yi, ei)) in y.iter_mut().zip(e.iter_mut()).enumerate() {
@@ -557,8 +563,11 @@ impl Sensor<'_> {
         e: &mut [f64],
     ) -> Norms {
         // Without noise the sample loop stays small enough to be inlined into the recursion.
-        match self.noise.for_trial(trial, y.len()) {
+        let mut buffer = self.noise_buffer.borrow_mut();
+        match self.noise.for_trial_in(trial, y.len(), &mut buffer) {
             TrialNoise::None => self.fused(realization, &mut input, y, e, |_, v| v),
+            // A Gaussian noise arrives here as a table (drawn a block at a time), as `add` would.
+            TrialNoise::Table(q) => self.fused(realization, &mut input, y, e, |i, v| v + q[i]),
             q => self.fused(realization, &mut input, y, e, |i, v| q.add(i, v)),
         }
     }
@@ -765,7 +774,13 @@ mod tests {
                 MeasurementNoise::Sinusoid { amplitude: 0.1, frequency: 0.01, phase: 0.3, phase_step: 0.2 },
             ] {
                 for limit in [None, Some(0.8)] {
-                    let sensor = Sensor { free_response: &free, noise: &noise, reference: &reference, skip: 0 };
+                    let sensor = Sensor {
+                        free_response: &free,
+                        noise: &noise,
+                        reference: &reference,
+                        skip: 0,
+                        noise_buffer: RefCell::default(),
+                    };
                     let (beta, trial) = (0.37, 4);
                     let mut separate = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
                     for i in 0..n {
