@@ -16,6 +16,10 @@
       u₁     = ((a >> 11) + 1) · 2⁻⁵³,  u₂ = (b >> 11) · 2⁻⁵³
       Q_j(i) = √variance · √(−2 ln u₁) · cos(2π u₂)
 
+  The Rust core evaluates ln and cos with its own branch-free series (``rust/noise.rs``), the
+  same bits on every machine and within 2 ulp of NumPy's ``np.log`` and ``np.cos``, which the
+  reference uses.
+
 A 1-D array passed as ``noise`` means :class:`FixedNoise`, a 2-D array :class:`TrialNoise`.
 
 Plants with p outputs: the output is stacked time-major (flat entry i = t·p + r for sample t,
