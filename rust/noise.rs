@@ -78,7 +78,7 @@ fn one_gaussian(key: u64, sample: u64) -> f64 {
 /// ln x for a positive normal x (module documentation; no branches).
 #[inline(always)]
 fn ln(x: f64) -> f64 {
-    const LN2_HI: f64 = f64::from_bits(0x3FE6_2E42_FEF0_0000); // ln 2 to 33 bits: k LN2_HI is exact
+    const LN2_HI: f64 = 0.693_147_180_485_539_1; // ln 2 to 33 bits (0x3FE62E42FEF00000): k LN2_HI is exact
     const LN2_LO: f64 = 7.440_617_110_012_397e-11; // ln 2 − LN2_HI, rounded
     const T: [f64; 10] = [
         2.0 / 21.0,
@@ -108,11 +108,11 @@ fn ln(x: f64) -> f64 {
 /// cos x for 0 ≤ x < 2π (module documentation; no branches).
 #[inline(always)]
 fn cos(x: f64) -> f64 {
-    const P1: f64 = f64::from_bits(0x3FF9_21FB_5440_0000); // π/2 to 33 bits
-    const P2: f64 = f64::from_bits(0x3DD0_B461_1A60_0000); // the next 33 bits
-    const P3: f64 = f64::from_bits(0x3BA3_198A_2E03_7073); // the rest, rounded
-                                                           // (−1)^i/(2i+1)! for i = 8 … 1 (sin) and (−1)^i/(2i)! for i = 9 … 1 (cos): the factorials
-                                                           // are exact in f64, so each coefficient is rounded once.
+    const P1: f64 = 1.570_796_326_734_125_6; // π/2 to 33 bits (0x3FF921FB54400000)
+    const P2: f64 = 6.077_100_506_303_966e-11; // the next 33 bits (0x3DD0B4611A600000)
+    const P3: f64 = 2.022_266_248_795_950_6e-21; // the rest, rounded (0x3BA3198A2E037073)
+                                                 // (−1)^i/(2i+1)! for i = 8 … 1 (sin) and (−1)^i/(2i)! for i = 9 … 1 (cos): the factorials
+                                                 // are exact in f64, so each coefficient is rounded once.
     const SIN: [f64; 8] = [
         1.0 / 355_687_428_096_000.0,
         -1.0 / 1_307_674_368_000.0,
@@ -448,6 +448,24 @@ mod tests {
                 assert!(ulps(cos(y), y.cos()) <= 2.0, "cos {y:e}: {} vs {}", cos(y), y.cos());
             }
         }
+    }
+
+    #[test]
+    fn the_split_constants_are_the_bits_they_name() {
+        // The decimal literals above (f64::from_bits is not const at the crate's MSRV).
+        let bits = [0x3FE6_2E42_FEF0_0000u64, 0x3FF9_21FB_5440_0000, 0x3DD0_B461_1A60_0000, 0x3BA3_198A_2E03_7073];
+        let values = [
+            0.693_147_180_485_539_1f64,
+            1.570_796_326_734_125_6,
+            6.077_100_506_303_966e-11,
+            2.022_266_248_795_950_6e-21,
+        ];
+        for (b, v) in bits.iter().zip(values) {
+            assert_eq!(v.to_bits(), *b);
+        }
+        // ln 2 and π/2 to 119 bits: the parts sum to the f64 constants.
+        assert_eq!(values[0] + 7.440_617_110_012_397e-11, std::f64::consts::LN_2);
+        assert_eq!(values[1] + values[2] + values[3], std::f64::consts::FRAC_PI_2);
     }
 
     #[test]
