@@ -910,6 +910,17 @@ fn filter_law(
 }
 
 impl LawRunner {
+    /// The state of a model-free law (`None` for the others).
+    pub fn model_free(&self) -> Option<&ModelFreeState> {
+        self.model_free.as_ref()
+    }
+
+    /// The state of a model-free law, mutable (the [`crate::trials::Learner`] steps it
+    /// experiment by experiment).
+    pub fn model_free_mut(&mut self) -> Option<&mut ModelFreeState> {
+        self.model_free.as_mut()
+    }
+
     /// The update of a model-free law (eqs. M1–M3): `experiment(δ, out)` writes the plant's
     /// measured zero-state response G_plant δ; the record's β is the step taken, and the second
     /// value the number of experiments the update cost. `u_next` is written

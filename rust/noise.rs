@@ -19,6 +19,24 @@
 //! Q_j(i) = σ √(−2 ln u₁) cos(2π u₂)             (Box–Muller, σ² the variance)
 //! ```
 //!
+//! # The experiments of model-free laws
+//!
+//! A model-free update (eqs. M1–M5 of [`crate::filters::model_free`]) runs experiments on the
+//! plant between trial j and trial j + 1: e = 1 the adjoint experiment, e = 2 the step
+//! experiment. Each gets its own Gaussian draw, keyed off the trial's key,
+//!
+//! ```text
+//! k_{j,e} = h(k_j ^ e),   e = 1 (adjoint), 2 (step)                                       (N1)
+//! ```
+//!
+//! with a, b, u₁, u₂ and Q as above (k_{j,e} for k_j). The trial's own draw k_j is unchanged,
+//! so the trials of a model-free run see the same noise as those of any other law with the same
+//! seed, and the draws depend on (seed, j, e, i) only, never on a thread count.
+//! [`MeasurementNoise::for_experiment`] gives `None` for the noises that repeat every run (none,
+//! fixed, Gaussian with `same_every_trial`, a sinusoid with `phase_step = 0`), which cancel in
+//! the experiments' differences; a per-trial table or a sinusoid that moves between trials has
+//! no value for an experiment and is refused there.
+//!
 //! # Several output channels
 //!
 //! The output of a plant with p outputs is stacked time-major (entry i = t·p + r for sample t,
@@ -251,6 +269,37 @@ impl MeasurementNoise {
         }
     }
 
+    /// The noise of experiment `experiment` (1 adjoint, 2 step) after trial `trial` of a
+    /// model-free update, by (N1): `None` for a noise that repeats every run (it cancels in the
+    /// experiment's difference y(u_j + δ) − y(u_j)), and for the per-trial table and the moving
+    /// sinusoid, which [`Self::repeats_every_run`] callers refuse first.
+    pub fn for_experiment(&self, trial: usize, experiment: u32) -> Option<TrialNoise<'_>> {
+        let key = |seed: u64| splitmix64(splitmix64(splitmix64(seed) ^ trial as u64) ^ u64::from(experiment));
+        match self {
+            MeasurementNoise::Gaussian { variance, seed, same_every_trial: false } => {
+                Some(TrialNoise::Gaussian { sigma: variance.sqrt(), key: key(*seed) })
+            }
+            MeasurementNoise::GaussianChannels { variances, seed, same_every_trial: false } => {
+                Some(TrialNoise::GaussianChannels { variances, key: key(*seed) })
+            }
+            _ => None,
+        }
+    }
+
+    /// Whether the noise is the same in every run (situation 1), so that it cancels in a
+    /// difference of two runs; `Some(false)` for the seeded Gaussian that changes between runs,
+    /// `None` for the kinds that define a value for trials only (a per-trial table, a sinusoid
+    /// whose phase moves between trials).
+    pub fn repeats_every_run(&self) -> Option<bool> {
+        match self {
+            MeasurementNoise::None | MeasurementNoise::Fixed(_) => Some(true),
+            MeasurementNoise::Gaussian { same_every_trial, .. }
+            | MeasurementNoise::GaussianChannels { same_every_trial, .. } => Some(*same_every_trial),
+            MeasurementNoise::Sinusoid { phase_step, .. } => (*phase_step == 0.0).then_some(true),
+            MeasurementNoise::PerTrial { .. } => None,
+        }
+    }
+
     /// `y += Q_trial`.
     pub fn add_to(&self, trial: usize, y: &mut [f64]) {
         let q = self.for_trial(trial, y.len());
@@ -346,6 +395,38 @@ mod tests {
         scalar.add_to(5, &mut b);
         assert_eq!(a, b);
         assert_eq!(channels.with_seed(3).seed(), Some(3));
+    }
+
+    #[test]
+    fn experiment_draws_are_keyed_off_the_trial_and_independent() {
+        // (N1): k_{j,e} = h(k_j ^ e); the trial's own draw is untouched.
+        let noise = MeasurementNoise::Gaussian { variance: 2.0, seed: 5, same_every_trial: false };
+        let Some(TrialNoise::Gaussian { sigma, key }) = noise.for_experiment(3, 2) else { panic!() };
+        let TrialNoise::Gaussian { key: trial_key, .. } = noise.for_trial(3, 10) else { panic!() };
+        assert_eq!(key, splitmix64(trial_key ^ 2));
+        assert_eq!(sigma, 2f64.sqrt());
+        let draws = |q: TrialNoise| (0..20_000).map(|i| q.add(i, 0.0)).collect::<Vec<f64>>();
+        let (a, s, t) = (
+            draws(noise.for_experiment(3, 1).unwrap()),
+            draws(noise.for_experiment(3, 2).unwrap()),
+            draws(noise.for_trial(3, 0)),
+        );
+        for (x, y) in [(&a, &s), (&a, &t), (&s, &t)] {
+            let corr = x.iter().zip(y).map(|(p, q)| p * q).sum::<f64>() / (2.0 * x.len() as f64);
+            assert!(corr.abs() < 0.05, "{corr}");
+        }
+        for repeating in [
+            MeasurementNoise::None,
+            MeasurementNoise::Fixed(vec![1.0; 4]),
+            MeasurementNoise::Gaussian { variance: 1.0, seed: 1, same_every_trial: true },
+            MeasurementNoise::Sinusoid { amplitude: 1.0, frequency: 0.1, phase: 0.0, phase_step: 0.0 },
+        ] {
+            assert_eq!(repeating.repeats_every_run(), Some(true), "{repeating:?}");
+            assert!(repeating.for_experiment(0, 1).is_none());
+        }
+        let moving = MeasurementNoise::Sinusoid { amplitude: 1.0, frequency: 0.1, phase: 0.0, phase_step: 0.1 };
+        assert_eq!(moving.repeats_every_run(), None);
+        assert_eq!(noise.repeats_every_run(), Some(false));
     }
 
     #[test]

@@ -38,7 +38,8 @@
 //! double-buffered and swapped).
 
 use crate::error::{ensure_finite, ensure_len, try_with_capacity, Error, Result};
-use crate::laws::{updated_input, InputUpdate, Law, LawRunner, Step};
+use crate::filters::AfterAdjoint;
+use crate::laws::{updated_input, InputUpdate, Law, LawRunner, Step, StepRecord};
 use crate::lifted::{LiftedOperator, LinearOperator};
 use crate::noise::{MeasurementNoise, TrialNoise};
 use crate::plant::{dot, LiftedRealization};
@@ -283,13 +284,23 @@ pub fn run_trials(
         let nxt = 1 - cur;
         let (u_cur, u_next) = split_pair(&mut u, cur);
         let planned = if model_free {
-            // The experiments run on the plant: its zero-state response G_plant δ (eq. M1–M3).
-            runner.plan_model_free(|x, out| plant.operator.apply(x, out), u_cur, &e[cur], u_next).map(
-                |(record, count)| {
-                    experiments.push(count);
-                    (record, InputUpdate::Written)
-                },
-            )
+            // The experiments run on the plant: its zero-state response G_plant δ (eq. M1–M3),
+            // with the noise difference Q_{j,e} − Q_j of (M5) when the noise changes between
+            // runs (drawn by (N1) of crate::noise; none added when it repeats: bit for bit the
+            // noise-free response).
+            let trial_noise = noise.for_trial(j, n);
+            let mut count = 0u32;
+            let experiment = |x: &[f64], out: &mut [f64]| {
+                plant.operator.apply(x, out);
+                count += 1;
+                if let Some(q) = noise.for_experiment(j, count) {
+                    out.iter_mut().enumerate().for_each(|(i, v)| *v = q.add(i, *v) - trial_noise.add(i, 0.0));
+                }
+            };
+            runner.plan_model_free(experiment, u_cur, &e[cur], u_next).map(|(record, count)| {
+                experiments.push(count);
+                (record, InputUpdate::Written)
+            })
         } else {
             runner.plan(model, u_cur, &y[cur], &e[cur], e2_law, u_next)
         };
@@ -437,9 +448,10 @@ pub fn run_trials(
 }
 
 /// What the model-free laws need of the plant and the noise: Gᵀ E = R G R E (eq. G2) holds for a
-/// time-invariant plant, and a noise that changes between runs would enter the measured
-/// gradient, which the trial loop does not model yet (a repeating noise cancels in the
-/// experiment's difference y(u_j + δ) − y(u_j)).
+/// time-invariant plant, and each experiment needs a noise value: a noise that repeats every run
+/// cancels in the experiment's difference y(u_j + δ) − y(u_j), a seeded Gaussian gets a draw of
+/// its own per experiment ((N1) of [`crate::noise`], (M5)), and the kinds defined per trial only
+/// (a per-trial table, a sinusoid whose phase moves between trials) are refused.
 fn check_model_free(plant: &Plant<'_>, noise: &MeasurementNoise) -> Result<()> {
     if plant.operator.realization().is_some_and(|r| r.horizon().is_some()) {
         return Err(Error::argument(
@@ -448,13 +460,14 @@ fn check_model_free(plant: &Plant<'_>, noise: &MeasurementNoise) -> Result<()> {
              the reversed error, which holds for a time-invariant plant only",
         ));
     }
-    match noise {
-        MeasurementNoise::None | MeasurementNoise::Fixed(_) => Ok(()),
-        _ => Err(Error::argument(
+    match noise.repeats_every_run() {
+        Some(_) => Ok(()),
+        None => Err(Error::argument(
             "noise",
-            "ModelFreeILC in run_trials takes no noise or a FixedNoise (which cancels in each \
-             experiment's difference); a noise that changes between runs would need its own draws \
-             for every experiment, which the trial loop does not make yet",
+            "ModelFreeILC runs experiments between the trials, and a TrialNoise or a SinusoidNoise with \
+             phase_step ≠ 0 defines the noise of the trials only; use a GaussianNoise (each experiment \
+             gets its own draw), a FixedNoise or a SinusoidNoise with phase_step = 0 (which cancel in \
+             each experiment's difference)",
         )),
     }
 }
@@ -596,8 +609,62 @@ fn split_pair(pair: &mut [Vec<f64>; 2], cur: usize) -> (&[f64], &mut [f64]) {
     }
 }
 
+/// What the [`Learner`] asks the caller to run next: the trial proper, or one of the plant
+/// experiments of a model-free update (eq. M4 of [`crate::filters::model_free`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Experiment {
+    /// Trial j: apply U_j; its error E_j = r − Y_j is the one that counts.
+    Trial,
+    /// The adjoint experiment: apply U_j + R Q E_j (the reversed weighted error added to the
+    /// trial's input); its output minus Y_j, reversed, is Gᵀ Q E_j (G2).
+    Adjoint,
+    /// The step experiment (optimal step only): apply U_j + p_j; its output minus Y_j is G p_j,
+    /// the denominator of α in (M2)/(M3).
+    Step,
+}
+
+impl Experiment {
+    /// Every kind, in the order of their codes in a saved learner.
+    pub const ALL: [Experiment; 3] = [Experiment::Trial, Experiment::Adjoint, Experiment::Step];
+
+    /// The name used by the Python API (the one place each name is spelled).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Experiment::Trial => "trial",
+            Experiment::Adjoint => "adjoint",
+            Experiment::Step => "step",
+        }
+    }
+
+    /// The kind called `name`, or an error naming `argument`.
+    pub fn from_name(argument: &str, name: &str) -> Result<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name).ok_or_else(|| {
+            Error::argument(argument, format!("is {name:?}, expected \"trial\", \"adjoint\" or \"step\""))
+        })
+    }
+}
+
+/// The mid-update state of a model-free [`Learner`], as [`Learner::saved_model_free`] gives it
+/// and [`Learner::restore_model_free`] takes it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelFreeSnapshot {
+    /// The kind of the coming measurement.
+    pub next: Experiment,
+    /// Y_j of the trial the update started from (empty when `next` is the trial).
+    pub trial_output: Vec<f64>,
+    /// g_j, the last measured gradient.
+    pub gradient: Vec<f64>,
+    /// p_j of (M3) (empty for the gradient method).
+    pub direction: Vec<f64>,
+    /// ‖g_{j−1}‖² of (M3), `None` before the first conjugate-gradient update.
+    pub previous_g2: Option<f64>,
+    /// Plant experiments (besides trials) measured so far.
+    pub experiments: u64,
+}
+
 /// Trial-by-trial learning for hardware: the caller runs U_j on the real system and hands back
-/// the measured Y_j.
+/// the measured Y_j. For a model-free law each update also asks for its experiments in turn
+/// ([`Learner::next_experiment`]; eqs. M4, M5 of [`crate::filters::model_free`]).
 pub struct Learner {
     reference: Vec<f64>,
     runner: LawRunner,
@@ -605,19 +672,22 @@ pub struct Learner {
     next: Vec<f64>,
     error: Vec<f64>,
     trial: usize,
+    /// The kind of the coming measurement (always `Trial` for model-based laws).
+    kind: Experiment,
+    /// Y_j of the current update's trial (model-free laws).
+    trial_output: Vec<f64>,
+    /// The input of the coming experiment, U_j + δ (model-free laws).
+    experiment_input: Vec<f64>,
+    /// Plant experiments measured so far (besides trials).
+    experiments: u64,
+    /// The experiments the last completed update cost (model-free laws), else `None`.
+    completed: Option<u32>,
 }
 
 impl Learner {
     /// Starts at trial 0 with U_0 = `u0` (zeros when `None`).
     /// The model is not owned: pass the same one to [`Learner::update`].
     pub fn new(model: &LiftedOperator, reference: &[f64], law: &Law, u0: Option<&[f64]>) -> Result<Self> {
-        if law.is_model_free() {
-            return Err(Error::argument(
-                "law",
-                "ModelFreeILC needs plant experiments between trials, which the Learner does not ask \
-                 for yet; run it with run_trials(model, reference, law, trials, plant=...)",
-            ));
-        }
         let (n, cols) = (model.rows(), model.cols());
         ensure_len("reference", reference, n)?;
         ensure_finite("reference", reference)?;
@@ -630,6 +700,7 @@ impl Learner {
             None => vec![0.0; cols],
         };
         let runner = LawRunner::new(law, model)?;
+        let model_free = law.is_model_free();
         Ok(Learner {
             reference: reference.to_vec(),
             runner,
@@ -637,12 +708,42 @@ impl Learner {
             next: vec![0.0; cols],
             error: vec![0.0; n],
             trial: 0,
+            kind: Experiment::Trial,
+            trial_output: if model_free { vec![0.0; n] } else { Vec::new() },
+            experiment_input: if model_free { vec![0.0; cols] } else { Vec::new() },
+            experiments: 0,
+            completed: None,
         })
     }
 
-    /// U_j, the input to apply in the coming trial.
+    /// The input to apply in the coming measurement: U_j for a trial, U_j + δ for an experiment
+    /// ([`Learner::next_experiment`]).
     pub fn next_input(&self) -> &[f64] {
+        match self.kind {
+            Experiment::Trial => &self.input,
+            _ => &self.experiment_input,
+        }
+    }
+
+    /// U_j, the input of the coming (or current) trial.
+    pub fn trial_input(&self) -> &[f64] {
         &self.input
+    }
+
+    /// The kind of the coming measurement.
+    pub fn next_experiment(&self) -> Experiment {
+        self.kind
+    }
+
+    /// Plant experiments (besides trials) measured so far.
+    pub fn experiments(&self) -> u64 {
+        self.experiments
+    }
+
+    /// The experiments the update completed by the last [`Learner::update`] cost (model-free
+    /// laws; `None` when that call did not complete one).
+    pub fn completed_experiments(&self) -> Option<u32> {
+        self.completed
     }
 
     /// The trial index j of the coming trial.
@@ -670,7 +771,8 @@ impl Learner {
         self.runner.message()
     }
 
-    /// Restores a saved state (trial index, U_j, F_j).
+    /// Restores a saved state (trial index, U_j, F_j); a model-free learner restarts at the
+    /// trial (its mid-update state with [`Learner::restore_model_free`]).
     pub fn restore(&mut self, trial: usize, input: &[f64], f_current: f64) -> Result<()> {
         ensure_len("input", input, self.input.len())?;
         ensure_finite("input", input)?;
@@ -678,27 +780,83 @@ impl Learner {
         self.input.copy_from_slice(input);
         self.trial = trial;
         self.runner.set_f_current(f_current);
+        self.kind = Experiment::Trial;
         Ok(())
     }
 
-    /// Takes the measured Y_j of the input from [`Learner::next_input`], forms E_j and moves to
-    /// U_{j+1}. Returns ‖E_j‖ and what the law computed; on F_j = 0, E_j = 0 or infeasible
-    /// limits ([`Step::Infeasible`], [`Learner::message`] says which) the input stays.
+    /// The mid-update state of a model-free learner (`None` for the other laws).
+    pub fn saved_model_free(&self) -> Option<ModelFreeSnapshot> {
+        let state = self.runner.model_free()?;
+        let (gradient, direction, previous_g2) = state.saved();
+        let trial_output = if self.kind == Experiment::Trial { Vec::new() } else { self.trial_output.clone() };
+        Some(ModelFreeSnapshot {
+            next: self.kind,
+            trial_output,
+            gradient: gradient.to_vec(),
+            direction: direction.to_vec(),
+            previous_g2,
+            experiments: self.experiments,
+        })
+    }
+
+    /// Restores a model-free learner's mid-update state (after [`Learner::restore`], which set
+    /// U_j): the experiment inputs are formed again from U_j, Y_j and the saved directions, so
+    /// the continuation is the one the saved learner would have made. Errors name the field
+    /// (`state.…`).
+    pub fn restore_model_free(&mut self, saved: &ModelFreeSnapshot) -> Result<()> {
+        let Some(state) = self.runner.model_free_mut() else {
+            return Err(Error::argument("state", "holds a model-free update, but the law is not ModelFreeILC"));
+        };
+        state.restore(&saved.gradient, &saved.direction, saved.previous_g2)?;
+        if saved.next == Experiment::Step && state.experiments() < 2 {
+            return Err(Error::argument("state.mf_experiment", "is \"step\", but the law has a fixed step"));
+        }
+        self.experiments = saved.experiments;
+        self.kind = Experiment::Trial;
+        if saved.next == Experiment::Trial {
+            return Ok(());
+        }
+        ensure_len("state.mf_trial_output", &saved.trial_output, self.trial_output.len())?;
+        ensure_finite("state.mf_trial_output", &saved.trial_output)?;
+        self.trial_output.copy_from_slice(&saved.trial_output);
+        self.set_error_from_trial_output();
+        let Learner { runner, input, error, experiment_input, .. } = self;
+        let state = runner.model_free_mut().expect("checked above");
+        let delta = match saved.next {
+            Experiment::Adjoint => state.adjoint_input(error),
+            _ => state.direction(),
+        };
+        experiment_input.iter_mut().zip(input.iter()).zip(delta).for_each(|((x, u), d)| *x = u + d);
+        self.kind = saved.next;
+        Ok(())
+    }
+
+    /// E_j = r − Y_j from the stored trial output; returns ‖E_j‖².
+    fn set_error_from_trial_output(&mut self) -> f64 {
+        error_of(&self.reference, &self.trial_output, &mut self.error)
+    }
+
+    /// Takes the measured output of the input from [`Learner::next_input`]. For a trial: forms
+    /// E_j and moves to U_{j+1} (a model-free law: to its adjoint experiment). Returns ‖E_j‖ and
+    /// what the law computed; on F_j = 0, E_j = 0 or infeasible limits ([`Step::Infeasible`],
+    /// [`Learner::message`] says which) the input stays. For an experiment of a model-free
+    /// update ([`Learner::next_experiment`] not `Trial`): its measured output minus Y_j is the
+    /// zero-state response (M4); after the last experiment the input moves to U_{j+1}, and the
+    /// returned ‖E_j‖ is the trial's. An error leaves the learner where it was (the same
+    /// measurement can be given again).
     pub fn update(&mut self, model: &LiftedOperator, measured_output: &[f64]) -> Result<(f64, Step)> {
         if (model.rows(), model.cols()) != (self.error.len(), self.input.len()) {
             return Err(Error::argument("model", "has a different N, m or p from the learner's"));
         }
         ensure_len("measured_output", measured_output, self.error.len())?;
         ensure_finite("measured_output", measured_output)?;
-        let mut e2 = 0.0;
-        for ((ei, ri), yi) in self.error.iter_mut().zip(&self.reference).zip(measured_output) {
-            *ei = ri - yi;
-            e2 += *ei * *ei;
+        self.completed = None;
+        if self.runner.law().is_model_free() {
+            return self.update_model_free(measured_output);
         }
+        let e2 = error_of(&self.reference, measured_output, &mut self.error);
         if !e2.is_finite() {
-            return Err(Error::Numerical(
-                "measured_output: ‖r − y‖² is not finite (the output or the reference is too large)".into(),
-            ));
+            return Err(non_finite_error());
         }
         if e2 == 0.0 {
             return Ok((0.0, Step::Updated(Default::default())));
@@ -719,17 +877,139 @@ impl Learner {
         if let Step::Updated(_) = step {
             if !self.next.iter().all(|v| v.is_finite()) {
                 // Never hand a non-finite input to hardware.
-                return Err(Error::Numerical(format!(
-                    "measured_output: the next input overflowed (‖E_j‖ = {:e}); the law's gain is \
-                     too large for this error",
-                    e2.sqrt()
-                )));
+                return Err(overflowed_input(e2));
             }
             std::mem::swap(&mut self.input, &mut self.next);
             self.trial += 1;
         }
         Ok((e2.sqrt(), step))
     }
+
+    /// [`Learner::update`] of a model-free law: the measurement of the trial or of one of its
+    /// experiments (M4).
+    fn update_model_free(&mut self, measured_output: &[f64]) -> Result<(f64, Step)> {
+        let Learner {
+            reference,
+            runner,
+            input,
+            next,
+            error,
+            trial,
+            kind,
+            trial_output,
+            experiment_input,
+            experiments,
+            completed,
+        } = self;
+        let state = runner.model_free_mut().expect("LawRunner::new builds the model-free state");
+        let pending = Step::Updated(StepRecord::default());
+        match *kind {
+            Experiment::Trial => {
+                let e2 = error_of(reference, measured_output, error);
+                if !e2.is_finite() {
+                    return Err(non_finite_error());
+                }
+                if e2 == 0.0 {
+                    return Ok((0.0, pending));
+                }
+                let delta = state.adjoint_input(error);
+                let mut finite = true;
+                experiment_input.iter_mut().zip(input.iter()).zip(delta).for_each(|((x, u), d)| {
+                    *x = u + d;
+                    finite &= x.is_finite();
+                });
+                if !finite {
+                    return Err(overflowed_experiment(e2));
+                }
+                trial_output.copy_from_slice(measured_output);
+                *kind = Experiment::Adjoint;
+                Ok((e2.sqrt(), pending))
+            }
+            Experiment::Adjoint | Experiment::Step => {
+                let e2: f64 = error.iter().map(|v| v * v).sum(); // as error_of summed it
+                                                                 // The zero-state response: the experiment's output minus the trial's (M4).
+                next.iter_mut()
+                    .zip(measured_output)
+                    .zip(trial_output.iter())
+                    .for_each(|((r, y), y_trial)| *r = y - y_trial);
+                let step = if *kind == Experiment::Adjoint {
+                    match state.take_adjoint(next) {
+                        None => {
+                            return Err(Error::Numerical(format!(
+                                "measured_output: the measured gradient Gᵀ E_j of this adjoint experiment is not \
+                                 finite (‖E_j‖ = {:e}); the learner still waits for the adjoint experiment",
+                                e2.sqrt()
+                            )))
+                        }
+                        Some(AfterAdjoint::Done(beta)) => beta,
+                        Some(AfterAdjoint::StepExperiment) => {
+                            let mut finite = true;
+                            experiment_input.iter_mut().zip(input.iter()).zip(state.direction()).for_each(
+                                |((x, u), d)| {
+                                    *x = u + d;
+                                    finite &= x.is_finite();
+                                },
+                            );
+                            if !finite {
+                                return Err(overflowed_experiment(e2));
+                            }
+                            *experiments += 1;
+                            *kind = Experiment::Step;
+                            return Ok((e2.sqrt(), pending));
+                        }
+                    }
+                } else {
+                    state.take_step(next).ok_or_else(|| {
+                        Error::Numerical(format!(
+                            "measured_output: the optimal step α from this step experiment is not finite \
+                             (‖E_j‖ = {:e}); the learner still waits for the step experiment",
+                            e2.sqrt()
+                        ))
+                    })?
+                };
+                state.finish(input, step, next);
+                runner.apply(InputUpdate::Written, input, error, next); // the clamp to ±u_max
+                if !next.iter().all(|v| v.is_finite()) {
+                    return Err(overflowed_input(e2));
+                }
+                let count = runner.model_free().expect("model-free").experiments();
+                std::mem::swap(input, next);
+                *experiments += 1;
+                *completed = Some(count);
+                *kind = Experiment::Trial;
+                *trial += 1;
+                Ok((e2.sqrt(), Step::Updated(StepRecord { beta: Some(step), ..Default::default() })))
+            }
+        }
+    }
+}
+
+/// e = r − y; returns ‖e‖².
+fn error_of(reference: &[f64], y: &[f64], e: &mut [f64]) -> f64 {
+    let mut e2 = 0.0;
+    for ((ei, ri), yi) in e.iter_mut().zip(reference).zip(y) {
+        *ei = ri - yi;
+        e2 += *ei * *ei;
+    }
+    e2
+}
+
+fn non_finite_error() -> Error {
+    Error::Numerical("measured_output: ‖r − y‖² is not finite (the output or the reference is too large)".into())
+}
+
+fn overflowed_input(e2: f64) -> Error {
+    Error::Numerical(format!(
+        "measured_output: the next input overflowed (‖E_j‖ = {:e}); the law's gain is too large for this error",
+        e2.sqrt()
+    ))
+}
+
+fn overflowed_experiment(e2: f64) -> Error {
+    Error::Numerical(format!(
+        "measured_output: the next experiment's input U_j + δ overflowed (‖E_j‖ = {:e}); rescale the problem",
+        e2.sqrt()
+    ))
 }
 
 /// ‖x‖².
@@ -977,6 +1257,74 @@ mod tests {
         // The law takes no clipping box.
         let clip = Law::new(LawKind::Constrained { spec: ConstrainedSpec::new(1.0, 1.0) }, Some(1.0));
         assert!(matches!(clip, Err(Error::Argument { argument, .. }) if argument == "u_max"));
+    }
+
+    #[test]
+    fn model_free_learner_asks_for_each_experiment_and_matches_the_loop() {
+        // (M4): trial, adjoint, (step); the experiment outputs are G(U_j + δ) + d, the learner
+        // subtracts Y_j; the iterates are run_trials' to rounding; a mid-update snapshot continues
+        // the same way.
+        use crate::filters::ModelFreeMethod;
+        let n = 30;
+        let ss = crate::plant::StateSpace::siso(&[0.7, 0.2, -0.1, 0.4], &[1.0, 0.5], &[1.0, -0.3], 0.0, None).unwrap();
+        let g = LiftedOperator::from_plant(&ss, n).unwrap();
+        let r: Vec<f64> = (0..n).map(|i| (i as f64 * 0.2).sin() + 0.1).collect();
+        let d: Vec<f64> = (0..n).map(|i| 0.3 * 0.8f64.powi(i as i32)).collect();
+        let plant = Plant { operator: &g, free_response: &d };
+        let opts = TrialOptions { trials: 6, tol: None, record_outputs: false, run_in: 0 };
+        for (step, method) in [
+            (Some(0.3), ModelFreeMethod::Gradient),
+            (None, ModelFreeMethod::Gradient),
+            (None, ModelFreeMethod::ConjugateGradient),
+        ] {
+            let law = Law::new(LawKind::ModelFree { step, method }, None).unwrap();
+            let h = run_trials(&g, &plant, &r, &law, None, &MeasurementNoise::None, &opts).unwrap();
+            let mut learner = Learner::new(&g, &r, &law, None).unwrap();
+            let run = |learner: &mut Learner| {
+                let mut y = vec![0.0; n];
+                g.apply(learner.next_input(), &mut y);
+                y.iter_mut().zip(&d).for_each(|(v, d)| *v += d);
+                learner.update(&g, &y).unwrap()
+            };
+            let per_update = if step.is_some() { 1 } else { 2 };
+            for j in 0..6 {
+                assert_eq!(learner.next_experiment(), Experiment::Trial);
+                let (norm, _) = run(&mut learner);
+                assert!((norm - h.error_norm[j]).abs() <= 1e-12 * h.error_norm[0], "{j}");
+                assert_eq!(learner.next_experiment(), Experiment::Adjoint);
+                if j == 3 {
+                    // A copy restored from the snapshot continues exactly like the learner.
+                    let saved = learner.saved_model_free().unwrap();
+                    let mut copy = Learner::new(&g, &r, &law, None).unwrap();
+                    copy.restore(learner.trial(), learner.trial_input(), 0.0).unwrap();
+                    copy.restore_model_free(&saved).unwrap();
+                    assert_eq!(copy.next_input(), learner.next_input());
+                    for _ in 0..per_update {
+                        run(&mut copy);
+                    }
+                    for _ in 0..per_update {
+                        run(&mut learner);
+                    }
+                    assert_eq!(copy.next_input(), learner.next_input());
+                    assert_eq!(copy.experiments(), learner.experiments());
+                    continue;
+                }
+                for k in 0..per_update {
+                    let (_, step) = run(&mut learner);
+                    assert_eq!(learner.completed_experiments(), (k + 1 == per_update).then_some(per_update as u32));
+                    if k + 1 == per_update {
+                        let Step::Updated(record) = step else { panic!() };
+                        let beta = h.beta.as_ref().unwrap()[j];
+                        assert!((record.beta.unwrap() - beta).abs() <= 1e-9 * beta.abs(), "{j}");
+                    }
+                }
+            }
+            assert_eq!(learner.experiments(), 6 * per_update as u64);
+            let scale = h.final_input.iter().map(|v| v.abs()).fold(0.0, f64::max);
+            for (a, b) in learner.next_input().iter().zip(&h.final_input) {
+                assert!((a - b).abs() <= 1e-9 * scale, "{step:?} {method:?}");
+            }
+        }
     }
 
     #[test]

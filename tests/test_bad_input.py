@@ -108,6 +108,24 @@ def saved(tmp: Path, edit: Callable[[dict], None] | None = None, name: str = "st
     return out
 
 
+def model_free_learner() -> Any:
+    """A model-free learner waiting for its adjoint experiment."""
+    learner = poilc_rs.Learner(plant(), np.ones(N), poilc_rs.ModelFreeILC())
+    learner.update(plant().simulate(learner.next_input()))
+    return learner
+
+
+def load_model_free(tmp: Path, edit: Callable[[dict], None]) -> Any:
+    """A model-free learner saved between its experiments, edited, loaded."""
+    path = tmp / "mf.npz"
+    model_free_learner().save(path)
+    with np.load(path) as data:
+        fields = {k: data[k] for k in data.files}
+    edit(fields)
+    np.savez(tmp / "mf-edited.npz", **fields)
+    return poilc_rs.Learner.load(tmp / "mf-edited.npz", plant())
+
+
 def load(tmp: Path, edit: Callable[[dict], None] | None = None, model: Any = None) -> Any:
     return poilc_rs.Learner.load(saved(tmp, edit), plant() if model is None else model)
 
@@ -532,10 +550,16 @@ CASES = [
     E("model-free-cg-with-step", ValueError, "step", lambda t: poilc_rs.ModelFreeILC(0.1, method="conjugate-gradient")),
     E("model-free-method-unknown", ValueError, "method", lambda t: poilc_rs.ModelFreeILC(method="newton")),
     E(
-        "model-free-gaussian-noise",
+        "model-free-trial-noise",
         ValueError,
         "noise",
-        lambda t: run(law=poilc_rs.ModelFreeILC(), noise=poilc_rs.GaussianNoise(1e-4)),
+        lambda t: run(law=poilc_rs.ModelFreeILC(), noise=poilc_rs.TrialNoise(np.zeros((4, N)))),
+    ),
+    E(
+        "model-free-moving-sinusoid-noise",
+        ValueError,
+        "noise",
+        lambda t: run(law=poilc_rs.ModelFreeILC(), noise=poilc_rs.SinusoidNoise(0.1, 0.05, phase_step=0.3)),
     ),
     E(
         "model-free-mimo-plant",
@@ -550,10 +574,35 @@ CASES = [
         lambda t: run(model=time_varying(), reference=np.ones(N), law=poilc_rs.ModelFreeILC()),
     ),
     E(
-        "model-free-learner",
+        "model-free-learner-experiment-wrong-length",
         ValueError,
-        "law",
-        lambda t: poilc_rs.Learner(plant(), np.ones(N), poilc_rs.ModelFreeILC()),
+        "measured_output",
+        lambda t: model_free_learner().update(np.ones(3)),
+    ),
+    E(
+        "model-free-learner-experiment-nan",
+        ValueError,
+        "measured_output",
+        lambda t: model_free_learner().update(np.full(N, np.nan)),
+    ),
+    E(
+        "state-model-free-kind-unknown",
+        ValueError,
+        "state.mf_experiment",
+        lambda t: load_model_free(t, set_field("mf_experiment", np.array("ramp"))),
+    ),
+    E(
+        "state-model-free-incomplete",
+        ValueError,
+        "state",
+        lambda t: load_model_free(t, drop_field("mf_gradient")),
+        names="missing mf_gradient",
+    ),
+    E(
+        "state-model-free-gradient-wrong-length",
+        ValueError,
+        "state.mf_gradient",
+        lambda t: load_model_free(t, set_field("mf_gradient", np.ones(3))),
     ),
     # filter laws (issue 15)
     E("filter-l-improper", ValueError, "L", lambda t: poilc_rs.FilteredILC(([1.0, 0.0, 0.0], [1.0, 0.5]))),

@@ -362,7 +362,7 @@ def test_learner_agrees_with_the_reference_learner(seed, order, n, law, tmp_path
         assert a["f_zero"] == b["f_zero"] and fast.trial == slow.trial
         beta_scale = max(beta_scale, abs(b["beta"] or 0.0))  # β relative to its largest value, as above
         for key, value in b.items():
-            if key == "f_zero" or value is None:
+            if key == "f_zero" or value is None or isinstance(value, str):
                 assert a[key] == value, key
             else:
                 atol = RTOL * beta_scale if key == "beta" else 0.0

@@ -39,7 +39,7 @@ from .spectral import (
     toeplitz_inertia,
 )
 from .sweeps import SweepResult, sweep
-from .trials import Learner, MisalignedMeasurementWarning, TrialHistory, align_measurement, run_trials
+from .trials import ExperimentKind, Learner, MisalignedMeasurementWarning, TrialHistory, align_measurement, run_trials
 from .uncertainty import (
     Perturbations,
     UncertaintyMeasure,
@@ -57,6 +57,7 @@ __all__ = [
     "Bracket",
     "ConstrainedILC",
     "Convergence",
+    "ExperimentKind",
     "FilteredILC",
     "FixedNoise",
     "FrequencyCheck",

@@ -486,6 +486,16 @@ class _StepRecord(TypedDict):
     f: float | None
     psi: float | None
     phi: float | None
+    experiment: Literal["trial", "adjoint", "step"]
+    experiments: int | None
+
+class _ModelFreeSnapshot(TypedDict):
+    experiment: Literal["trial", "adjoint", "step"]
+    trial_output: _F
+    gradient: _F
+    direction: _F
+    previous_g2: float | None
+    experiments: int
 
 @final
 class Learner:
@@ -497,6 +507,22 @@ class Learner:
     def f_current(self) -> float: ...
     def update(self, measured_output: _F) -> _StepRecord: ...
     def restore(self, trial: int, input: _F, f_current: float) -> None: ...
+    # "trial", "adjoint" or "step" (rust/trials.rs Experiment::name)
+    @property
+    def next_experiment(self) -> Literal["trial", "adjoint", "step"]: ...
+    @property
+    def experiments(self) -> int: ...
+    def trial_input(self) -> _F: ...
+    def saved_model_free(self) -> _ModelFreeSnapshot | None: ...
+    def restore_model_free(
+        self,
+        experiment: str,
+        trial_output: _F,
+        gradient: _F,
+        direction: _F,
+        previous_g2: float | None,
+        experiments: int,
+    ) -> None: ...
 
 # rust/python/sweep.rs
 SWEEP_STOP_NAMES: tuple[str, ...]

@@ -1,13 +1,18 @@
 """The saved-state file of a hardware learner, shared by :class:`poilc_rs.Learner` and its
 reference twin :class:`poilc_rs.reference.Learner` (format version 1, an ``.npz`` without
 pickles): the law, the model's constants, the reference, the model's Markov parameters (to
-refuse a different model on load), the trial index j, U_j and F_j."""
+refuse a different model on load), the trial index j, U_j and F_j. A model-free learner adds its
+mid-update state (:data:`MODEL_FREE_KEYS`): the kind of the coming measurement, the trial's Y_j
+(between experiments), the last measured gradient g_j, the conjugate direction p_j and
+‖g_{j−1}‖² (conjugate gradient) and the experiment count, so that a learner saved between two
+experiments continues exactly where it stopped. Files without them (older, or another law)
+load as before."""
 
 from __future__ import annotations
 
 import json
 import os
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from typing_extensions import Self
@@ -19,8 +24,39 @@ from .laws import LAW_TYPES, AdaptiveWeightPOILC
 LEARNER_FORMAT = "poilc_rs.Learner"
 LEARNER_VERSION = 1
 
-RECORD_KEYS = ("error_norm", "f_zero", "limits_infeasible", "message", "beta", "rho_squared", "cost", "f", "psi", "phi")
+RECORD_KEYS = (
+    "error_norm",
+    "f_zero",
+    "limits_infeasible",
+    "message",
+    "beta",
+    "rho_squared",
+    "cost",
+    "f",
+    "psi",
+    "phi",
+    "experiment",
+    "experiments",
+)
 """The keys of the record :meth:`update` returns."""
+
+ExperimentKind = Literal["trial", "adjoint", "step"]
+"""What a learner's :meth:`next_input` is for (``Learner.next_experiment``): the trial proper, or
+the adjoint or step experiment of a model-free update (eq. M4 of ``rust/filters/model_free.rs``)."""
+
+EXPERIMENT_KINDS: tuple[str, ...] = ("trial", "adjoint", "step")
+"""The values of :data:`ExperimentKind`, in order."""
+
+MODEL_FREE_KEYS = (
+    "mf_experiment",
+    "mf_trial_output",
+    "mf_gradient",
+    "mf_direction",
+    "mf_previous_g2",
+    "mf_experiments",
+)
+"""The fields a saved model-free learner adds (``mf_previous_g2`` empty before the first
+conjugate-gradient update)."""
 
 
 class LearnerFile:
@@ -53,13 +89,38 @@ class LearnerFile:
     def _restore(self, trial: int, u: FloatArray, f_current: float) -> None:  # pragma: no cover
         raise NotImplementedError
 
+    def _trial_input(self) -> FloatArray:
+        """U_j (what ``next_input`` gives except during a model-free update's experiments)."""
+        return self.next_input()
+
+    def _saved_model_free(self) -> dict[str, Any] | None:
+        """The mid-update state of a model-free learner (keys as :data:`MODEL_FREE_KEYS` without
+        ``mf_``), or None."""
+        return None
+
+    def _restore_model_free(self, saved: dict[str, Any]) -> None:  # pragma: no cover
+        raise NotImplementedError
+
     def save(self, path: str | os.PathLike) -> None:
-        """Writes the state to an ``.npz`` file (format version 1)."""
+        """Writes the state to an ``.npz`` file (format version 1), also between the experiments
+        of a model-free update."""
         law = {
             "class": type(self._law).__name__,
             # array-valued fields (a gain matrix, weight matrices) as nested lists
             "fields": {k: _jsonable(getattr(self._law, k)) for k in self._law.__dataclass_fields__},
         }
+        extra: dict[str, np.ndarray] = {}
+        mf = self._saved_model_free()
+        if mf is not None:
+            g2 = mf["previous_g2"]
+            extra = {
+                "mf_experiment": np.array(str(mf["experiment"])),
+                "mf_trial_output": np.asarray(mf["trial_output"], dtype=np.float64),
+                "mf_gradient": np.asarray(mf["gradient"], dtype=np.float64),
+                "mf_direction": np.asarray(mf["direction"], dtype=np.float64),
+                "mf_previous_g2": np.array([] if g2 is None else [float(g2)], dtype=np.float64),
+                "mf_experiments": np.array(int(mf["experiments"])),
+            }
         np.savez(
             path,
             format=np.array(LEARNER_FORMAT),
@@ -69,8 +130,9 @@ class LearnerFile:
             reference=self._reference,
             markov=self._model_markov(),
             trial=np.array(self.trial),
-            input=self.next_input(),
+            input=self._trial_input(),
             f_current=np.array(float(self._f_current())),
+            **extra,  # type: ignore[arg-type]  # numpy's stub types **kwds as allow_pickle's bool
         )
 
     @classmethod
@@ -132,7 +194,33 @@ class LearnerFile:
         if markov.shape != own.shape or not np.array_equal(markov, own):
             raise ValueError("state: was saved for a different model (Markov parameters differ)")
         learner._restore(trial, u, f_current)
+        if "mf_experiment" in fields:
+            learner._restore_model_free(_saved_model_free(fields))
         return learner
+
+
+def _saved_model_free(fields: dict[str, Any]) -> dict[str, Any]:
+    """The model-free fields of a saved learner, checked (``ValueError`` naming ``state.…``)."""
+    missing = [k for k in MODEL_FREE_KEYS if k not in fields]
+    if missing:
+        raise ValueError(f"state: a model-free learner's state is incomplete (missing {', '.join(missing)})")
+    kind = _saved_text(fields, "mf_experiment")
+    if kind not in EXPERIMENT_KINDS:
+        raise ValueError(f"state.mf_experiment: is {kind!r}, expected one of {', '.join(EXPERIMENT_KINDS)}")
+    previous = _saved_floats(fields, "mf_previous_g2", ndim=1)
+    if previous.size > 1:
+        raise ValueError(f"state.mf_previous_g2: expected 0 or 1 values, got {previous.size}")
+    experiments = _saved_int(fields, "mf_experiments")
+    if experiments < 0:
+        raise ValueError(f"state.mf_experiments: experiment count {experiments} is negative")
+    return {
+        "experiment": kind,
+        "trial_output": _saved_floats(fields, "mf_trial_output", ndim=1),
+        "gradient": _saved_floats(fields, "mf_gradient", ndim=1),
+        "direction": _saved_floats(fields, "mf_direction", ndim=1),
+        "previous_g2": float(previous[0]) if previous.size else None,
+        "experiments": experiments,
+    }
 
 
 def _jsonable(value: Any) -> Any:
@@ -190,4 +278,13 @@ def model_fingerprint(G: Any) -> FloatArray:
     return np.ascontiguousarray(G @ unit).ravel() if m > 1 else np.ravel(G @ unit[:, 0])
 
 
-__all__ = ["LEARNER_FORMAT", "LEARNER_VERSION", "RECORD_KEYS", "LearnerFile", "model_fingerprint"]
+__all__ = [
+    "EXPERIMENT_KINDS",
+    "LEARNER_FORMAT",
+    "LEARNER_VERSION",
+    "MODEL_FREE_KEYS",
+    "RECORD_KEYS",
+    "ExperimentKind",
+    "LearnerFile",
+    "model_fingerprint",
+]

@@ -526,10 +526,15 @@ class ModelFreeILC(_SampleWeights):
     In :func:`poilc_rs.run_trials` the experiments run on ``plant`` (the true system), never on
     the model, and ``history.experiments`` counts them per update. Each experiment starts from the
     trials' initial state and has its free response removed (y(u_j + δ) − y(u_j) = G δ for a
-    linear plant). Needs a time-invariant single-input single-output plant; a noise that repeats
-    every trial (:class:`FixedNoise`) cancels in the differences, other noise is refused for now
-    (it would need a draw of its own for every experiment). The :class:`Learner` does not run the
-    experiments yet.
+    linear plant). Needs a time-invariant single-input single-output plant. A noise that
+    repeats every run (:class:`FixedNoise`, ``GaussianNoise(same_every_trial=True)``, a
+    :class:`SinusoidNoise` with ``phase_step=0``) cancels in the differences; a
+    :class:`GaussianNoise` that changes between runs gets a draw of its own for every experiment
+    (eq. N1 of ``rust/noise.rs``), enters the measured gradient reversed and unfiltered and
+    biases the optimal step's denominator ‖G p‖² upward by 2σ²N (eq. M5); a :class:`TrialNoise`
+    or a moving sinusoid is refused. The :class:`Learner` asks for the experiments one at a time
+    (``Learner.next_experiment``: ``"trial"``, ``"adjoint"``, ``"step"``) and removes the free
+    response by subtracting the trial's output.
 
     ``error_weight`` Q_t ≥ 0 and ``change_weight`` R_t > 0 (keywords, as in
     :class:`GradientILC`): the measured direction becomes g_j = R⁻¹ · rev(G · rev(Q E_j))

@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike
 
 from . import _core
 from ._history import CERTIFICATE_RTOL, DIVERGENCE_FACTOR, TrialHistory
-from ._learner_file import LearnerFile, model_fingerprint
+from ._learner_file import ExperimentKind, LearnerFile, model_fingerprint
 from ._run_in import RunIn, refuse_run_in, split_run_in
 from ._trial_signals import TrialShape, flat_signal, trial_shape
 from ._types import Bounds, Law, Noise
@@ -249,6 +249,28 @@ class Learner(LearnerFile):
     hand the measured Y_j to :meth:`update`, repeat. The state (trial index, U_j, F_j) can be
     saved with :meth:`save` and restored with :meth:`load` (:mod:`poilc_rs._learner_file`).
 
+    With a :class:`~poilc_rs.ModelFreeILC` law the learner also asks for the plant experiments
+    of each update, one measurement at a time (eq. M4 of ``rust/filters/model_free.rs``);
+    :attr:`next_experiment` says which kind :meth:`next_input` is:
+
+    * ``"trial"``: U_j, the trial proper; its error E_j = r − Y_j is the one that counts;
+    * ``"adjoint"``: U_j + R Q E_j, the trial's input plus the time-reversed (weighted) error:
+      the adjoint experiment, whose output minus Y_j, reversed, is the gradient Gᵀ Q E_j (eq.
+      G2);
+    * ``"step"`` (optimal step only): U_j + p_j, the trial's input plus the search direction: the
+      step experiment, whose output minus Y_j is G p_j, the denominator of the step α.
+
+    A fixed step (M1) costs one experiment per update, the optimal and conjugate-gradient steps
+    (M2, M3) two; after the last one the input moves to U_{j+1} and :attr:`trial` advances. The
+    learner removes the free response itself: it subtracts the trial's Y_j from each
+    experiment's output (y(u_j + δ) − y(u_j) = G δ for a linear plant), so every run — trial or
+    experiment — must start from the same initial state (repeatable initial state, as the
+    trials already need), include the same repeating disturbance, and the plant must be linear
+    and time-invariant over the horizon with one input and one output (Gᵀ = R G R). The
+    experiment inputs are not clipped to ``u_max``. Measurement noise enters both differences
+    (eq. M5): the gradient carries the reversed noise difference, and ‖G p‖² is biased upward by
+    2σ²N for independent noise of variance σ², which shortens the optimal step.
+
     ``Learner(model, reference, law, bounds=None, u0=None)``; ``model`` a StateSpace or a
     LiftedOperator, as in :func:`run_trials`. Its twin is :class:`poilc_rs.reference.Learner`.
 
@@ -281,12 +303,30 @@ class Learner(LearnerFile):
 
     @property
     def trial(self) -> int:
-        """j, the index of the coming trial."""
+        """j, the index of the coming (or current) trial."""
         return int(self._core.trial)
 
+    @property
+    def next_experiment(self) -> ExperimentKind:
+        """The kind of the coming measurement, ``"trial"``, ``"adjoint"`` or ``"step"`` (see the
+        class documentation); always ``"trial"`` for a law that is not model-free."""
+        return self._core.next_experiment
+
+    @property
+    def experiments(self) -> int:
+        """The plant experiments (besides the trials) measured so far: 1 or 2 per update of a
+        model-free law, 0 for the others."""
+        return int(self._core.experiments)
+
     def next_input(self) -> FloatArray:
-        """U_j, the input to apply in the coming trial: (N,) or (N, m)."""
+        """The input to apply in the coming measurement, (N,) or (N, m): U_j for a trial, U_j +
+        δ for an experiment of a model-free law (:attr:`next_experiment`)."""
         return self._shape.input_signal(self._core.next_input())
+
+    def trial_input(self) -> FloatArray:
+        """U_j, the input of the coming (or current) trial: :meth:`next_input` except during a
+        model-free update's experiments."""
+        return self._shape.input_signal(self._core.trial_input())
 
     def update(self, measured_output: ArrayLike) -> dict[str, Any]:
         """Takes the measured Y_j ((N,) or (N, p)), forms E_j = r − Y_j and moves to U_{j+1}.
@@ -295,7 +335,18 @@ class Learner(LearnerFile):
         input did not change) and ``limits_infeasible`` with ``message`` (True when the limits of
         :class:`~poilc_rs.ConstrainedILC` cannot all be met from this output: the input and the
         trial index stay, nothing is clipped, and ``message`` names the limits involved). At
-        E_j = 0 the input and the trial index stay.
+        E_j = 0 the input and the trial index stay. ``experiment`` names the kind of the
+        measurement taken (:attr:`next_experiment` before the call) and ``experiments`` is the
+        number of plant experiments the update cost when this measurement completed a model-free
+        update (None otherwise).
+
+        Model-free law: the measured output of a trial starts the update (the record has
+        ‖E_j‖, β None) and the learner asks for the adjoint experiment; the output of the last
+        experiment completes it (the record has the trial's ‖E_j‖ and the step taken as
+        ``beta``). Each measurement is the plant's whole lifted output for the input
+        :meth:`next_input` gave, from the trials' initial state. An error (wrong length,
+        non-finite values, an overflowing step) leaves the learner waiting for the same
+        measurement.
 
         The measurement is the lifted output Y_j = y(l) … y(l+N−1) of the input U_j = u(0) …
         u(N−1), l the relative degree: ``scipy.signal.dlsim`` and ``control.forced_response``
@@ -315,7 +366,8 @@ class Learner(LearnerFile):
         is not checked.
         """
         y = as_signal(measured_output, "measured_output", self._shape.outputs, self._shape.horizon, what="outputs")
-        self._check_alignment(self.next_input(), y)
+        if self.next_experiment == "trial":
+            self._check_alignment(self.next_input(), y)
         return dict(self._core.update(y.ravel()))
 
     def _check_alignment(self, u: FloatArray, y: FloatArray) -> None:
@@ -366,12 +418,30 @@ class Learner(LearnerFile):
     def _restore(self, trial: int, u: FloatArray, f_current: float) -> None:
         self._core.restore(trial, np.ravel(u), f_current)
 
+    def _saved_model_free(self) -> dict[str, Any] | None:
+        saved = self._core.saved_model_free()
+        return None if saved is None else dict(saved)
+
+    def _trial_input(self) -> FloatArray:
+        return self.trial_input()
+
+    def _restore_model_free(self, saved: dict[str, Any]) -> None:
+        self._core.restore_model_free(
+            saved["experiment"],
+            np.ascontiguousarray(saved["trial_output"], dtype=np.float64),
+            np.ascontiguousarray(saved["gradient"], dtype=np.float64),
+            np.ascontiguousarray(saved["direction"], dtype=np.float64),
+            saved["previous_g2"],
+            int(saved["experiments"]),
+        )
+
 
 __all__ = [
     "CERTIFICATE_RTOL",
     "DIVERGENCE_FACTOR",
     "FIRST_SAMPLES_RTOL",
     "MISALIGNMENT_RATIO",
+    "ExperimentKind",
     "Learner",
     "MisalignedMeasurementWarning",
     "TrialHistory",

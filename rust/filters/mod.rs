@@ -43,6 +43,6 @@ pub mod weights;
 pub use filter::{Filter, FilterMode, FilterOperator};
 pub use gradient::{time_reversed_response, Adjoint, Scaled};
 pub use inverse::{InverseModel, MINIMUM_PHASE_MARGIN};
-pub use model_free::{ModelFreeMethod, ModelFreeState, ModelFreeStep};
+pub use model_free::{AfterAdjoint, ModelFreeMethod, ModelFreeState, ModelFreeStep};
 pub use update::{pd_coefficients, q_operator, ErrorMap, FilteredUpdate, InputMap};
 pub use weights::{SampleWeights, WeightedNorms};

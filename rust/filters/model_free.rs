@@ -27,12 +27,38 @@
 //! # What the experiments assume
 //!
 //! Each experiment starts from the same initial state as the trials (repeatable initial state)
-//! and its free response d (eq. 12) is removed: the measured y(u_j + δ) − y(u_j) of a linear
-//! plant is G δ whatever d is, and that zero-state response is what [`ModelFreeState::step`]
-//! asks `experiment` for. (G2) needs G lower-triangular Toeplitz, i.e. a time-invariant
-//! single-input single-output plant. A measurement noise that repeats every trial cancels in
-//! the difference; a noise that changes between runs enters g_j (reversed, unfiltered) and q,
-//! and the optimal and conjugate steps lose their guarantees.
+//! and its free response d (eq. 12) is removed by difference: the experiment applies U_j + δ
+//! and its measured output minus the trial's Y_j is y(u_j + δ) − y(u_j) = G δ for a linear
+//! plant, whatever d is. That zero-state response is what [`ModelFreeState::step`] asks
+//! `experiment` for; the hardware [`crate::trials::Learner`] asks for U_j + δ and subtracts the
+//! Y_j it was given. (G2) needs G lower-triangular Toeplitz, i.e. a time-invariant
+//! single-input single-output plant. An update costs one trial and 1 (M1) or 2 (M2, M3)
+//! experiments, in this order:
+//!
+//! ```text
+//! trial      input U_j            measures Y_j,            E_j = r − Y_j
+//! adjoint    input U_j + R Q E_j  measures Y_adj,          g_j = R⁻¹ · rev(Y_adj − Y_j)     (M4)
+//! step       input U_j + p_j      measures Y_step,         q = Y_step − Y_j      (M2, M3 only)
+//! ```
+//!
+//! # What noise does
+//!
+//! With a measurement noise Q_j on the trial and its own draw Q_{j,a}, Q_{j,s} on the adjoint
+//! and step experiments of update j ([`crate::noise::MeasurementNoise::for_experiment`]), the
+//! measured responses are
+//!
+//! ```text
+//! g_j = R⁻¹ · rev(G R Q E_j + Q_{j,a} − Q_j)  = Gᵀ Q E_j + R⁻¹ rev(Q_{j,a} − Q_j),
+//! q   = G p_j + Q_{j,s} − Q_j,                                                        (M5)
+//! ```
+//!
+//! so the gradient carries the reversed, unfiltered noise difference, and for a zero-mean
+//! noise of variance σ² per sample, independent between runs, E‖q‖² = ‖G p_j‖² + 2σ²N (the
+//! difference of two independent draws has variance 2σ²): the optimal step's denominator is
+//! biased upward by 2σ²N (with the Q weight: 2σ² Σ Q_t), α shrinks and the steps of (M2), (M3)
+//! lose their guarantee of a monotone error. A noise that repeats every run (`FixedNoise`,
+//! Gaussian with `same_every_trial`, a sinusoid with `phase_step = 0`) cancels exactly in both
+//! differences.
 //!
 //! With experiments on the model instead of the plant the iterates are those of the model-based
 //! twins: (M1) is `GradientILC(β)`, (M2) is `GradientPOILC(w = 0)`.
@@ -43,7 +69,6 @@
 
 use crate::error::{Error, Result};
 
-use super::gradient::time_reversed_response;
 use super::weights::WeightedNorms;
 
 /// The search of a model-free update: (M1)/(M2) or (M3).
@@ -132,7 +157,9 @@ impl ModelFreeState {
     /// Writes U_{j+1} into `u_next` from U_j = `u` and E_j = `e` by (M1)–(M3), with
     /// `experiment(δ, out)` writing the plant's measured zero-state response G δ. `None` when a
     /// quantity is not finite or the line search is undefined (‖q‖ = 0 with g ≠ 0 cannot happen
-    /// for a nonsingular G; g = 0 gives a zero step).
+    /// for a nonsingular G; g = 0 gives a zero step). The experiments in turn:
+    /// [`Self::adjoint_input`], [`Self::take_adjoint`], [`Self::take_step`], [`Self::finish`]
+    /// (what the hardware [`crate::trials::Learner`] calls between measurements).
     pub fn step(
         &mut self,
         mut experiment: impl FnMut(&[f64], &mut [f64]),
@@ -140,39 +167,136 @@ impl ModelFreeState {
         e: &[f64],
         u_next: &mut [f64],
     ) -> Option<ModelFreeStep> {
+        let mut response = std::mem::take(&mut self.g);
+        experiment(self.adjoint_input(e), &mut response); // (G2), (W5)
+        let after = self.take_adjoint_owned(response)?;
+        let step = match after {
+            AfterAdjoint::Done(beta) => beta,
+            AfterAdjoint::StepExperiment => {
+                let mut q = std::mem::take(&mut self.q);
+                experiment(self.direction(), &mut q);
+                self.q = q;
+                self.take_step_response()?
+            }
+        };
+        self.finish(u, step, u_next);
+        Some(ModelFreeStep { step, experiments: self.experiments() })
+    }
+
+    /// Plant experiments an update costs besides the trial: 1 with a fixed step (M1), else 2.
+    pub fn experiments(&self) -> u32 {
+        if self.step.is_some() {
+            1
+        } else {
+            2
+        }
+    }
+
+    /// The adjoint experiment's δ = R (Q E_j) of (G2)/(W5) for E_j = `e` (in the state's
+    /// scratch): the plant's zero-state response to it, reversed, is Gᵀ Q E_j.
+    pub fn adjoint_input(&mut self, e: &[f64]) -> &[f64] {
         let weighted = self.weights.weigh_error(e, &mut self.weighted_error);
-        time_reversed_response(&mut experiment, weighted, &mut self.scratch, &mut self.g).ok()?; // (G2), (W5)
-        self.weights.unweigh_change(&mut self.g);
-        let g2 = self.weights.change_dot(&self.g, &self.g);
+        self.scratch.iter_mut().zip(weighted.iter().rev()).for_each(|(s, v)| *s = *v);
+        &self.scratch
+    }
+
+    /// Takes the measured zero-state response G δ of the adjoint experiment (δ from
+    /// [`Self::adjoint_input`]): g_j = R⁻¹ · rev(response) (G2, W5). With a fixed step (M1) the
+    /// update is then complete ([`AfterAdjoint::Done`]); else the step experiment on
+    /// [`Self::direction`] follows (for (M3) p_j is formed here). `None` when ‖g_j‖ is not finite
+    /// (the state is then unchanged).
+    pub fn take_adjoint(&mut self, response: &[f64]) -> Option<AfterAdjoint> {
+        let mut g = std::mem::take(&mut self.g);
+        g.copy_from_slice(response);
+        self.take_adjoint_owned(g)
+    }
+
+    fn take_adjoint_owned(&mut self, mut g: Vec<f64>) -> Option<AfterAdjoint> {
+        g.reverse();
+        self.weights.unweigh_change(&mut g);
+        let g2 = self.weights.change_dot(&g, &g);
+        self.g = g;
         if !g2.is_finite() {
+            self.g.fill(0.0); // nothing non-finite kept (a saved learner holds g)
             return None;
         }
         if let Some(beta) = self.step {
-            axpy(u, beta, &self.g, u_next); // (M1)
-            return Some(ModelFreeStep { step: beta, experiments: 1 });
+            return Some(AfterAdjoint::Done(beta)); // (M1)
         }
-        let direction: &[f64] = match self.method {
-            ModelFreeMethod::Gradient => &self.g,
-            ModelFreeMethod::ConjugateGradient => {
-                let gamma = match self.previous_g2 {
-                    Some(previous) if previous > 0.0 => g2 / previous,
-                    _ => 0.0,
-                };
-                self.p.iter_mut().zip(&self.g).for_each(|(p, g)| *p = g + gamma * *p); // (M3)
-                self.previous_g2 = Some(g2);
-                &self.p
-            }
-        };
-        experiment(direction, &mut self.q);
-        let q2 = self.weights.error_norm2(&self.q);
-        let gp = self.weights.change_dot(&self.g, direction);
-        let alpha = if q2 > 0.0 { gp / q2 } else { 0.0 };
-        if !alpha.is_finite() {
-            return None;
+        if self.method == ModelFreeMethod::ConjugateGradient {
+            let gamma = match self.previous_g2 {
+                Some(previous) if previous > 0.0 => g2 / previous,
+                _ => 0.0,
+            };
+            self.p.iter_mut().zip(&self.g).for_each(|(p, g)| *p = g + gamma * *p); // (M3)
+            self.previous_g2 = Some(g2);
         }
-        axpy(u, alpha, direction, u_next);
-        Some(ModelFreeStep { step: alpha, experiments: 2 })
+        Some(AfterAdjoint::StepExperiment)
     }
+
+    /// The search direction of the coming step: g_j (M1, M2) or p_j (M3).
+    pub fn direction(&self) -> &[f64] {
+        match self.method {
+            ModelFreeMethod::Gradient => &self.g,
+            ModelFreeMethod::ConjugateGradient => &self.p,
+        }
+    }
+
+    /// Takes the measured zero-state response q = G p of the step experiment (p =
+    /// [`Self::direction`]) and returns α of (M2)/(M3); `None` when α is not finite (the state is
+    /// then unchanged).
+    pub fn take_step(&mut self, response: &[f64]) -> Option<f64> {
+        self.q.copy_from_slice(response);
+        self.take_step_response()
+    }
+
+    fn take_step_response(&mut self) -> Option<f64> {
+        let q2 = self.weights.error_norm2(&self.q);
+        let gp = self.weights.change_dot(&self.g, self.direction());
+        let alpha = if q2 > 0.0 { gp / q2 } else { 0.0 };
+        alpha.is_finite().then_some(alpha)
+    }
+
+    /// U_{j+1} = U_j + `step` · direction into `u_next` (M1–M3).
+    pub fn finish(&self, u: &[f64], step: f64, u_next: &mut [f64]) {
+        axpy(u, step, self.direction(), u_next);
+    }
+
+    /// What the state carries into the coming experiment, for a saved learner: g_j (the last
+    /// measured gradient), p_j (M3; empty otherwise) and ‖g_{j−1}‖² (M3; `None` before the
+    /// first update).
+    pub fn saved(&self) -> (&[f64], &[f64], Option<f64>) {
+        (&self.g, &self.p, self.previous_g2)
+    }
+
+    /// Restores what [`Self::saved`] returned (lengths checked, named `state.mf_gradient` and
+    /// `state.mf_direction`).
+    pub fn restore(&mut self, g: &[f64], p: &[f64], previous_g2: Option<f64>) -> Result<()> {
+        for (name, saved, own) in [("state.mf_gradient", g, self.g.len()), ("state.mf_direction", p, self.p.len())] {
+            if saved.len() != own {
+                return Err(Error::argument(name, format!("has {} entries, expected {own}", saved.len())));
+            }
+            crate::error::ensure_finite(name, saved)?;
+        }
+        if let Some(v) = previous_g2 {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::argument("state.mf_previous_g2", format!("must be finite and ≥ 0, got {v}")));
+            }
+        }
+        self.g.copy_from_slice(g);
+        self.p.copy_from_slice(p);
+        self.previous_g2 = previous_g2;
+        Ok(())
+    }
+}
+
+/// What follows the adjoint experiment of a model-free update ([`ModelFreeState::take_adjoint`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AfterAdjoint {
+    /// The fixed step β of (M1): the update is complete ([`ModelFreeState::finish`]).
+    Done(f64),
+    /// The optimal step (M2, M3) needs the step experiment on [`ModelFreeState::direction`].
+    StepExperiment,
 }
 
 fn axpy(u: &[f64], a: f64, d: &[f64], out: &mut [f64]) {

@@ -16,7 +16,7 @@ use crate::laws::{
     StepRecord,
 };
 use crate::noise::MeasurementNoise;
-use crate::trials::{run_trials, Learner, Plant, TrialOptions};
+use crate::trials::{run_trials, Experiment, Learner, ModelFreeSnapshot, Plant, TrialOptions};
 
 /// The plant constants of the adaptive law, checked: S² = λ_max(GᵀG) > 0 and λ_min ≤ λ_max of
 /// G + Gᵀ (eq. 28), all finite.
@@ -442,8 +442,63 @@ impl PyLearner {
         let y = to_vec(&measured_output, "measured_output")?;
         let model = self.model.clone_ref(py);
         let inner = &mut self.inner;
+        let measured = inner.next_experiment();
         let (norm, step) = py.detach(|| inner.update(&model.get().inner, &y)).map_err(to_py_err)?;
-        record_dict(py, norm, step, self.inner.message())
+        let out = record_dict(py, norm, step, self.inner.message())?;
+        out.set_item("experiment", measured.name())?;
+        out.set_item("experiments", self.inner.completed_experiments())?;
+        Ok(out)
+    }
+
+    /// The kind of the coming measurement: "trial", "adjoint" or "step".
+    #[getter]
+    fn next_experiment(&self) -> &'static str {
+        self.inner.next_experiment().name()
+    }
+
+    /// Plant experiments (besides trials) measured so far.
+    #[getter]
+    fn experiments(&self) -> u64 {
+        self.inner.experiments()
+    }
+
+    /// U_j, the input of the current trial (`next_input` is U_j + δ during an experiment).
+    fn trial_input<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        to_py(py, self.inner.trial_input().to_vec())
+    }
+
+    /// The mid-update state of a model-free learner as a dict (None for the other laws).
+    fn saved_model_free<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(saved) = self.inner.saved_model_free() else { return Ok(None) };
+        let out = PyDict::new(py);
+        out.set_item("experiment", saved.next.name())?;
+        out.set_item("trial_output", to_py(py, saved.trial_output))?;
+        out.set_item("gradient", to_py(py, saved.gradient))?;
+        out.set_item("direction", to_py(py, saved.direction))?;
+        out.set_item("previous_g2", saved.previous_g2)?;
+        out.set_item("experiments", saved.experiments)?;
+        Ok(Some(out))
+    }
+
+    #[pyo3(signature = (experiment, trial_output, gradient, direction, previous_g2, experiments))]
+    fn restore_model_free(
+        &mut self,
+        experiment: &str,
+        trial_output: PyReadonlyArray1<'_, f64>,
+        gradient: PyReadonlyArray1<'_, f64>,
+        direction: PyReadonlyArray1<'_, f64>,
+        previous_g2: Option<f64>,
+        experiments: u64,
+    ) -> PyResult<()> {
+        let saved = ModelFreeSnapshot {
+            next: Experiment::from_name("state.mf_experiment", experiment).map_err(to_py_err)?,
+            trial_output: to_vec(&trial_output, "state.mf_trial_output")?,
+            gradient: to_vec(&gradient, "state.mf_gradient")?,
+            direction: to_vec(&direction, "state.mf_direction")?,
+            previous_g2,
+            experiments,
+        };
+        self.inner.restore_model_free(&saved).map_err(to_py_err)
     }
 
     fn restore(&mut self, trial: usize, input: PyReadonlyArray1<'_, f64>, f_current: f64) -> PyResult<()> {

@@ -17,6 +17,7 @@ flat signal entry: the direction is G* E = R⁻¹ Gᵀ Q E (W2), the norms ‖E�
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -95,6 +96,9 @@ class LawState:
         # The dense plant G_plant the model-free laws experiment on (default: the model).
         self.plant = G if plant is None else plant
         self._direction: FloatArray | None = None  # p_{j−1} of the conjugate-gradient law
+        # (Q_{j,k}, Q_j) of experiment k = 1 (adjoint), 2 (step) of the coming model-free update,
+        # or None when the noise cancels (eq. M5); set by run_trials before each update.
+        self.experiment_noise: Callable[[int], tuple[FloatArray, FloatArray] | None] | None = None
         self._previous_g2 = 0.0
         self.constants = constants
         if isinstance(law, AdaptiveWeightPOILC):
@@ -188,7 +192,14 @@ class LawState:
                 rec["beta"] = law.step
         elif isinstance(law, ModelFreeILC):
             # eqs. M1–M3, W5–W6: g = R⁻¹ rev(G_plant rev(Q e)) measured (eq. G2), then the step.
-            g = (self.plant @ (self.q * e)[::-1])[::-1] / self.r
+            # Each experiment's response is G_plant δ, plus (Q_{j,k} + …) − Q_j when the run's noise
+            # changes between runs (eq. M5; run_trials sets experiment_noise).
+            def measured(x: FloatArray, k: int) -> FloatArray:
+                response = self.plant @ x
+                noise = None if self.experiment_noise is None else self.experiment_noise(k)
+                return response if noise is None else (response + noise[0]) - noise[1]
+
+            g = measured((self.q * e)[::-1], 1)[::-1] / self.r
             g2 = float(g @ (self.r * g))
             if law.step is not None:
                 beta, direction, count = law.step, g, 1  # (M1)
@@ -199,7 +210,7 @@ class LawState:
                     self._direction, self._previous_g2 = direction, g2
                 else:
                     direction = g  # (M2)
-                q = self.plant @ direction
+                q = measured(direction, 2)
                 q2 = float(q @ (self.q * q))
                 beta = float(g @ (self.r * direction)) / q2 if q2 > 0 else 0.0
                 count = 2

@@ -6,6 +6,7 @@ Same signature and semantics as :func:`poilc_rs.run_trials`; see there and
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
@@ -60,10 +61,14 @@ def splitmix64(x: Any) -> np.ndarray:
     return z ^ (z >> np.uint64(31))
 
 
-def gaussian_noise(variance: float | FloatArray, seed: int, trial: int, n: int) -> FloatArray:
+def gaussian_noise(variance: float | FloatArray, seed: int, trial: int, n: int, experiment: int = 0) -> FloatArray:
     """The counter-based Gaussian draw of :mod:`poilc_rs.noise`, vectorised, over n flat output
-    entries; a variance per channel (length p) scales entry i by √variance[i mod p]."""
+    entries; a variance per channel (length p) scales entry i by √variance[i mod p]. With
+    ``experiment`` e = 1 (adjoint) or 2 (step), the draw of that experiment of a model-free
+    update after trial ``trial``: key k_{j,e} = h(k_j ^ e) (eq. N1 of rust/noise.rs)."""
     key = splitmix64(splitmix64(np.uint64(seed)) ^ np.uint64(trial))
+    if experiment:
+        key = splitmix64(key ^ np.uint64(experiment))
     i = np.arange(n, dtype=np.uint64)
     with np.errstate(over="ignore"):
         a = splitmix64(key ^ (i * np.uint64(2)))
@@ -88,6 +93,21 @@ def noise_values(noise: Any, trial: int, n: int, seed: int) -> FloatArray:
         return noise.amplitude * np.sin(2.0 * np.pi * noise.frequency * i + (noise.phase + trial * noise.phase_step))
     assert isinstance(noise, GaussianNoise)
     return gaussian_noise(noise.variance, seed, 0 if noise.same_every_trial else trial, n)
+
+
+def experiment_noise(
+    noise: Any, trial: int, n: int, seed: int
+) -> Callable[[int], tuple[FloatArray, FloatArray] | None]:
+    """(Q_{j,k}, Q_j) for experiment k (1 adjoint, 2 step) of the model-free update after trial j
+    (eq. M5 of rust/filters/model_free.rs; the response is (G δ + Q_{j,k}) − Q_j), or None for a
+    noise that repeats every run and cancels."""
+
+    def draw(k: int) -> tuple[FloatArray, FloatArray] | None:
+        if not isinstance(noise, GaussianNoise) or noise.same_every_trial:
+            return None
+        return gaussian_noise(noise.variance, seed, trial, n, experiment=k), noise_values(noise, trial, n, seed)
+
+    return draw
 
 
 def _reference_system(system: Any, name: str) -> Any:
@@ -158,8 +178,12 @@ def run_trials(
     d = _offset(plant, x0, disturbance, shape)
     noise = as_noise(noise)
     check_noise(noise, n, trials, shape.outputs)
-    if isinstance(law, ModelFreeILC) and not (noise is None or isinstance(noise, FixedNoise)):
-        raise ValueError("noise: ModelFreeILC takes no noise or a FixedNoise (which cancels in each experiment)")
+    if isinstance(law, ModelFreeILC) and (
+        isinstance(noise, TrialNoise) or (isinstance(noise, SinusoidNoise) and noise.phase_step != 0.0)
+    ):
+        raise ValueError(
+            "noise: ModelFreeILC needs a noise value for each experiment; a TrialNoise or a moving SinusoidNoise has none"
+        )
     u0_flat = flat_signal(u0, "u0", shape, output=False)
     u = np.zeros(shape.horizon * shape.inputs) if u0_flat is None else u0_flat
     constants = None
@@ -199,6 +223,7 @@ def run_trials(
         if j == trials:
             stop = STOP_TRIALS
             break
+        state.experiment_noise = experiment_noise(noise, j, n, seed)
         out = state.step(u, e, y)
         if out is None:
             stop = STOP_F_ZERO
@@ -265,10 +290,6 @@ class Learner(LearnerFile):
     def __init__(self, model: Any, reference: Any, law: Any, bounds: Any = None, u0: Any = None):
         self._law = check_law(law)
         refuse_run_in(reference)
-        if isinstance(self._law, ModelFreeILC):
-            raise ValueError(
-                "law: ModelFreeILC needs plant experiments between trials, which the Learner does not ask for"
-            )
         model = _reference_system(model, "model")
         self._shape, reference = trial_shape(model, model, reference)
         self._reference = self._shape.output_signal(reference.ravel())
@@ -280,23 +301,46 @@ class Learner(LearnerFile):
         u0_flat = flat_signal(u0, "u0", self._shape, output=False)
         self._u = np.zeros(self._G.shape[1]) if u0_flat is None else u0_flat
         self._trial = 0
+        # The model-free update in progress (eq. M4): the coming kind, Y_j, E_j, the experiment's
+        # input, g_j, p_j and ‖g_{j−1}‖² (conjugate gradient), and the experiment count.
+        self._kind = "trial"
+        self._y_trial = np.zeros(self._G.shape[0])
+        self._x = np.zeros(self._G.shape[1])
+        self._g = np.zeros(self._G.shape[1]) if isinstance(self._law, ModelFreeILC) else None
+        self._experiments = 0
 
     @property
     def trial(self) -> int:
         return self._trial
 
+    @property
+    def next_experiment(self) -> str:
+        return self._kind
+
+    @property
+    def experiments(self) -> int:
+        return self._experiments
+
     def next_input(self) -> FloatArray:
+        return self._shape.input_signal((self._u if self._kind == "trial" else self._x).copy())
+
+    def trial_input(self) -> FloatArray:
         return self._shape.input_signal(self._u.copy())
 
     def update(self, measured_output: Any) -> dict[str, Any]:
         y = flat_signal(measured_output, "measured_output", self._shape, output=True)
         assert y is not None
-        e = self._reference.ravel() - y
+        if not np.all(np.isfinite(y)):
+            raise ValueError("measured_output: holds a non-finite value")
+        kind = self._kind
+        e = self._reference.ravel() - (y if kind == "trial" else self._y_trial)
         e2 = float(e @ e)
         record: dict[str, Any] = dict.fromkeys(RECORD_KEYS)
-        record.update(error_norm=np.sqrt(e2), f_zero=False, limits_infeasible=False)
-        if e2 == 0.0:
+        record.update(error_norm=np.sqrt(e2), f_zero=False, limits_infeasible=False, experiment=kind)
+        if kind == "trial" and e2 == 0.0:
             return record
+        if isinstance(self._law, ModelFreeILC):
+            return self._update_model_free(y, e, record)
         out = self._state.step(self._u, e, y)
         if out is None:
             record["f_zero"] = True
@@ -309,6 +353,96 @@ class Learner(LearnerFile):
         self._trial += 1
         return record
 
+    def _update_model_free(self, y: FloatArray, e: FloatArray, record: dict[str, Any]) -> dict[str, Any]:
+        """One measurement of a model-free update (eqs. M1–M4), dense."""
+        law, q, r = self._law, self._state.q, self._state.r
+        cg = law.method == "conjugate-gradient"
+        if self._kind == "trial":
+            self._y_trial = y.copy()
+            self._x = self._u + (q * e)[::-1]  # the adjoint experiment's input U_j + R Q E_j
+            self._kind = "adjoint"
+            return record
+        response = y - self._y_trial  # the zero-state response G δ (M4)
+        if self._kind == "adjoint":
+            g = response[::-1] / r
+            self._g = g
+            g2 = float(g @ (r * g))
+            if law.step is not None:
+                step, direction = law.step, g  # (M1)
+            else:
+                if cg:  # (M3)
+                    previous = self._state._previous_g2
+                    gamma = g2 / previous if self._state._direction is not None and previous > 0 else 0.0
+                    direction = g if self._state._direction is None else g + gamma * self._state._direction
+                    self._state._direction, self._state._previous_g2 = direction, g2
+                self._x = self._u + (direction if cg else g)
+                self._experiments += 1
+                self._kind = "step"
+                return record
+        else:
+            assert self._g is not None
+            chosen = self._state._direction if cg else self._g
+            assert chosen is not None
+            direction = chosen
+            q2 = float(response @ (q * response))
+            step = float(self._g @ (r * direction)) / q2 if q2 > 0 else 0.0  # (M2), (M3)
+        u_next = self._u + step * direction
+        if law.u_max is not None:
+            u_next = np.clip(u_next, -law.u_max, law.u_max)
+        self._u = u_next
+        self._experiments += 1
+        self._trial += 1
+        self._kind = "trial"
+        record.update(beta=step, experiments=1 if law.step is not None else 2)
+        return record
+
+    def _trial_input(self) -> FloatArray:
+        return self.trial_input()
+
+    def _saved_model_free(self) -> dict[str, Any] | None:
+        if not isinstance(self._law, ModelFreeILC):
+            return None
+        cg = self._law.method == "conjugate-gradient"
+        n = self._G.shape[1]
+        direction = self._state._direction
+        return {
+            "experiment": self._kind,
+            "trial_output": np.zeros(0) if self._kind == "trial" else self._y_trial.copy(),
+            "gradient": self._g,
+            "direction": (np.zeros(n) if direction is None else direction) if cg else np.zeros(0),
+            "previous_g2": None if not cg or direction is None else float(self._state._previous_g2),
+            "experiments": self._experiments,
+        }
+
+    def _restore_model_free(self, saved: dict[str, Any]) -> None:
+        law = self._law
+        if not isinstance(law, ModelFreeILC):
+            raise ValueError("state: holds a model-free update, but the law is not ModelFreeILC")
+        n = self._G.shape[1]
+        cg = law.method == "conjugate-gradient"
+        if saved["gradient"].shape != (n,) or saved["direction"].shape != ((n,) if cg else (0,)):
+            raise ValueError("state.mf_gradient: does not fit this law and horizon")
+        self._g = saved["gradient"].copy()
+        if cg:
+            none = saved["previous_g2"] is None
+            self._state._direction = None if none else saved["direction"].copy()
+            self._state._previous_g2 = 0.0 if none else saved["previous_g2"]
+        self._experiments = int(saved["experiments"])
+        self._kind = "trial"
+        if saved["experiment"] == "trial":
+            return
+        if saved["experiment"] == "step" and law.step is not None:
+            raise ValueError('state.mf_experiment: is "step", but the law has a fixed step')
+        self._y_trial = saved["trial_output"].copy()
+        e = self._reference.ravel() - self._y_trial
+        if saved["experiment"] == "adjoint":
+            self._x = self._u + (self._state.q * e)[::-1]
+        else:
+            chosen = self._state._direction if cg else self._g
+            assert chosen is not None
+            self._x = self._u + chosen
+        self._kind = saved["experiment"]
+
     def _model_markov(self) -> FloatArray:
         return np.ascontiguousarray(self._G[:, : self._shape.inputs]).ravel()
 
@@ -318,3 +452,4 @@ class Learner(LearnerFile):
     def _restore(self, trial: int, u: FloatArray, f_current: float) -> None:
         self._trial, self._u = trial, np.ravel(u).copy()
         self._state.f = f_current
+        self._kind = "trial"
