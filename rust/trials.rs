@@ -826,7 +826,9 @@ impl Learner {
             Experiment::Adjoint => state.adjoint_input(error),
             _ => state.direction(),
         };
-        experiment_input.iter_mut().zip(input.iter()).zip(delta).for_each(|((x, u), d)| *x = u + d);
+        if !offset_input(experiment_input, input, delta) {
+            return Err(Error::argument("state", "the saved experiment's input U_j + δ overflows"));
+        }
         self.kind = saved.next;
         Ok(())
     }
@@ -912,13 +914,7 @@ impl Learner {
                 if e2 == 0.0 {
                     return Ok((0.0, pending));
                 }
-                let delta = state.adjoint_input(error);
-                let mut finite = true;
-                experiment_input.iter_mut().zip(input.iter()).zip(delta).for_each(|((x, u), d)| {
-                    *x = u + d;
-                    finite &= x.is_finite();
-                });
-                if !finite {
+                if !offset_input(experiment_input, input, state.adjoint_input(error)) {
                     return Err(overflowed_experiment(e2));
                 }
                 trial_output.copy_from_slice(measured_output);
@@ -943,14 +939,7 @@ impl Learner {
                         }
                         Some(AfterAdjoint::Done(beta)) => beta,
                         Some(AfterAdjoint::StepExperiment) => {
-                            let mut finite = true;
-                            experiment_input.iter_mut().zip(input.iter()).zip(state.direction()).for_each(
-                                |((x, u), d)| {
-                                    *x = u + d;
-                                    finite &= x.is_finite();
-                                },
-                            );
-                            if !finite {
+                            if !offset_input(experiment_input, input, state.direction()) {
                                 return Err(overflowed_experiment(e2));
                             }
                             *experiments += 1;
@@ -982,6 +971,16 @@ impl Learner {
             }
         }
     }
+}
+
+/// An experiment's input U_j + δ (M4) into `out`; whether every entry is finite.
+fn offset_input(out: &mut [f64], u: &[f64], delta: &[f64]) -> bool {
+    let mut finite = true;
+    out.iter_mut().zip(u).zip(delta).for_each(|((x, u), d)| {
+        *x = u + d;
+        finite &= x.is_finite();
+    });
+    finite
 }
 
 /// e = r − y; returns ‖e‖².

@@ -53,6 +53,15 @@ def _history(h: poilc_rs.TrialHistory) -> dict[str, Any]:
     return out
 
 
+def model_free_gaussian() -> dict[str, Any]:
+    """Each experiment of a model-free update has its own draw (eq. N1): still bit for bit."""
+    law = poilc_rs.ModelFreeILC(method="conjugate-gradient")
+    history = poilc_rs.run_trials(
+        _positive(), _reference(), law, TRIALS, x0=[0.0, 0.1], noise=poilc_rs.GaussianNoise(1e-4), seed=11
+    )
+    return {**_history(history), "experiments": history.experiments}
+
+
 def owens_feng_gaussian() -> dict[str, Any]:
     law = poilc_rs.OwensFengPOILC(w=0.5)
     return _history(
@@ -122,6 +131,7 @@ def uncertainty() -> dict[str, Any]:
 
 CASES: list[Callable[[], dict[str, Any]]] = [
     owens_feng_gaussian,
+    model_free_gaussian,
     adaptive_mismatch,
     gradient_sinusoid,
     norm_optimal_effort,
@@ -146,7 +156,7 @@ def _assert_identical(a: dict[str, Any], b: dict[str, Any], name: str) -> None:
 
 def test_eight_threads_give_the_serial_results_bit_for_bit():
     serial = [case() for case in CASES]
-    for order in (list(range(8)), [7, 3, 5, 1, 6, 0, 4, 2]):
+    for order in (list(range(len(CASES))), [7, 3, 8, 5, 1, 6, 0, 4, 2]):
         with ThreadPoolExecutor(max_workers=8) as pool:
             futures = {i: pool.submit(CASES[i]) for i in order}
             threaded = {i: f.result() for i, f in futures.items()}
