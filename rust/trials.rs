@@ -624,7 +624,7 @@ pub enum Experiment {
 }
 
 impl Experiment {
-    /// Every kind, in the order of their codes in a saved learner.
+    /// Every kind, in the order a model-free update asks for them.
     pub const ALL: [Experiment; 3] = [Experiment::Trial, Experiment::Adjoint, Experiment::Step];
 
     /// The name used by the Python API (the one place each name is spelled).
