@@ -1349,8 +1349,8 @@ TRACKING_LABELS: dict[str, str] = {
     "design_tight": f"model-free CG, run-in, |δ_c| clipped at {TRACKING_TIGHT_LIMIT:g}",
 }
 
-#: The tracking study's model-based designs, also run under the measurement noise of Case 3
-#: (the model-free laws take only a noise that repeats every trial for now).
+#: The tracking study's designs also run under the fresh measurement noise of Case 3 (the
+#: model-free laws get a draw of their own for each plant experiment, eq. N1 of rust/noise.rs).
 TRACKING_NOISE_DESIGNS: tuple[str, ...] = (
     "paper",
     "paper_run_in",
@@ -1358,6 +1358,7 @@ TRACKING_NOISE_DESIGNS: tuple[str, ...] = (
     "noilc_run_in",
     "gradient",
     "gradient_run_in",
+    "design",
 )
 
 
@@ -1496,8 +1497,8 @@ def tracking_study(preset: str | None, config: ReproduceConfig) -> dict:
     study). Reports per design the share of the points converging monotonically and to
     ||E_K||/||E_0|| <= 1e-3, the worst and median ratio, max |delta_c|, and, on its worst point
     (designs of TRACKING_RERUN), the deflection rate and the plant runs; the design also on the
-    eq. 67 box; the model-based designs under the noise of Case 3 (nominal plant; the model-free
-    laws take only a noise that repeats every trial for now). Figure: error over trials at each
+    eq. 67 box; the model-based designs and the design under the noise of Case 3 (nominal plant;
+    each plant experiment of the model-free design gets a draw of its own). Figure: error over trials at each
     rerun design's worst point, and the deflection the design needs there."""
     assert preset is not None
     setup = _setup(preset, config.horizon, config.dt)
@@ -1545,7 +1546,9 @@ def tracking_study(preset: str | None, config: ReproduceConfig) -> dict:
         f"{numbers['noise_noilc_run_in_measured_final_error_norm']:.4g} / "
         f"{numbers['noise_noilc_run_in_true_final_error_norm']:.4g}"
     )
-    numbers["noise_model_free"] = "pending: model-free laws take only FixedNoise"
+    numbers["noise_design_summary"] = (
+        f"{numbers['noise_design_measured_final_error_norm']:.4g} / {numbers['noise_design_true_final_error_norm']:.4g}"
+    )
     held = bool(
         numbers["design_monotone_share"] == 1.0
         and numbers["design_worst_ratio"] <= tracking.TARGET_RATIO
@@ -1798,8 +1801,9 @@ EXPERIMENTS: list[Experiment] = [
         "{box_samples} random samples (1000 with --box-samples 1000), the others on the vertices. The design is "
         "model-free conjugate-gradient ILC (gradient and step measured on the plant), a run-in chosen on the "
         "nominal model, the cavitator clipped at 0.15 rad. Rows: share of the points monotone (no rise at all, "
-        "so a run wobbling at the rounding floor is not), share at error ratio 1e-3, worst ratio. Model-free laws "
-        "take no fresh noise yet.",
+        "so a run wobbling at the rounding floor is not), share at error ratio 1e-3, worst ratio. Under the fresh noise of Case 3 "
+        "each plant experiment of a model-free law gets a draw of its own; the noise-free error is that of the "
+        "learned input on the noise-free plant.",
         quantities=(
             ("box points, the design (vertices + samples)", "box_points"),
             ("run-in (samples)", "run_in"),
@@ -1810,6 +1814,7 @@ EXPERIMENTS: list[Experiment] = [
             ("the design: plant runs", "design_plant_runs"),
             ("the design, eq. 67 box", "eq67_design_summary"),
             (f"NOILC, run-in, fresh noise: measured / noise-free final error {_ERROR}", "noise_noilc_run_in_summary"),
+            (f"the design, fresh noise: measured / noise-free final error {_ERROR}", "noise_design_summary"),
         ),
     ),
 ]

@@ -179,9 +179,11 @@ class Design:
             experiments run on it.
         trials : int
             K, the updates.
-        noise : FixedNoise, optional
-            Measurement noise, as in :func:`poilc_rs.run_trials`. The model-free law takes only
-            a noise that repeats every trial for now (other noise raises ``ValueError``).
+        noise : FixedNoise or GaussianNoise, optional
+            Measurement noise, as in :func:`poilc_rs.run_trials`: a noise that repeats every run
+            cancels in the law's experiments, and a :class:`~poilc_rs.GaussianNoise` gives each
+            plant experiment a draw of its own (eq. N1 of ``rust/noise.rs``); a ``TrialNoise`` or
+            a moving ``SinusoidNoise`` is refused (``ValueError``).
         seed : int
             The noise seed.
 
