@@ -424,7 +424,21 @@ def rows_constrained(n: int, repeat: int) -> list[dict[str, object]]:
     if n <= 500:
         model = reference.StateSpace(plant)
         row["reference"] = median_time(lambda: reference.run_trials(model, r, law, trials), 1) / (trials + 1)
-    return [row]
+    rows = [row]
+    if n <= 5_000:
+        # A 2-input, 2-output plant (Clarabel on the sparse QP, eq. C3: the structured method is
+        # SISO), a matrix Q and per-channel limits; the same ±0.5 steps on both outputs.
+        mimo = poilc_rs.StateSpace([[0.8, 0.1], [-0.1, 0.7]], [[1.0, 0.2], [0.0, 1.0]], [[1.0, 0.0], [0.3, 1.0]], 0.0)
+        r2 = np.stack([2.5 * r, -2.5 * r], axis=1)
+        law2 = poilc_rs.ConstrainedILC(
+            Q=np.array([[1.0, 0.2], [0.2, 0.5]]), R=1e-2, u_min=-0.1, u_max=np.array([0.1, 0.15]), du_max=1e-2
+        )
+        full_run(f"constrained 2×2 trials, N = {n}", lambda: poilc_rs.run_trials(mimo, r2, law2, trials), trials)
+        per_trial = median_time(lambda: poilc_rs.run_trials(mimo, r2, law2, trials), repeat) / (trials + 1)
+        rows.append(
+            {"work": "constrained trial, 2×2 plant (Clarabel), input + rate limits", "N": n, "poilc_rs": per_trial}
+        )
+    return rows
 
 
 MEMORY_PROBE = """

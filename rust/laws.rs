@@ -50,7 +50,7 @@
 //! The law is implemented as printed; the trial loop's certificate reports per trial whether the
 //! Lemma (eq. 31) and Theorem 1 (eq. 37) held.
 
-use crate::constrained::{ConstrainedSpec, ConstrainedUpdate, Limit, Outcome};
+use crate::constrained::{ConstrainedSpec, ConstrainedUpdate, Outcome};
 use crate::error::{ensure_finite, Error, Result};
 use crate::filters::weights::{CHANGE_WEIGHT, ERROR_WEIGHT};
 use crate::filters::{
@@ -192,7 +192,7 @@ pub enum LawKind {
     ModelFree { step: Option<f64>, method: ModelFreeMethod },
     /// Constrained ILC: U_{j+1} = U_j + Δ with Δ the minimiser of the QP (C1) of
     /// [`crate::constrained`] (weights Q, R, q and input, rate and predicted-output limits), one
-    /// [`ConstrainedUpdate`] per run (SISO state-space models).
+    /// [`ConstrainedUpdate`] per run (time-invariant state-space models, SISO or MIMO).
     Constrained { spec: ConstrainedSpec },
 }
 
@@ -385,25 +385,12 @@ impl Law {
 }
 
 /// Checks a [`ConstrainedSpec`] before any model is known: the weights and limits as
-/// [`ConstrainedUpdate::new`] checks them (signs, u_min ≤ u_max, y_min ≤ y_max, du_max ≥ 0,
-/// R + q > 0), at the horizon its per-sample entries imply (2 when all are constants; a per-sample
-/// entry of another length than the others is named). The run checks them again against the
-/// model's horizon.
+/// [`ConstrainedUpdate::new`] checks them (signs, symmetric positive semidefinite matrices,
+/// u_min ≤ u_max, y_min ≤ y_max, du_max ≥ 0, R + q I positive definite), at the horizon and
+/// channel counts its entries imply ([`ConstrainedSpec::check_without_plant`]). The run checks
+/// them again against the model.
 pub fn check_constrained(spec: &ConstrainedSpec) -> Result<()> {
-    let per_sample = |limit: &Option<&Limit>, extra: usize| match limit {
-        Some(Limit::PerSample(values)) => Some(values.len() + extra),
-        _ => None,
-    };
-    let full = [&spec.u_min, &spec.u_max, &spec.y_min, &spec.y_max];
-    let dim = per_sample(&Some(&spec.error_weight), 0)
-        .or_else(|| per_sample(&Some(&spec.change_weight), 0))
-        .or_else(|| full.iter().find_map(|l| per_sample(&l.as_ref(), 0)))
-        .or_else(|| per_sample(&spec.du_max.as_ref(), 1))
-        .unwrap_or(2)
-        .max(1);
-    // The horizon-free checks need a plant only for the layout: a first-order one will do.
-    let plant = crate::plant::StateSpace::siso(&[0.5], &[1.0], &[1.0], 0.0, None)?;
-    ConstrainedUpdate::new(&plant.lifted_realization()?, dim, spec).map(|_| ())
+    spec.check_without_plant()
 }
 
 /// What one update computed; `None` where the law does not define the quantity.
@@ -589,9 +576,10 @@ impl LawRunner {
         let constrained = match &law.kind {
             LawKind::Constrained { spec } => {
                 let realization = state_space(model, law)?;
-                realization.siso_matrices("model", "ConstrainedILC")?;
-                // The structured method (polished on its active set, handing to Clarabel when it
-                // gives up): see rust/constrained/mod.rs.
+                realization.invariant_matrices("model", "ConstrainedILC")?;
+                // The structured method for one input and output (polished on its active set,
+                // handing to Clarabel when it gives up), Clarabel for several: see
+                // rust/constrained/mod.rs.
                 Some(ConstrainedUpdate::new(realization, model.horizon(), spec)?)
             }
             _ => None,
@@ -967,6 +955,7 @@ pub fn gradient_beta(w: f64, gte_norm2: f64, ggte_norm2: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::constrained::Limit;
     use crate::lifted::Method;
 
     #[test]

@@ -142,7 +142,7 @@ impl Weight {
     /// Checks the values alone: finite; matrices k×k (k ≥ 1, whole blocks), symmetric (to
     /// 1e−12 of their largest entry) and positive semidefinite (smallest eigenvalue ≥ −1e−12 of
     /// the largest magnitude); scalars ≥ 0.
-    fn check(&self, name: &str) -> Result<()> {
+    pub(crate) fn check(&self, name: &str) -> Result<()> {
         let (k, values, count) = self.blocks();
         if let Weight::Matrix { size, values } | Weight::MatrixPerSample { size, values } = self {
             let whole = *size > 0 && values.len() % (size * size) == 0 && !values.is_empty();
@@ -191,7 +191,7 @@ impl Weight {
 }
 
 /// λ_min(M + shift I) of a symmetric k×k block.
-fn smallest_eigenvalue(block: &[f64], k: usize, shift: f64) -> f64 {
+pub(crate) fn smallest_eigenvalue(block: &[f64], k: usize, shift: f64) -> f64 {
     let m = nalgebra::DMatrix::from_fn(k, k, |r, c| {
         0.5 * (block[r * k + c] + block[c * k + r]) + if r == c { shift } else { 0.0 }
     });
@@ -273,9 +273,9 @@ pub fn check_weights(w: f64, input_weight: f64) -> Result<()> {
 
 /// A weight resolved against the plant and N: k×k blocks, one (constant) or N of them.
 #[derive(Debug, Clone)]
-struct Blocks {
+pub(crate) struct Blocks {
     k: usize,
-    values: Vec<f64>,
+    pub(crate) values: Vec<f64>,
     varying: bool,
 }
 
@@ -283,7 +283,7 @@ impl Blocks {
     /// `weight` as k×k blocks (scalars times I; matrices symmetrised), checking its size against
     /// `k` (`what`, e.g. "outputs") and a per-sample weight's length against N = `dim`; `shift`
     /// is added to the diagonal (ρ for R_ρ).
-    fn new(weight: &Weight, name: &str, k: usize, what: &str, dim: usize, shift: f64) -> Result<Self> {
+    pub(crate) fn new(weight: &Weight, name: &str, k: usize, what: &str, dim: usize, shift: f64) -> Result<Self> {
         let (size, values, count) = weight.blocks();
         if size != 1 && size != k {
             return Err(Error::argument(
@@ -318,7 +318,7 @@ impl Blocks {
     }
 
     #[inline]
-    fn at(&self, i: usize) -> &[f64] {
+    pub(crate) fn at(&self, i: usize) -> &[f64] {
         let kk = self.k * self.k;
         let t = if self.varying { i } else { 0 };
         &self.values[t * kk..(t + 1) * kk]

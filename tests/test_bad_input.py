@@ -525,7 +525,27 @@ CASES = [
     ),
     E("constrained-limit-nan", ValueError, "u_max", lambda t: poilc_rs.ConstrainedILC(u_max=np.array([1.0, np.nan]))),
     E("constrained-limit-string", TypeError, "u_max", lambda t: poilc_rs.ConstrainedILC(u_max="big")),
-    E("constrained-limit-2d", ValueError, "y_max", lambda t: poilc_rs.ConstrainedILC(y_max=np.ones((2, 2)))),
+    E("constrained-limit-3d", ValueError, "y_max", lambda t: poilc_rs.ConstrainedILC(y_max=np.ones((2, 2, 2)))),
+    E(
+        "constrained-weight-not-symmetric",
+        ValueError,
+        "R",
+        lambda t: poilc_rs.ConstrainedILC(R=np.array([[1.0, 0.5], [0.0, 1.0]])),
+    ),
+    E(
+        "constrained-weight-not-psd",
+        ValueError,
+        "Q",
+        lambda t: poilc_rs.ConstrainedILC(Q=np.array([[1.0, 0.0], [0.0, -1.0]])),
+    ),
+    E("constrained-r-matrix-singular", ValueError, "R", lambda t: poilc_rs.ConstrainedILC(R=np.ones((2, 2)))),
+    E(
+        "constrained-weight-per-channel-negative",
+        ValueError,
+        "Q",
+        lambda t: poilc_rs.ConstrainedILC(Q=np.full((5, 2), -1.0)),
+    ),
+    E("constrained-weight-3d-not-square", ValueError, "Q", lambda t: poilc_rs.ConstrainedILC(Q=np.ones((2, 2, 3)))),
     E("law-unknown-option", TypeError, "foo", lambda t: poilc_rs.OwensFengPOILC(w=1.0, foo=2), names="'foo'"),
     # model-free laws (issue 15)
     E("model-free-step-zero", ValueError, "step", lambda t: poilc_rs.ModelFreeILC(0.0)),
@@ -775,10 +795,38 @@ CASES = [
         lambda t: run(model=LO.from_markov(np.ones(N)), law=poilc_rs.ConstrainedILC()),
     ),
     E(
-        "constrained-mimo-model",
+        "constrained-time-varying-model",
         ValueError,
         "model",
-        lambda t: run(model=two_input(), reference=np.ones((N, 2)), law=poilc_rs.ConstrainedILC()),
+        lambda t: run(model=time_varying(), law=poilc_rs.ConstrainedILC()),
+    ),
+    E(
+        "constrained-weight-wrong-size",
+        ValueError,
+        "Q",
+        lambda t: run(model=two_input(), reference=np.ones((N, 2)), law=poilc_rs.ConstrainedILC(Q=np.eye(3))),
+    ),
+    E(
+        "constrained-limit-wrong-channels",
+        ValueError,
+        "u_max",
+        lambda t: run(model=two_input(), reference=np.ones((N, 2)), law=poilc_rs.ConstrainedILC(u_max=np.ones(3))),
+    ),
+    E(
+        "constrained-limit-table-wrong-columns",
+        ValueError,
+        "y_min",
+        lambda t: run(
+            model=two_input(), reference=np.ones((N, 2)), law=poilc_rs.ConstrainedILC(y_min=np.zeros((N, 3)))
+        ),
+    ),
+    E(
+        "constrained-rate-table-wrong-rows",
+        ValueError,
+        "du_max",
+        lambda t: run(
+            model=two_input(), reference=np.ones((N, 2)), law=poilc_rs.ConstrainedILC(du_max=np.ones((N, 2)))
+        ),
     ),
     E(
         "constrained-limit-wrong-length",

@@ -195,7 +195,7 @@ def test_sweep_runs_the_law_and_codes_infeasible():
         (dict(R=0.0), "R", ValueError),
         (dict(input_weight=-1.0), "input_weight", ValueError),
         (dict(u_max="big"), "u_max", TypeError),
-        (dict(y_max=np.ones((2, 2))), "y_max", ValueError),
+        (dict(y_max=np.ones((2, 2, 2))), "y_max", ValueError),
         (dict(u_max=np.array([1.0, np.nan])), "u_max", ValueError),
         (dict(Q=None), "Q", TypeError),
     ],
@@ -215,11 +215,8 @@ def test_limits_of_the_wrong_length_are_named_when_run(kwargs, name):
         poilc_rs.run_trials(plant, np.ones(10), poilc_rs.ConstrainedILC(**kwargs), 2)
 
 
-def test_a_mimo_or_markov_model_is_named():
-    A = np.array([[0.5, 0.0], [0.0, 0.3]])
-    mimo = poilc_rs.StateSpace(A, np.eye(2), np.eye(2), np.zeros((2, 2)))
-    with pytest.raises(ValueError, match=r"^model: ConstrainedILC supports"):
-        poilc_rs.run_trials(mimo, np.ones((10, 2)), poilc_rs.ConstrainedILC(), 2)
+def test_a_markov_model_is_named():
+    # (A MIMO model is solved since the MIMO QP: tests/test_constrained_mimo.py.)
     markov = poilc_rs.LiftedOperator.from_markov(0.5 ** np.arange(10))
     with pytest.raises(ValueError, match=r"^model: ConstrainedILC needs a state-space model"):
         poilc_rs.run_trials(markov, np.ones(10), poilc_rs.ConstrainedILC(), 2)

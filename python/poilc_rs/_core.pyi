@@ -376,7 +376,7 @@ class Law:
         y_min: float | _F | None = None,
         y_max: float | _F | None = None,
     ) -> Law:
-        """Constrained ILC (eq. C1): weights and limits floats or per-sample arrays."""
+        """Constrained ILC (eq. C1): weights as NormOptimalILC takes them or (N, k); limits 1-D or (N, k)."""
     @staticmethod
     def adaptive(
         w: float,

@@ -557,11 +557,11 @@ class ModelFreeILC(_SampleWeights):
         return _core.Law.model_free(self.step, self.method, self.u_max, self.error_weight, self.change_weight)
 
 
-def _limit(value: Any, name: str) -> float | FloatArray | None:
-    """A weight or limit of :class:`ConstrainedILC`: None, a number, or a read-only 1-D float64
-    array (one value per sample; ±inf allowed for "no limit here"). ``TypeError`` naming
-    ``name`` for non-real data, ``ValueError`` for another shape; the values are the core's to
-    check."""
+def _limit(value: Any, name: str, weight: bool = False) -> float | FloatArray | None:
+    """A weight or limit of :class:`ConstrainedILC`: None, a number, or a read-only non-empty
+    float64 array of 1 or 2 dimensions (a weight also (N, k, k); ±inf allowed for "no limit
+    here"). ``TypeError`` naming ``name`` for non-real data, ``ValueError`` for another shape;
+    the values and their lengths are the core's to check."""
     if value is None:
         return None
     if np.ndim(value) == 0:
@@ -571,9 +571,12 @@ def _limit(value: Any, name: str) -> float | FloatArray | None:
     array = np.asarray(value)
     if array.dtype.kind not in "fiu":
         raise TypeError(f"{name}: expected real numbers, got dtype {array.dtype}")
-    if array.ndim != 1 or array.size == 0:
+    three = weight and array.ndim == 3 and array.shape[1] == array.shape[2]
+    if not (array.ndim in (1, 2) or three) or array.size == 0:
+        forms = ", a (k, k) matrix or (N, k, k) matrices" if weight else ""
         raise ValueError(
-            f"{name}: expected a number or a non-empty 1-D array (one value per sample), got shape {array.shape}"
+            f"{name}: expected a number, a non-empty 1-D array (one value per sample, or per channel), "
+            f"a 2-D (N, k) array (one per sample and channel){forms}, got shape {array.shape}"
         )
     array = np.array(array, dtype=np.float64)
     array.setflags(write=False)
@@ -592,35 +595,46 @@ class ConstrainedILC(_ArrayFields):
     structured interior-point method on the state-space form of the model (each Newton step a
     Riccati recursion, O(N n³) a trial, eqs. R1–R7 of ``rust/constrained/riccati.rs``), its
     answer polished on the active set (eq. R8); Clarabel on the sparse KKT system answers when
-    that method gives up, and certifies infeasible limits. With every limit inactive it is
-    :class:`NormOptimalILC`'s update with Q, R.
+    that method gives up, and certifies infeasible limits. For a model with several inputs or
+    outputs every trial is solved by Clarabel on the sparse KKT system of the state-space QP
+    (eq. C3; the structured method is single-input single-output). With every limit inactive it
+    is :class:`NormOptimalILC`'s update with the same Q, R and ``input_weight``.
+
+    Signals of a model with m inputs and p outputs are (N, m) and (N, p) arrays (the library's
+    time-major convention); the norms are ‖E‖²_Q = Σ_t E(t)ᵀ Q_t E(t) and ‖Δ‖²_R likewise.
 
     Parameters
     ----------
-    Q : float or (N,) array, default 1.0
-        Error weight Q_t ≥ 0 per sample (a run-in window may be 0).
-    R : float or (N,) array, default 1.0
-        Change weight R_t ≥ 0 per sample; R_t + ``input_weight`` > 0 at every sample.
+    Q : float, (N,), (N, p), (p, p) or (N, p, p) array, default 1.0
+        Error weight Q_t ⪰ 0: a number (times I), one number per sample (times I; a run-in window
+        may be 0), one entry per sample and output (a diagonal Q_t), a constant symmetric positive
+        semidefinite p×p matrix, or one per sample (the forms of :class:`NormOptimalILC`). A
+        square (p, p) array is the matrix, also when N = p.
+    R : float, (N,), (N, m), (m, m) or (N, m, m) array, default 1.0
+        Change weight R_t ⪰ 0 in the same forms, with R_t + ``input_weight`` I positive definite
+        at every sample.
     input_weight : float, default 0.0
         q ≥ 0, the weight of ‖U_{j+1}‖².
-    u_min, u_max : float, (N,) array or None, default None
-        Input limits (None, or ∓inf entries, for none); u_min ≤ u_max.
-    du_max : float, (N − 1,) array or None, default None
-        Rate limit ≥ 0 on |U_{j+1}(t+1) − U_{j+1}(t)|.
-    y_min, y_max : float, (N,) array or None, default None
-        Limits of the predicted output Y_j + G Δ.
+    u_min, u_max : float, (m,), (N,) or (N, m) array or None, default None
+        Input limits (None, or ∓inf entries, for none); u_min ≤ u_max entry by entry. A 1-D array
+        is one value per input (m > 1) or per sample (m = 1).
+    du_max : float, (m,), (N − 1,) or (N − 1, m) array or None, default None
+        Rate limit ≥ 0 on |U_{j+1}(t+1) − U_{j+1}(t)|, input by input.
+    y_min, y_max : float, (p,), (N,) or (N, p) array or None, default None
+        Limits of the predicted output Y_j + G Δ, output by output.
 
     Notes
     -----
     Unlike the ``u_max`` of the other laws, which clips the unconstrained update, nothing is
     clipped here: the limits are constraints of the QP. When they cannot all be met (output
     limits the input limits cannot reach, say) the run stops with reason ``"infeasible"``,
-    ``TrialHistory.message`` names the limits involved and the last input, which met them, is
-    kept; the :class:`~poilc_rs.Learner` leaves its input unchanged and says so in its record.
-    The output limits hold for the model's prediction; with plant mismatch or noise the measured
-    output may still cross them. Single-input single-output, time-invariant state-space models
-    only (a StateSpace or ``LiftedOperator.from_plant``); lengths are checked against the
-    horizon when the law runs. ``history.cost`` is J of (C1) at each new input.
+    ``TrialHistory.message`` names the limits involved (with their input or output channel when
+    there are several) and the samples, and the last input, which met them, is kept; the
+    :class:`~poilc_rs.Learner` leaves its input unchanged and says so in its record. The output
+    limits hold for the model's prediction; with plant mismatch or noise the measured output may
+    still cross them. Time-invariant state-space models only (a StateSpace or
+    ``LiftedOperator.from_plant``); lengths and channel counts are checked against the model when
+    the law runs. ``history.cost`` is J of (C1) at each new input.
     """
 
     Q: float | FloatArray = 1.0
@@ -638,7 +652,7 @@ class ConstrainedILC(_ArrayFields):
                 raise TypeError(f"{name}: expected a number or an (N,) array, got None")
         _set(self, "input_weight", as_float(self.input_weight, "input_weight"))
         for name in ("Q", "R", "u_min", "u_max", "du_max", "y_min", "y_max"):
-            _set(self, name, _limit(getattr(self, name), name))
+            _set(self, name, _limit(getattr(self, name), name, weight=name in ("Q", "R")))
         self._core_law(None)
 
     def _fields(self) -> tuple[Any, ...]:

@@ -14,7 +14,7 @@ use crate::plant::LiftedRealization;
 #[derive(Debug, Clone)]
 pub(super) struct Layout {
     dim: usize,
-    /// States, inputs and outputs (m = p = 1 for now; the indexing is written for any).
+    /// States, inputs and outputs.
     n: usize,
     m: usize,
     p: usize,
@@ -25,15 +25,18 @@ pub(super) struct Layout {
     d: Vec<f64>,
     /// Number of equality rows: N p outputs and (N−1) n dynamics.
     equalities: usize,
-    /// For each limit kind (in [`LimitKind::ALL`] order), the samples that have a finite limit;
-    /// their rows follow the equalities kind after kind.
+    /// For each limit kind (in [`LimitKind::ALL`] order), the entries that have a finite limit,
+    /// as flat time-major indices t·k + c (k = m for the input and rate limits, p for the output
+    /// limits; the sample itself for one channel); their rows follow the equalities kind after
+    /// kind.
     samples: [Vec<usize>; 6],
 }
 
 impl Layout {
     pub fn new(realization: &LiftedRealization, spec: &Expanded) -> Result<Self> {
-        let (a, b, c, d) = realization.siso_matrices("plant", "ConstrainedILC")?;
-        let (n, m, p, dim) = (realization.order(), 1, 1, spec.dim);
+        let (a, b, c, d) = realization.invariant_matrices("plant", "ConstrainedILC")?;
+        let (n, m, p, dim) = (realization.order(), realization.inputs(), realization.outputs(), spec.dim);
+        debug_assert_eq!((spec.inputs, spec.outputs), (m, p));
         let finite = |values: &[f64]| -> Result<Vec<usize>> {
             let mut out = try_with_capacity("n", values.iter().filter(|v| v.is_finite()).count())?;
             out.extend(values.iter().enumerate().filter(|(_, v)| v.is_finite()).map(|(t, _)| t));
@@ -56,10 +59,19 @@ impl Layout {
             a: a.to_vec(),
             b: b.to_vec(),
             c: c.to_vec(),
-            d: vec![d],
+            d: d.to_vec(),
             equalities: dim * p + (dim - 1) * n,
             samples,
         })
+    }
+
+    /// The channels per sample of a limit kind: m for the input and rate limits, p for the
+    /// output limits.
+    fn channels(&self, kind: LimitKind) -> usize {
+        match kind {
+            LimitKind::YMax | LimitKind::YMin => self.p,
+            _ => self.m,
+        }
     }
 
     /// Variables per block: Δ_t, z_t, s(t+1).
@@ -90,23 +102,35 @@ impl Layout {
         self.equalities + self.samples.iter().map(Vec::len).sum::<usize>()
     }
 
-    /// P (upper triangle: it is diagonal), the constraint matrix A and the cones of (C3). The
-    /// weights enter P only; exact zeros of A, B, C, D are left out of the pattern.
+    /// P (upper triangle of its m×m and p×p blocks R_t + q I and Q_t), the constraint matrix A
+    /// and the cones of (C3). The weights enter P only; exact zeros are left out of the pattern.
     pub fn matrices_for(&self, spec: &Expanded) -> (CscMatrix<f64>, CscMatrix<f64>, Vec<SupportedConeT<f64>>) {
         let nv = self.variables();
-        let mut diagonal = vec![0.0; nv];
+        let (m, p_out) = (self.m, self.p);
+        let (mut p_rows, mut p_cols, mut p_vals) = (Vec::new(), Vec::new(), Vec::new());
+        let mut entry = |row: usize, col: usize, value: f64| {
+            if value != 0.0 {
+                p_rows.push(row);
+                p_cols.push(col);
+                p_vals.push(value);
+            }
+        };
         for t in 0..self.dim {
-            diagonal[self.delta(t, 0)] = spec.change_weight[t] + spec.input_weight;
-            diagonal[self.output(t, 0)] = spec.error_weight[t];
+            let r_t = &spec.change_weight[t * m * m..(t + 1) * m * m];
+            for r in 0..m {
+                for c in r..m {
+                    let shift = if r == c { spec.input_weight } else { 0.0 };
+                    entry(self.delta(t, r), self.delta(t, c), r_t[r * m + c] + shift);
+                }
+            }
+            let q_t = &spec.error_weight[t * p_out * p_out..(t + 1) * p_out * p_out];
+            for r in 0..p_out {
+                for c in r..p_out {
+                    entry(self.output(t, r), self.output(t, c), q_t[r * p_out + c]);
+                }
+            }
         }
-        let keep: Vec<usize> = (0..nv).filter(|&k| diagonal[k] != 0.0).collect();
-        let p = CscMatrix::new_from_triplets(
-            nv,
-            nv,
-            keep.clone(),
-            keep.clone(),
-            keep.iter().map(|&k| diagonal[k]).collect(),
-        );
+        let p = CscMatrix::new_from_triplets(nv, nv, p_rows, p_cols, p_vals);
 
         let (n, m, p_out) = (self.n, self.m, self.p);
         let capacity = self.dim * (p_out * (1 + m + n) + n * (1 + n + m)) + 2 * self.rows();
@@ -152,20 +176,22 @@ impl Layout {
         }
         debug_assert_eq!(row, self.equalities);
         for (kind, samples) in LimitKind::ALL.iter().zip(&self.samples) {
-            for &t in samples {
+            let k = self.channels(*kind);
+            for &i in samples {
+                let (t, c) = (i / k, i % k);
                 match kind {
-                    LimitKind::UMax => push(row, self.delta(t, 0), 1.0),
-                    LimitKind::UMin => push(row, self.delta(t, 0), -1.0),
+                    LimitKind::UMax => push(row, self.delta(t, c), 1.0),
+                    LimitKind::UMin => push(row, self.delta(t, c), -1.0),
                     LimitKind::DuUp => {
-                        push(row, self.delta(t + 1, 0), 1.0);
-                        push(row, self.delta(t, 0), -1.0);
+                        push(row, self.delta(t + 1, c), 1.0);
+                        push(row, self.delta(t, c), -1.0);
                     }
                     LimitKind::DuDown => {
-                        push(row, self.delta(t, 0), 1.0);
-                        push(row, self.delta(t + 1, 0), -1.0);
+                        push(row, self.delta(t, c), 1.0);
+                        push(row, self.delta(t + 1, c), -1.0);
                     }
-                    LimitKind::YMax => push(row, self.output(t, 0), 1.0),
-                    LimitKind::YMin => push(row, self.output(t, 0), -1.0),
+                    LimitKind::YMax => push(row, self.output(t, c), 1.0),
+                    LimitKind::YMin => push(row, self.output(t, c), -1.0),
                 }
                 row += 1;
             }
@@ -180,26 +206,37 @@ impl Layout {
 
     /// c of (C3): q u_j(t) on Δ_t, −Q_t e_j(t) on z_t, 0 on the states.
     pub fn linear_cost(&self, spec: &Expanded, u: &[f64], e: &[f64], c: &mut [f64]) {
+        let (m, p) = (self.m, self.p);
         c.fill(0.0);
         for t in 0..self.dim {
-            c[self.delta(t, 0)] = spec.input_weight * u[t];
-            c[self.output(t, 0)] = -spec.error_weight[t] * e[t];
+            for i in 0..m {
+                c[self.delta(t, i)] = spec.input_weight * u[t * m + i];
+            }
+            let e_t = &e[t * p..(t + 1) * p];
+            for k in 0..p {
+                // (Q_t e_t)_k, the first product alone for one output (as the SISO law had it).
+                let row = &spec.error_weight[(t * p + k) * p..(t * p + k + 1) * p];
+                let weighted = (1..p).fold(row[0] * e_t[0], |s, j| s + row[j] * e_t[j]);
+                c[self.output(t, k)] = -weighted;
+            }
         }
     }
 
-    /// b of (C3): 0 for the equalities, the room each limit leaves to u_j and Y_j.
+    /// b of (C3): 0 for the equalities, the room each limit leaves to u_j and Y_j (flat
+    /// time-major indices: entry i + m is the same input one sample later).
     pub fn right_hand_side(&self, spec: &Expanded, u: &[f64], y: &[f64], b: &mut [f64]) {
+        let m = self.m;
         b[..self.equalities].fill(0.0);
         let mut row = self.equalities;
         for (kind, samples) in LimitKind::ALL.iter().zip(&self.samples) {
-            for &t in samples {
+            for &i in samples {
                 b[row] = match kind {
-                    LimitKind::UMax => spec.u_max[t] - u[t],
-                    LimitKind::UMin => u[t] - spec.u_min[t],
-                    LimitKind::DuUp => spec.du_max[t] - (u[t + 1] - u[t]),
-                    LimitKind::DuDown => spec.du_max[t] + (u[t + 1] - u[t]),
-                    LimitKind::YMax => spec.y_max[t] - y[t],
-                    LimitKind::YMin => y[t] - spec.y_min[t],
+                    LimitKind::UMax => spec.u_max[i] - u[i],
+                    LimitKind::UMin => u[i] - spec.u_min[i],
+                    LimitKind::DuUp => spec.du_max[i] - (u[i + m] - u[i]),
+                    LimitKind::DuDown => spec.du_max[i] + (u[i + m] - u[i]),
+                    LimitKind::YMax => spec.y_max[i] - y[i],
+                    LimitKind::YMin => y[i] - spec.y_min[i],
                 };
                 row += 1;
             }
@@ -207,14 +244,22 @@ impl Layout {
     }
 
     /// σ, the scale of the step: the largest |c_k| / P_kk (the size of the unconstrained
-    /// minimiser of each term alone: |e_j(t)| where Q_t > 0, |q u_j(t)| / (R_t + q)) and the
-    /// largest violation −b_i of a limit by u_j or Y_j; 1 when all are 0.
+    /// minimiser of each term alone: |e_j(t)| where Q_t > 0, |q u_j(t)| / (R_t + q), with the
+    /// diagonal entries of the blocks for several channels) and the largest violation −b_i of a
+    /// limit by u_j or Y_j; 1 when all are 0.
     pub fn step_scale(&self, spec: &Expanded, c: &[f64], b: &[f64]) -> f64 {
+        let (m, p) = (self.m, self.p);
         let mut sigma = 0.0f64;
         for t in 0..self.dim {
-            sigma = sigma.max(c[self.delta(t, 0)].abs() / (spec.change_weight[t] + spec.input_weight));
-            if spec.error_weight[t] > 0.0 {
-                sigma = sigma.max(c[self.output(t, 0)].abs() / spec.error_weight[t]);
+            for i in 0..m {
+                let r = spec.change_weight[(t * m + i) * m + i];
+                sigma = sigma.max(c[self.delta(t, i)].abs() / (r + spec.input_weight));
+            }
+            for k in 0..p {
+                let q = spec.error_weight[(t * p + k) * p + k];
+                if q > 0.0 {
+                    sigma = sigma.max(c[self.output(t, k)].abs() / q);
+                }
             }
         }
         sigma = b[self.equalities..].iter().fold(sigma, |s, v| s.max(-v));
@@ -230,31 +275,33 @@ impl Layout {
         self.equalities
     }
 
-    /// The limit rows in row order: their kind and sample.
+    /// The limit rows in row order: their kind and flat index (the sample for one channel).
     pub fn limit_rows(&self) -> impl Iterator<Item = (LimitKind, usize)> + '_ {
         LimitKind::ALL.iter().zip(&self.samples).flat_map(|(kind, samples)| samples.iter().map(|&t| (*kind, t)))
     }
 
-    /// The entries of c of (C3) (from [`Layout::linear_cost`]) on Δ_t and on z_t.
+    /// The entries of c of (C3) (from [`Layout::linear_cost`]) on Δ_t and on z_t (one input
+    /// and output: the structured method's case).
     pub fn stage_linear(&self, c: &[f64], t: usize) -> (f64, f64) {
         (c[self.delta(t, 0)], c[self.output(t, 0)])
     }
 
-    /// Δ from a solution x of (C3).
+    /// Δ (N·m, time-major) from a solution x of (C3).
     pub fn input_change(&self, x: &[f64]) -> Vec<f64> {
-        (0..self.dim).map(|t| x[self.delta(t, 0)]).collect()
+        (0..self.dim).flat_map(|t| (0..self.m).map(move |i| x[self.delta(t, i)])).collect()
     }
 
     /// The duals `z` of the limit rows (row order, no equalities) times `factor`, per kind and
-    /// sample.
+    /// flat index (N·m for the input limits, (N−1)·m for the rate limits, N·p for the output
+    /// limits).
     pub fn multipliers(&self, z: &[f64], factor: f64) -> PerLimit {
         let mut row = 0;
         let values = std::array::from_fn(|k| {
-            let len =
-                if matches!(LimitKind::ALL[k], LimitKind::DuUp | LimitKind::DuDown) { self.dim - 1 } else { self.dim };
-            let mut out = vec![0.0; len];
-            for &t in &self.samples[k] {
-                out[t] = factor * z[row];
+            let kind = LimitKind::ALL[k];
+            let samples = if matches!(kind, LimitKind::DuUp | LimitKind::DuDown) { self.dim - 1 } else { self.dim };
+            let mut out = vec![0.0; samples * self.channels(kind)];
+            for &i in &self.samples[k] {
+                out[i] = factor * z[row];
                 row += 1;
             }
             out
@@ -263,22 +310,27 @@ impl Layout {
     }
 
     /// The limits a certificate of infeasibility z rests on (multiplier ≥ [`CERTIFICATE_SHARE`]
-    /// of the largest), grouped by kind.
+    /// of the largest), grouped by kind and channel (the channel named only when the kind has
+    /// several).
     pub fn involved_limits(&self, z: &[f64]) -> Vec<InvolvedLimit> {
         let largest = z[self.equalities..].iter().fold(0.0f64, |m, v| m.max(*v));
         let mut involved = Vec::new();
         let mut row = self.equalities;
         for (kind, samples) in LimitKind::ALL.iter().zip(&self.samples) {
-            let mut entry: Option<InvolvedLimit> = None;
-            for &t in samples {
+            let k = self.channels(*kind);
+            let mut entries: Vec<Option<InvolvedLimit>> = vec![None; k];
+            for &i in samples {
+                let (t, c) = (i / k, i % k);
                 if largest > 0.0 && z[row] >= CERTIFICATE_SHARE * largest {
-                    let e = entry.get_or_insert(InvolvedLimit { kind: *kind, first: t, last: t, count: 0 });
+                    let channel = (k > 1).then_some(c);
+                    let e =
+                        entries[c].get_or_insert(InvolvedLimit { kind: *kind, channel, first: t, last: t, count: 0 });
                     e.last = t;
                     e.count += 1;
                 }
                 row += 1;
             }
-            involved.extend(entry);
+            involved.extend(entries.into_iter().flatten());
         }
         involved
     }

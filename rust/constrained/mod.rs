@@ -16,11 +16,20 @@
 //!              y_min ≤ ŷ_{j+1} = Y_j + G Δ ≤ y_max                  (predicted output limits)
 //! ```
 //!
-//! where ‖v‖²_W = Σ_t W_t v_t² with per-sample weights Q_t ≥ 0 (zeros allowed, e.g. for a run-in
-//! window whose error is not weighed), R_t ≥ 0 and q ≥ 0 (`input_weight`), R_t + q > 0 for every
-//! t so that J is strictly convex in Δ and the minimiser unique. Every limit is per sample; an
-//! infinite entry (or an absent limit) is no constraint. With every limit inactive, Q = 1 and
-//! R = w, (C1) is the norm-optimal update of [`crate::norm_optimal`], whose minimiser solves
+//! where ‖v‖²_W = Σ_t v_tᵀ W_t v_t. With m inputs and p outputs the signals are stacked
+//! time-major (sample t's channels contiguous: u(t) ∈ ℝᵐ is entries t·m … t·m + m − 1 of u, and
+//! e(t), y(t) ∈ ℝᵖ likewise, the convention of [`crate::lifted`] and [`crate::plant`]); Q_t is a
+//! symmetric positive semidefinite p×p block (zeros allowed, e.g. for a run-in window whose
+//! error is not weighed), R_t a symmetric positive semidefinite m×m block and q ≥ 0
+//! (`input_weight`), R_t + q I positive definite for every t so that J is strictly convex in Δ
+//! and the minimiser unique. For one input and output they are the numbers Q_t ≥ 0, R_t ≥ 0 with
+//! R_t + q > 0. The weights are given as a number (times I), one number per sample (times I),
+//! one entry per sample and channel (a diagonal block), a constant matrix or one matrix per sample
+//! (the forms of [`crate::norm_optimal::Weight`]). Every limit is per sample and channel and
+//! holds entry by entry (the rate limit channel by channel: |u_{j+1}(t+1)_i − u_{j+1}(t)_i| ≤
+//! du_max(t)_i); an infinite entry (or an absent limit) is no constraint. With every limit
+//! inactive, (C1) is the norm-optimal update of [`crate::norm_optimal`] with the same Q, R and
+//! ρ = q (eq. N2 there; Q = 1 and R = w for the scalar law), whose minimiser solves
 //!
 //! ```text
 //! (Gᵀ Q G + R + q I) Δ = Gᵀ Q e_j − q u_j.                                          (C2)
@@ -29,7 +38,8 @@
 //! # The sparse state-space form
 //!
 //! G Δ is the output of the realisation of [`LiftedRealization`] driven by Δ from the zero
-//! state: s(0) = 0, s(t+1) = A s(t) + B Δ_t, (GΔ)_t = C s(t) + D Δ_t (C = C_l, D = D_l = g_l).
+//! state: s(0) = 0, s(t+1) = A s(t) + B Δ_t, (GΔ)_t = C s(t) + D Δ_t (C = C_l (p×n), D = D_l
+//! (p×m), = g_l for one input and output; the plant must be time-invariant).
 //! Instead of the dense N×N matrix G, the states and the output changes are variables of the QP,
 //! the recursion its equality constraints. The variables are stacked time-major, one block per
 //! sample t,
@@ -38,11 +48,10 @@
 //! x = [ Δ_0, z_0, s(1) │ Δ_1, z_1, s(2) │ … │ Δ_{N−1}, z_{N−1} ]     (z_t = (G Δ)_t; no s(N))
 //! ```
 //!
-//! (with m inputs and p outputs a block would be [Δ_t ∈ ℝᵐ, z_t ∈ ℝᵖ, s(t+1) ∈ ℝⁿ]: the layout
-//! is written for that, the plant is single-input single-output for now), and the QP is
+//! with a block [Δ_t ∈ ℝᵐ, z_t ∈ ℝᵖ, s(t+1) ∈ ℝⁿ], and the QP is
 //!
 //! ```text
-//! minimise   ½ xᵀ P x + cᵀ x,     P = diag(R_t + q on Δ_t, Q_t on z_t, 0 on s),
+//! minimise   ½ xᵀ P x + cᵀ x,     P = blockdiag(R_t + q I on Δ_t, Q_t on z_t, 0 on s),
 //!                                 c = (q u_j(t) on Δ_t, −Q_t e_j(t) on z_t, 0 on s)     (C3)
 //! subject to z_t − D Δ_t − C s(t) = 0,   s(t+1) − A s(t) − B Δ_t = 0      (s(0) = 0)
 //!            Δ_t ≤ u_max(t) − u_j(t),             −Δ_t ≤ u_j(t) − u_min(t)
@@ -51,22 +60,27 @@
 //!            z_t ≤ y_max(t) − Y_j(t),             −z_t ≤ Y_j(t) − y_min(t),
 //! ```
 //!
-//! ½ J(Δ) up to a constant once the equalities hold. Each row touches one or two blocks, so the
+//! the limit rows entry by entry (one row per finite entry of a limit, each on one channel), ½ J(Δ)
+//! up to a constant once the equalities hold. P's blocks are full m×m and p×p (a matrix weight
+//! couples the channels); Clarabel takes their upper triangles. Each row touches one or two blocks, so the
 //! KKT matrix of (C3) has O(N (n + m + p)²) nonzeros and, in time order, a bandwidth of about
 //! one block: its LDLᵀ factorisation (Clarabel's QDLDL after an AMD ordering) costs O(N) per
 //! interior-point iteration and the memory is O(N). Only rows with a finite limit are formed.
 //!
 //! # Solver, scaling and warm start
 //!
-//! (C3) is solved by the structured primal-dual interior-point method of `riccati.rs`
-//! ([`Solver::Riccati`], the default): Mehrotra's predictor–corrector whose Newton steps are
+//! For one input and one output, (C3) is solved by the structured primal-dual interior-point
+//! method of `riccati.rs` ([`Solver::Riccati`], the default): Mehrotra's predictor–corrector whose Newton steps are
 //! equality-constrained LQ problems on the plant's recursion, solved by a Riccati recursion in
 //! O(N (n+1)³) time and O(N n) memory (its maths is stated at the top of that module). When it
 //! gives up ([`GaveUp`]: an iteration limit, a stall, divergence of the multipliers, a
 //! non-finite number) the trial is handed to the [Clarabel](https://docs.rs/clarabel)
 //! interior-point method on the sparse KKT system of (C3) ([`Solver::Clarabel`], also
 //! selectable with [`ConstrainedUpdate::with_solver`]), which certifies infeasibility or solves
-//! it; [`ConstrainedUpdate::last_solver`] says which answered.
+//! it; [`ConstrainedUpdate::last_solver`] says which answered. The structured method is
+//! written for one input and one output; with several (m > 1 or p > 1) every trial goes to
+//! Clarabel on the sparse KKT system of (C3), whatever [`Solver`] is set, and `last_solver`
+//! says Clarabel (with no [`GaveUp`]).
 //!
 //! Warm start: everything that does not depend on the trial's data is built once per
 //! (plant, N, weights, limits) and reused — the row map of the limits and the O(N) work space
@@ -97,9 +111,10 @@
 //! ```
 //!
 //! (`first`, which also allocates the work space: 46, 59 ms and 1.11, 1.09 s.) The cost is
-//! linear in N and the memory O(N n). What is left: a multi-input multi-output plant (the
-//! stages become blocks, Q_uu an m×m Cholesky) — the layout (`layout.rs`) and the structured method are
-//! single-input single-output so far; and the Schur complement of (R6) splits off only the
+//! linear in N and the memory O(N n). A multi-input multi-output plant is solved by Clarabel
+//! alone (O(N (n + m + p)²) nonzeros, linear in N too, with Clarabel's constant). What is left:
+//! the structured method for several inputs and outputs (the stages become blocks, Q_uu an m×m
+//! Cholesky, the limit rows of a stage several), so MIMO trials get its speed; and the Schur complement of (R6) splits off only the
 //! larger of the rate and output barrier terms at a stage, so a stage with both limits active
 //! still loses digits near the solution (the acceptable-iterate rule of `riccati.rs` covers it,
 //! and Clarabel answers when even that fails).
@@ -113,8 +128,9 @@
 //! converge (its multipliers diverge along the Farkas ray, or it stalls) and hands the trial to
 //! Clarabel, which returns a certificate of
 //! primal infeasibility (Farkas multipliers z ≥ 0 of the inequality rows with Aᵀz = 0 and
-//! bᵀz < 0); [`ConstrainedUpdate::update`] reports [`Outcome::Infeasible`] naming the limits and
-//! samples that certificate involves, and leaves the input unchanged. Nothing is clipped.
+//! bᵀz < 0); [`ConstrainedUpdate::update`] reports [`Outcome::Infeasible`] naming the limits,
+//! channels (with several inputs or outputs) and samples that certificate involves, and leaves
+//! the input unchanged. Nothing is clipped.
 
 mod layout;
 mod riccati;
@@ -123,7 +139,7 @@ mod spec;
 mod tests;
 
 pub use riccati::{GaveUp, DIVERGENCE, IPM_MAX_ITERATIONS, STALL_STEP, STEP_FRACTION};
-pub use spec::{ConstrainedSpec, Limit};
+pub use spec::{ConstrainedSpec, Limit, QpWeight};
 
 use clarabel::solver::{DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus};
 
@@ -191,7 +207,8 @@ impl LimitKind {
     }
 }
 
-/// Per-sample values of one limit kind (length N, or N−1 for the rate limits).
+/// Per-sample values of one limit kind, time-major per channel (N·k entries, (N−1)·m for the rate
+/// limits; k = m for the input limits, p for the output limits).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PerLimit {
     /// Indexed by [`LimitKind`] in the order of [`LimitKind::ALL`].
@@ -229,6 +246,9 @@ pub struct SolvedStep {
 pub struct InvolvedLimit {
     /// Which limit.
     pub kind: LimitKind,
+    /// The input (u_min, u_max, du_max) or output (y_min, y_max) channel, when the plant has
+    /// several; `None` for one.
+    pub channel: Option<usize>,
     /// The first and last sample involved, and how many.
     pub first: usize,
     /// See `first`.
@@ -263,10 +283,15 @@ impl Infeasibility {
             .involved
             .iter()
             .map(|l| {
+                let name = match (l.channel, l.kind) {
+                    (None, kind) => kind.name().to_string(),
+                    (Some(c), LimitKind::YMax | LimitKind::YMin) => format!("{} of output {c}", l.kind.name()),
+                    (Some(c), _) => format!("{} of input {c}", l.kind.name()),
+                };
                 if l.count == 1 {
-                    format!("{} at sample {}", l.kind.name(), l.first)
+                    format!("{name} at sample {}", l.first)
                 } else {
-                    format!("{} at {} samples in {}–{}", l.kind.name(), l.count, l.first, l.last)
+                    format!("{name} at {} samples in {}–{}", l.count, l.first, l.last)
                 }
             })
             .collect();
@@ -297,7 +322,8 @@ pub struct ConstrainedUpdate {
     spec: Expanded,
     layout: Layout,
     method: Solver,
-    ipm: StructuredIpm,
+    /// The structured method's work space; `None` for several inputs or outputs (Clarabel only).
+    ipm: Option<StructuredIpm>,
     /// The method that answered the last trial, and why the structured method gave up if it did.
     answered: Option<(Solver, Option<GaveUp>)>,
     solver: Option<DefaultSolver<f64>>,
@@ -322,10 +348,12 @@ impl ConstrainedUpdate {
     /// Checks `spec` against the horizon `dim`, lays out (C3) and allocates the structured
     /// method's O(N) work space. The Clarabel solver is built at the first trial that needs it
     /// (its equilibration uses that trial's data).
+    /// `dim` is the number of samples N (signals have N·m and N·p entries).
     pub fn new(realization: &LiftedRealization, dim: usize, spec: &ConstrainedSpec) -> Result<Self> {
-        let spec = spec.expand(dim)?;
+        let spec = spec.expand(dim, realization.inputs(), realization.outputs())?;
         let layout = Layout::new(realization, &spec)?;
-        let ipm = StructuredIpm::new(realization, &spec, &layout)?;
+        let ipm =
+            if realization.is_siso_invariant() { Some(StructuredIpm::new(realization, &spec, &layout)?) } else { None };
         Ok(ConstrainedUpdate {
             realization: realization.clone(),
             method: Solver::Riccati,
@@ -333,14 +361,15 @@ impl ConstrainedUpdate {
             answered: None,
             linear: vec![0.0; layout.variables()],
             rhs: vec![0.0; layout.rows()],
-            output_change: vec![0.0; dim],
+            output_change: vec![0.0; dim * realization.outputs()],
             spec,
             layout,
             solver: None,
         })
     }
 
-    /// The same update solved by `method` ([`Solver::Riccati`] unless set).
+    /// The same update solved by `method` ([`Solver::Riccati`] unless set; with several inputs
+    /// or outputs Clarabel solves it whatever is set, the structured method being SISO).
     pub fn with_solver(mut self, method: Solver) -> Self {
         self.method = method;
         self
@@ -352,7 +381,7 @@ impl ConstrainedUpdate {
         self.answered
     }
 
-    /// The horizon N.
+    /// The horizon N (samples; u has N·m entries).
     pub fn dim(&self) -> usize {
         self.spec.dim
     }
@@ -363,14 +392,15 @@ impl ConstrainedUpdate {
     }
 
     /// One trial: solves (C1) for u_j = `u`, e_j = `e` and Y_j = `y` (the measured output, used
-    /// by the output limits; e_j = r − Y_j) and, when solved, overwrites `u` with u_{j+1}. When
+    /// by the output limits; e_j = r − Y_j; time-major, N·m, N·p and N·p entries) and, when
+    /// solved, overwrites `u` with u_{j+1}. When
     /// the limits are infeasible `u` is left unchanged and [`Outcome::Infeasible`] says why.
     /// Errors: wrong lengths or non-finite data (naming the argument), and a solver that stopped
     /// without an answer (iteration limit, numerical trouble), as [`Error::Numerical`].
     pub fn update(&mut self, u: &mut [f64], e: &[f64], y: &[f64]) -> Result<Outcome> {
-        let dim = self.spec.dim;
-        for (name, v) in [("u", &*u), ("e", e), ("y", y)] {
-            ensure_len(name, v, dim)?;
+        let (dim, m, p) = (self.spec.dim, self.spec.inputs, self.spec.outputs);
+        for (name, v, k) in [("u", &*u, m), ("e", e, p), ("y", y, p)] {
+            ensure_len(name, v, dim * k)?;
             ensure_finite(name, v)?;
         }
         self.layout.linear_cost(&self.spec, u, e, &mut self.linear);
@@ -378,14 +408,16 @@ impl ConstrainedUpdate {
         let sigma = self.layout.step_scale(&self.spec, &self.linear, &self.rhs);
         self.linear.iter_mut().for_each(|v| *v /= sigma);
         self.rhs.iter_mut().for_each(|v| *v /= sigma);
-        let structured = match self.method {
-            Solver::Riccati => Some(self.ipm.solve(&self.realization, &self.layout, &self.linear, &self.rhs)),
-            Solver::Clarabel => None,
+        let structured = match (self.method, self.ipm.as_mut()) {
+            (Solver::Riccati, Some(ipm)) => {
+                Some(ipm.solve(&self.realization, &self.layout, &self.linear, &self.rhs).map(|c| (c, ipm)))
+            }
+            _ => None,
         };
         let (mut delta, z, iterations, polished) = match structured {
-            Some(Ok(converged)) => {
+            Some(Ok((converged, ipm))) => {
                 self.answered = Some((Solver::Riccati, None));
-                (self.ipm.v.clone(), self.ipm.lambda.clone(), converged.iterations, converged.polished)
+                (ipm.v.clone(), ipm.lambda.clone(), converged.iterations, converged.polished)
             }
             other => {
                 let gave_up = other.and_then(|result| result.err());

@@ -284,7 +284,7 @@ fn active_limits_match_the_dense_qp_and_its_kkt_conditions() {
             spec.y_max = Some(y_max.into());
             spec.y_min = Some(Limit::Constant(-1.0));
         }
-        let expanded = spec.expand(dim).unwrap();
+        let expanded = spec.expand(dim, 1, 1).unwrap();
         // The previous input may violate the new limits: the QP must still bring it inside.
         let mut update = ConstrainedUpdate::new(&r, dim, &spec).unwrap();
         let (delta, step) = solved(&mut update, &u, &e, &y);
@@ -350,7 +350,7 @@ fn every_limit_kind_binds_and_the_structured_method_matches_clarabel_and_the_den
         spec.du_max = Some((u_limit / 8.0).into());
         spec.y_max = Some(1.0.into());
         spec.y_min = Some(Limit::PerSample((0..dim).map(|t| if t < dim / 2 { -1.0 } else { -0.9 }).collect()));
-        let expanded = spec.expand(dim).unwrap();
+        let expanded = spec.expand(dim, 1, 1).unwrap();
         let mut update = ConstrainedUpdate::new(&r, dim, &spec).unwrap();
         let (delta, step) = solved(&mut update, &u, &reference, &y);
         let mut clarabel = ConstrainedUpdate::new(&r, dim, &spec).unwrap().with_solver(Solver::Clarabel);
@@ -407,7 +407,7 @@ fn the_polish_reaches_the_dense_qp_on_small_problems_with_a_run_in_window() {
             spec.y_max = Some(0.3.into());
             spec.y_min = Some((-0.4).into());
         }
-        let expanded = spec.expand(dim).unwrap();
+        let expanded = spec.expand(dim, 1, 1).unwrap();
         let mut update = ConstrainedUpdate::new(&r, dim, &spec).unwrap();
         let (delta, step) = solved(&mut update, &u, &reference, &y);
         let dense = dense_reference(&g, &expanded, &u, &reference, &y);
@@ -555,4 +555,227 @@ fn bad_arguments_are_named() {
     assert_eq!(arg(update.update(&mut [0.0; 9], &[0.0; 10], &[0.0; 10])), "u");
     assert_eq!(arg(update.update(&mut [0.0; 10], &[f64::NAN; 10], &[0.0; 10])), "e");
     assert_eq!(arg(update.update(&mut [0.0; 10], &[0.0; 10], &[0.0; 11])), "y");
+}
+
+/// A random symmetric positive definite k×k matrix (row-major), LLᵀ + 0.2 I.
+fn random_spd(rng: &mut StdRng, k: usize) -> Vec<f64> {
+    let l = random_vec(rng, k * k, 1.0);
+    let mut out = vec![0.0; k * k];
+    for i in 0..k {
+        for j in 0..k {
+            out[i * k + j] = (0..k).map(|s| l[i * k + s] * l[j * k + s]).sum::<f64>() + if i == j { 0.2 } else { 0.0 };
+        }
+    }
+    out
+}
+
+/// One MIMO trial by Clarabel (the only method for several channels): Δ and the step.
+fn solved_mimo(update: &mut ConstrainedUpdate, u: &[f64], e: &[f64], y: &[f64]) -> (Vec<f64>, SolvedStep) {
+    let mut next = u.to_vec();
+    let outcome = update.update(&mut next, e, y).unwrap();
+    assert_eq!(update.last_solver(), Some((Solver::Clarabel, None)), "MIMO trials go to Clarabel");
+    match outcome {
+        Outcome::Solved(step) => (next.iter().zip(u).map(|(a, b)| a - b).collect(), step),
+        Outcome::Infeasible(why) => panic!("unexpectedly infeasible: {}", why.message()),
+    }
+}
+
+#[test]
+fn mimo_inactive_limits_equal_weighted_norm_optimal() {
+    use crate::norm_optimal::{NormOptimalWeights, Weight};
+    use crate::plant::random_stable_mimo;
+    let mut rng = StdRng::seed_from_u64(1610);
+    let mut worst = 0.0f64;
+    for (seed, (m, p)) in [(1usize, 2usize), (2, 1), (2, 2), (3, 2)].into_iter().enumerate() {
+        for feedthrough in [false, true] {
+            let plant = random_stable_mimo(3, m, p, 70 + seed as u64, feedthrough);
+            let r = plant.lifted_realization().unwrap();
+            let dim = 40;
+            let per_sample_q: Vec<f64> = (0..dim).flat_map(|_| random_spd(&mut rng, p)).collect();
+            for (q, rw, rho) in [
+                (Weight::Matrix { size: p, values: random_spd(&mut rng, p) }, Weight::Scalar(0.3), 0.0),
+                (Weight::MatrixPerSample { size: p, values: per_sample_q.clone() }, Weight::Scalar(0.0), 0.2),
+                (Weight::Scalar(1.0), Weight::Matrix { size: m, values: random_spd(&mut rng, m) }, 0.05),
+            ] {
+                let weights = NormOptimalWeights { q: q.clone(), r: rw.clone(), input_weight: rho };
+                let norm_optimal = NormOptimalUpdate::with_weights(&r, dim, &weights).unwrap();
+                let u = random_vec(&mut rng, dim * m, 1.0);
+                let e = random_vec(&mut rng, dim * p, 0.5);
+                let y = random_vec(&mut rng, dim * p, 0.5);
+                let mut expected = u.clone();
+                norm_optimal.update(&mut expected, &e);
+                let expected: Vec<f64> = expected.iter().zip(&u).map(|(a, b)| a - b).collect();
+                let mut spec = ConstrainedSpec::new(q, rw);
+                spec.input_weight = rho;
+                spec.u_min = Some((-1e3).into());
+                spec.u_max = Some(1e3.into());
+                spec.du_max = Some(1e3.into());
+                spec.y_max = Some(1e3.into());
+                let mut update = ConstrainedUpdate::new(&r, dim, &spec).unwrap().with_solver(Solver::Riccati);
+                let (delta, step) = solved_mimo(&mut update, &u, &e, &y);
+                let error = relative_difference(&delta, &expected);
+                assert!(error <= 1e-7, "m={m} p={p} D={feedthrough}: {error:e}");
+                assert_eq!(step.max_violation, 0.0);
+                worst = worst.max(error);
+            }
+        }
+    }
+    eprintln!("MIMO inactive limits vs weighted norm-optimal: worst relative difference {worst:.2e}");
+}
+
+#[test]
+fn mimo_limits_hold_per_channel_and_bind() {
+    // A fixed 2×2 plant and data on which every kind given binds on some channel (checked
+    // below: a wrong row would otherwise go unseen).
+    let (m, p, dim) = (2usize, 2usize, 60usize);
+    let a = [0.8, 0.1, -0.1, 0.7];
+    let plant = StateSpace::new(&a, &[1.0, 0.2, 0.0, 1.0], &[1.0, 0.0, 0.3, 1.0], &[0.0; 4], m, None).unwrap();
+    let r = plant.lifted_realization().unwrap();
+    let (u_max, du_max) = ([0.1, 0.5], [0.05, 0.1]);
+    let u_min = |i: usize| -0.2 - 0.1 * (i % m) as f64;
+    let y_max = |i: usize| if i % p == 0 { 10.0 } else { 0.1 };
+    let mut spec = ConstrainedSpec::new(1.0, 0.05);
+    // Per channel (m values), per sample and channel (tables), and a rate limit per input.
+    spec.u_max = Some(Limit::PerSample(u_max.to_vec()));
+    spec.u_min = Some(Limit::Table { channels: m, values: (0..dim * m).map(u_min).collect() });
+    spec.du_max = Some(Limit::PerSample(du_max.to_vec()));
+    spec.y_max = Some(Limit::Table { channels: p, values: (0..dim * p).map(y_max).collect() });
+    let mut update = ConstrainedUpdate::new(&r, dim, &spec).unwrap();
+    let u = vec![0.0; dim * m];
+    let e: Vec<f64> = (0..dim * p)
+        .map(|i| 2.0 * (2.0 * std::f64::consts::PI * (i / p) as f64 / 15.0 + (i % p) as f64).sin())
+        .collect();
+    let y = vec![0.0; dim * p];
+    let (delta, step) = solved_mimo(&mut update, &u, &e, &y);
+    assert!(step.max_violation <= 1e-9, "{:e}", step.max_violation);
+    let mut gd = vec![0.0; dim * p];
+    r.apply(&delta, &mut gd);
+    for t in 0..dim {
+        for i in 0..m {
+            let v = delta[t * m + i];
+            assert!(v <= u_max[i] + 1e-9 && v >= u_min(t * m + i) - 1e-9, "u({t}, {i}) = {v}");
+            if t + 1 < dim {
+                assert!((delta[(t + 1) * m + i] - v).abs() <= du_max[i] + 1e-9);
+            }
+        }
+        for k in 0..p {
+            assert!(gd[t * p + k] <= y_max(t * p + k) + 1e-9);
+        }
+    }
+    for kind in [LimitKind::UMax, LimitKind::UMin, LimitKind::DuUp, LimitKind::DuDown, LimitKind::YMax] {
+        assert!(inf_norm(step.multipliers.get(kind)) > 1e-6, "{kind:?} never binds");
+    }
+    assert_eq!(step.multipliers.get(LimitKind::UMax).len(), dim * m);
+    assert_eq!(step.multipliers.get(LimitKind::DuUp).len(), (dim - 1) * m);
+    // J of (C1) at the answer is below J at another feasible point (half the step: the limits
+    // are convex and hold at 0).
+    let half: Vec<f64> = delta.iter().map(|d| 0.5 * d).collect();
+    let mut g_half = vec![0.0; dim * p];
+    r.apply(&half, &mut g_half);
+    let expanded = spec.expand(dim, m, p).unwrap();
+    assert!(step.cost < expanded.cost(&u, &half, &e, &g_half));
+}
+
+#[test]
+fn mimo_infeasibility_names_the_channel_and_sample() {
+    use crate::plant::random_stable_mimo;
+    let (m, p, dim) = (2usize, 2usize, 20usize);
+    let plant = random_stable_mimo(2, m, p, 82, false);
+    let r = plant.lifted_realization().unwrap();
+    let mut spec = ConstrainedSpec::new(1.0, 0.1);
+    spec.u_min = Some((-0.1).into());
+    spec.u_max = Some(0.1.into());
+    let mut y_min = vec![f64::NEG_INFINITY; dim * p];
+    y_min[5 * p + 1] = 100.0;
+    spec.y_min = Some(Limit::Table { channels: p, values: y_min });
+    let mut update = ConstrainedUpdate::new(&r, dim, &spec).unwrap();
+    let mut u = vec![0.05; dim * m];
+    let before = u.clone();
+    let why = match update.update(&mut u, &vec![1.0; dim * p], &vec![0.0; dim * p]).unwrap() {
+        Outcome::Infeasible(why) => why,
+        other => panic!("expected infeasible, got {other:?}"),
+    };
+    assert_eq!(u, before);
+    let message = why.message();
+    assert!(message.contains("y_min of output 1 at sample 5"), "{message}");
+    assert!(why.involved.iter().all(|l| l.channel.is_some()));
+}
+
+#[test]
+fn mimo_bad_weights_and_limits_are_named() {
+    use crate::norm_optimal::Weight;
+    use crate::plant::random_stable_mimo;
+    let plant = random_stable_mimo(2, 2, 2, 83, false);
+    let r = plant.lifted_realization().unwrap();
+    let dim = 10;
+    let message = |f: &dyn Fn(&mut ConstrainedSpec)| {
+        let mut spec = ConstrainedSpec::new(1.0, 0.1);
+        f(&mut spec);
+        match ConstrainedUpdate::new(&r, dim, &spec) {
+            Err(Error::Argument { argument, message }) => format!("{argument}: {message}"),
+            other => panic!("expected an argument error, got {other:?}"),
+        }
+    };
+    fn matrix(size: usize, values: Vec<f64>) -> QpWeight {
+        QpWeight::Weight(Weight::Matrix { size, values })
+    }
+    let check = |got: String, expected: &str| assert!(got.starts_with(expected), "expected {expected:?}, got {got:?}");
+    let eye3 = vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+    check(message(&|s| s.error_weight = matrix(3, eye3.clone())), "Q: is a 3×3");
+    check(message(&|s| s.change_weight = matrix(2, vec![1.0, 0.5, 0.0, 1.0])), "R: must be symmetric");
+    check(message(&|s| s.error_weight = matrix(2, vec![1.0, 0.0, 0.0, -1.0])), "Q: must be positive semidefinite");
+    check(message(&|s| s.change_weight = matrix(2, vec![1.0; 4])), "R: R + input_weight·I is not positive");
+    check(message(&|s| s.change_weight = matrix(2, vec![1.0, f64::NAN, f64::NAN, 1.0])), "R:");
+    check(
+        message(&|s| s.error_weight = QpWeight::PerChannel { channels: 2, values: vec![-1.0; 20] }),
+        "Q: entry (0, 0)",
+    );
+    check(
+        message(&|s| s.error_weight = QpWeight::PerChannel { channels: 3, values: vec![1.0; 30] }),
+        "Q: has 3 columns",
+    );
+    check(
+        message(&|s| s.u_max = Some(Limit::PerSample(vec![1.0; 3]))),
+        "u_max: has 3 entries, expected one per channel",
+    );
+    check(message(&|s| s.du_max = Some(Limit::Table { channels: 3, values: vec![1.0; 27] })), "du_max: has 3 columns");
+    check(message(&|s| s.du_max = Some(Limit::Table { channels: 2, values: vec![1.0; 20] })), "du_max: has 10 rows");
+    check(
+        message(&|s| s.y_min = Some(Limit::Table { channels: 2, values: vec![f64::NAN; 20] })),
+        "y_min: entry (0, 0)",
+    );
+    check(message(&|s| s.du_max = Some(Limit::PerSample(vec![0.1, -0.1]))), "du_max: entry (0, 1) is -0.1");
+    check(
+        message(&|s| {
+            s.u_min = Some(Limit::PerSample(vec![0.0, 1.0]));
+            s.u_max = Some(0.5.into());
+        }),
+        "u_min: u_min[0, 1] = 1 exceeds u_max[0, 1]",
+    );
+}
+
+#[test]
+fn specs_are_checked_without_a_plant_in_every_reading() {
+    use crate::norm_optimal::Weight;
+    // Per-channel limits of a two-input plant (1-D of length m): a valid reading exists.
+    let mut spec = ConstrainedSpec::new(1.0, 0.1);
+    spec.u_max = Some(Limit::PerSample(vec![1.0, 2.0]));
+    spec.du_max = Some(Limit::PerSample(vec![0.5, 0.5]));
+    spec.check_without_plant().unwrap();
+    let mut mimo = ConstrainedSpec::new(Weight::Matrix { size: 2, values: vec![1.0, 0.2, 0.2, 1.0] }, 0.1);
+    mimo.y_max = Some(Limit::PerSample(vec![1.0, 2.0]));
+    mimo.check_without_plant().unwrap();
+    // No reading passes: the single-channel reading's error.
+    let mut bad = ConstrainedSpec::new(1.0, 0.1);
+    bad.u_min = Some(Limit::PerSample(vec![0.0, 3.0]));
+    bad.u_max = Some(Limit::PerSample(vec![1.0, 2.0]));
+    match bad.check_without_plant() {
+        Err(Error::Argument { argument, message }) => {
+            assert_eq!(argument, "u_min");
+            assert!(message.starts_with("u_min[1] = 3"), "{message}");
+        }
+        other => panic!("{other:?}"),
+    }
+    mimo.error_weight = QpWeight::Weight(Weight::Matrix { size: 2, values: vec![1.0, 0.0, 0.0, -1.0] });
+    assert!(mimo.check_without_plant().is_err());
 }

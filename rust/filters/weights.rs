@@ -66,7 +66,7 @@ pub const CHANGE_WEIGHT: &str = "change_weight";
 fn values(limit: &Limit) -> &[f64] {
     match limit {
         Limit::Constant(v) => std::slice::from_ref(v),
-        Limit::PerSample(values) => values,
+        Limit::PerSample(values) | Limit::Table { values, .. } => values,
     }
 }
 
@@ -115,6 +115,9 @@ impl SampleWeights {
                         v.len()
                     ),
                 )),
+                Some(Limit::Table { .. }) => {
+                    Err(Error::argument(name, "must be a number or one value per sample (a 1-D array), not a table"))
+                }
             }
         };
         Ok(WeightedNorms {

@@ -256,6 +256,24 @@ impl LiftedRealization {
         }
     }
 
+    /// A (row-major n×n), B (n×m), C_l (p×n) and D_l (p×m) of a time-invariant realisation
+    /// with any number of inputs and outputs, for the solvers written for that case; a
+    /// time-varying realisation is an error naming `argument` and what `solver` supports.
+    pub fn invariant_matrices(&self, argument: &str, solver: &str) -> Result<(&[f64], &[f64], &[f64], &[f64])> {
+        if self.horizon.is_none() {
+            Ok((&self.a, &self.b, &self.c_l, &self.d_l))
+        } else {
+            Err(Error::argument(
+                argument,
+                format!(
+                    "{solver} supports time-invariant plants so far; got a time-varying plant with {} input(s) \
+                     and {} output(s)",
+                    self.dims.inputs, self.dims.outputs
+                ),
+            ))
+        }
+    }
+
     /// The number of lifted samples in a signal of `len` entries with `channels` per sample,
     /// checking that it divides and, for a time-varying plant, that it is the horizon.
     pub fn samples_in(&self, argument: &str, len: usize, channels: usize) -> Result<usize> {

@@ -89,6 +89,7 @@ class LawState:
     ):
         self.law = law
         self.G = G
+        self.horizon = horizon
         # Q and R of the gradient-type laws (eq. W1), as diagonals; ones for the other laws.
         rows, cols = G.shape
         self.q, self.r = entry_weights(law, rows, cols, cols if horizon is None else horizon)
@@ -126,10 +127,11 @@ class LawState:
         if isinstance(law, ConstrainedILC):
             assert y is not None
             limits = {k: getattr(law, k) for k in ("u_min", "u_max", "du_max", "y_min", "y_max")}
-            status, u_next = constrained_update(G, u, e, y, law.Q, law.R, law.input_weight, **limits)
+            weights = (law.Q, law.R, law.input_weight)
+            status, u_next = constrained_update(G, u, e, y, *weights, **limits, horizon=self.horizon)
             if status == "infeasible":
                 return u, {"infeasible": True}
-            rec["cost"] = constrained_cost(G, u, e, u_next - u, law.Q, law.R, law.input_weight)
+            rec["cost"] = constrained_cost(G, u, e, u_next - u, *weights, horizon=self.horizon)
             return u_next, rec
         if isinstance(law, PTypeILC) and isinstance(law.gain, np.ndarray):
             m, p = law.gain.shape
