@@ -394,7 +394,8 @@ fn weight_blocks(name: &str, weight: &QpWeight, k: usize, what: &str, dim: usize
         }
         Ok(out)
     };
-    let repeated = |values: Vec<f64>| -> Vec<f64> { values.iter().flat_map(|v| std::iter::repeat_n(*v, k)).collect() };
+    let repeated =
+        |values: Vec<f64>| -> Vec<f64> { values.iter().flat_map(|v| std::iter::repeat(*v).take(k)).collect() };
     match weight {
         QpWeight::Weight(Weight::Scalar(v)) => diagonal(repeated(per_sample(name, &Limit::Constant(*v), dim)?)),
         QpWeight::Weight(Weight::ScalarPerSample(v)) => {

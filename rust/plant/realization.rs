@@ -47,6 +47,9 @@ pub(crate) fn dot(x: &[f64], y: &[f64]) -> f64 {
 /// A (row-major n×n), B, C_l and the scalar D_l = g_l of a single-input single-output realisation.
 pub type SisoMatrices<'a> = (&'a [f64], &'a [f64], &'a [f64], f64);
 
+/// A (row-major n×n), B (n×m), C_l (p×n) and D_l (p×m) of a time-invariant realisation.
+pub type InvariantMatrices<'a> = (&'a [f64], &'a [f64], &'a [f64], &'a [f64]);
+
 /// The coefficients of the recursion at one sample, row-major: A_i (n×n), B_i (n×m),
 /// C_l(i) (p×n), D_l(i) (p×m).
 #[derive(Debug, Clone, Copy)]
@@ -259,7 +262,7 @@ impl LiftedRealization {
     /// A (row-major n×n), B (n×m), C_l (p×n) and D_l (p×m) of a time-invariant realisation
     /// with any number of inputs and outputs, for the solvers written for that case; a
     /// time-varying realisation is an error naming `argument` and what `solver` supports.
-    pub fn invariant_matrices(&self, argument: &str, solver: &str) -> Result<(&[f64], &[f64], &[f64], &[f64])> {
+    pub fn invariant_matrices(&self, argument: &str, solver: &str) -> Result<InvariantMatrices<'_>> {
         if self.horizon.is_none() {
             Ok((&self.a, &self.b, &self.c_l, &self.d_l))
         } else {
