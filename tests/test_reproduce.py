@@ -284,9 +284,14 @@ def test_report_first_screen_holds_every_verdict(tiny_run):
 def test_report_is_short_and_plain(tiny_run):
     _, _results, report = tiny_run
     # The report before issue 18 was 75 KB at the paper's settings and dumped every key; the
-    # tiny run has the same structure (the numbers only differ in their digits). Issue 17 added
-    # the tracking study's section (2.8 KB, one row a design; the rest of the report had 0.6 KB spare).
-    assert len(report.encode()) <= 75155 // 4 + 2500
+    # tiny run has the same structure (the numbers only differ in their digits): what it held
+    # then is held to a quarter of that. The tracking study's section came later (issue 17, one
+    # row a design) and has a budget of its own.
+    sections = re.split(r"\n(?=## )", report)
+    tracking = [s for s in sections if s.startswith("## Extension: what tracking is achievable")]
+    assert len(tracking) == 1
+    assert len(tracking[0].encode()) <= 2500
+    assert len(report.encode()) - len(tracking[0].encode()) <= 75155 // 4
     text = re.sub(r"\]\([^)]*\)|<!--.*?-->", "", report)  # figure paths and section markers hold names
     assert not re.findall(r"\b[a-z0-9]+_[a-z0-9]+_[a-z0-9_]+\b", text), "snake_case keys leak into the report"
     for fragment in ("config.", "index 26", "= horizon", "the notes'", "WEIGHT_SWEEP", "DEFLECTION_LIMIT"):

@@ -1434,11 +1434,9 @@ def _box_numbers(result: Any, index: int) -> dict[str, Any]:
 
 
 def _summary_text(stats: dict[str, Any]) -> str:
-    """The share monotone, the share at the target ratio and the worst ratio, for REPORT.md."""
-    return (
-        f"{100 * stats['monotone_share']:.4g} % monotone, {100 * stats['target_share']:.4g} % at "
-        f"{tracking.TARGET_RATIO:g}, worst {stats['worst_ratio']:.4g}"
-    )
+    """The share monotone / the share at the target ratio / the worst ratio, for REPORT.md (the
+    section's setup names the three)."""
+    return f"{100 * stats['monotone_share']:.4g} % / {100 * stats['target_share']:.4g} % / {stats['worst_ratio']:.4g}"
 
 
 def _plant_runs(history: Any) -> int:
@@ -1796,14 +1794,12 @@ EXPERIMENTS: list[Experiment] = [
         "ext_tracking",
         "Extension: what tracking is achievable",
         tracking_study,
-        setup="Not in the paper (issue 17): designs with the nominal model and one setting each, {trials} updates "
-        "on the eq. 66 box (continuous A, B, C): the design, poilc_rs.hssv.design, on its 8 vertices and "
-        "{box_samples} random samples (1000 with --box-samples 1000), the others on the vertices. The design is "
-        "model-free conjugate-gradient ILC (gradient and step measured on the plant), a run-in chosen on the "
-        "nominal model, the cavitator clipped at 0.15 rad. Rows: share of the points monotone (no rise at all, "
-        "so a run wobbling at the rounding floor is not), share at error ratio 1e-3, worst ratio. Under the fresh noise of Case 3 "
-        "each plant experiment of a model-free law gets a draw of its own; the noise-free error is that of the "
-        "learned input on the noise-free plant.",
+        setup="Not in the paper (issue 17). Each design has the nominal model and one setting, {trials} updates "
+        "on the 8 vertices of the eq. 66 box (continuous A, B, C); the design (poilc_rs.hssv.design: model-free "
+        "conjugate-gradient ILC, a run-in chosen on the nominal model, |δ_c| clipped at 0.15 rad) also on "
+        "{box_samples} random samples (--box-samples 1000: the full study). Design rows: share monotone (no rise "
+        "at all) / share at error ratio 1e-3 / worst ratio. Under Case 3 noise each model-free experiment gets "
+        "its own draw; noise-free = the learned input on the noise-free plant.",
         quantities=(
             ("box points, the design (vertices + samples)", "box_points"),
             ("run-in (samples)", "run_in"),
