@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 import poilc_rs
 import pytest
+from helpers.constrained import HISTORY_RTOL, reference_system, run_beside_the_dense_qp
 from helpers.profiles import examples
 from helpers.systems import stable_systems
 from hypothesis import assume, example, given, settings
@@ -18,19 +19,12 @@ from poilc_rs import reference
 
 pytest.importorskip("clarabel")
 
-# The Rust QP and the dense one agree to about 1e-9 per update (rust/constrained/mod.rs); a few
-# updates keep the histories well inside this.
-HISTORY_RTOL = 1e-6
 LIMIT_ATOL = 1e-9
 
 
 def _first_order(a: float) -> tuple[np.ndarray, ...]:
     """The first-order plant x⁺ = a x − 0.13210486 u, y = 0.64042265 x of the examples below."""
     return (np.array([[a]]), np.array([[-0.13210486]]), np.array([[0.64042265]]), np.array([[0.0]]))
-
-
-def _reference_system(system: poilc_rs.StateSpace) -> reference.StateSpace:
-    return reference.StateSpace(system.A, system.B, system.C, system.D)
 
 
 def _limits(kinds: set[str], n: int, rng: np.random.Generator, scale: float) -> dict[str, Any]:
@@ -81,19 +75,9 @@ def test_history_matches_the_dense_reference_and_respects_every_limit(system, n,
     spec = _limits(kinds, n, rng, scale=1.0)
     law = poilc_rs.ConstrainedILC(Q=Q, R=R, input_weight=input_weight, **spec)
     trials = 3
-    fast = poilc_rs.run_trials(plant, r, law, trials, record_outputs=True)
-    dense = reference.run_trials(_reference_system(plant), r, law, trials, record_outputs=True)
-    assert fast.stop_reason == dense.stop_reason, fast.message
-    if fast.stop_reason == "infeasible":
-        np.testing.assert_array_equal(fast.final_input, np.zeros(n))
-        assert fast.message and "cannot all be met" in fast.message
+    fast = run_beside_the_dense_qp(plant, r, law, trials)
+    if fast is None:
         return
-    assert fast.stop_reason in ("trials", "zero_error")
-    np.testing.assert_allclose(fast.error_norm, dense.error_norm, rtol=HISTORY_RTOL, atol=0)
-    assert fast.cost is not None and dense.cost is not None
-    np.testing.assert_allclose(fast.cost, dense.cost, rtol=HISTORY_RTOL, atol=1e-12 * fast.error_norm[0] ** 2)
-    scale = max(float(np.max(np.abs(dense.final_input))), 1e-12)
-    assert np.max(np.abs(fast.final_input - dense.final_input)) <= HISTORY_RTOL * scale
     # Model = plant, no noise: the measured Y_{j+1} is the prediction the limits bound.
     assert fast.outputs is not None
     _assert_limits(spec, fast.final_input)
@@ -122,7 +106,7 @@ def test_learner_runs_the_law_of_the_loop_and_every_input_meets_the_limits(tmp_p
             assert learner.law == law
     np.testing.assert_allclose(learner.next_input(), history.final_input, rtol=0, atol=1e-12)
     # The reference learner: the same records to the QP's accuracy.
-    twin = reference.Learner(_reference_system(plant), r, law)
+    twin = reference.Learner(reference_system(plant), r, law)
     for j in range(5):
         record = twin.update(plant.simulate(twin.next_input()))
         assert record["error_norm"] == pytest.approx(history.error_norm[j], rel=HISTORY_RTOL)
@@ -159,7 +143,7 @@ def test_unreachable_output_limits_stop_as_infeasible(system, n, margin):
     r = np.ones(n)
     u0 = np.full(n, 0.1)
     fast = poilc_rs.run_trials(plant, r, law, 5, u0=u0)
-    dense = reference.run_trials(_reference_system(plant), r, law, 5, u0=u0)
+    dense = reference.run_trials(reference_system(plant), r, law, 5, u0=u0)
     assert fast.stop_reason == dense.stop_reason == "infeasible"
     assert fast.updates == 0
     np.testing.assert_array_equal(fast.final_input, u0)

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 import poilc_rs
 import pytest
+from helpers.constrained import reference_system, run_beside_the_dense_qp
 from helpers.profiles import examples
 from helpers.systems import random_stable_mimo
 from hypothesis import assume, given, settings
@@ -19,8 +20,6 @@ from poilc_rs import reference
 
 pytest.importorskip("clarabel")
 
-# As tests/test_constrained_law.py: the Rust QP and the dense one agree to about 1e-9 per update.
-HISTORY_RTOL = 1e-6
 LIMIT_ATOL = 1e-9
 
 
@@ -99,20 +98,9 @@ def test_mimo_history_matches_the_dense_reference_and_respects_every_limit(
         spec.update(y_min=np.full((n, p), -0.4) if p > 1 else -0.4, y_max=0.3)  # r reaches ±0.5
     law = poilc_rs.ConstrainedILC(Q=Q, R=R, input_weight=input_weight, **spec)
     trials = 3
-    fast = poilc_rs.run_trials(plant, _signal(r), law, trials, record_outputs=True)
-    slow = reference.StateSpace(plant.A, plant.B, plant.C, plant.D)
-    dense = reference.run_trials(slow, _signal(r), law, trials, record_outputs=True)
-    assert fast.stop_reason == dense.stop_reason, fast.message
-    if fast.stop_reason == "infeasible":
-        assert not np.any(fast.final_input)
-        assert fast.message and "cannot all be met" in fast.message
+    fast = run_beside_the_dense_qp(plant, _signal(r), law, trials)
+    if fast is None:
         return
-    assert fast.stop_reason in ("trials", "zero_error")
-    np.testing.assert_allclose(fast.error_norm, dense.error_norm, rtol=HISTORY_RTOL, atol=0)
-    assert fast.cost is not None and dense.cost is not None
-    np.testing.assert_allclose(fast.cost, dense.cost, rtol=HISTORY_RTOL, atol=1e-12 * fast.error_norm[0] ** 2)
-    scale = max(float(np.max(np.abs(dense.final_input))), 1e-12)
-    assert np.max(np.abs(fast.final_input - dense.final_input)) <= HISTORY_RTOL * scale
     u = fast.final_input.reshape(n, m)
     _assert_limits({k: np.reshape(v, (-1, m)) if np.ndim(v) else v for k, v in spec.items() if k[0] != "y"}, u)
     assert fast.outputs is not None
@@ -186,7 +174,7 @@ def test_mimo_unreachable_output_limit_names_channel_and_sample():
     u0 = np.full((n, 2), 0.05)
     r = np.ones((n, 2))
     fast = poilc_rs.run_trials(plant, r, law, 5, u0=u0)
-    dense = reference.run_trials(reference.StateSpace(plant.A, plant.B, plant.C, plant.D), r, law, 5, u0=u0)
+    dense = reference.run_trials(reference_system(plant), r, law, 5, u0=u0)
     assert fast.stop_reason == dense.stop_reason == "infeasible"
     assert fast.updates == 0
     np.testing.assert_array_equal(fast.final_input, u0)
