@@ -776,6 +776,29 @@ CASES = [
         "model",
         lambda t: poilc_rs.convergence(PS([[0.5]], [[1.0]], [[-1.5]], [[1.0]]), poilc_rs.InverseModelILC(0.5), n=N),
     ),
+    E(
+        "convergence-continuous-no-model",
+        ValueError,
+        "continuous_model",
+        lambda t: poilc_rs.convergence(
+            PS([[0.5]], [[1.0]], [[1.0]], [[0.0]], dt=0.1),
+            poilc_rs.FilteredILC(1.0),
+            poilc_rs.box_vertices((0.1, 0.1, 0.1), domain="continuous"),
+            n=N,
+        ),
+    ),
+    E(
+        "convergence-continuous-model-mismatch",
+        ValueError,
+        "continuous_model",
+        lambda t: poilc_rs.convergence(
+            PS([[0.5]], [[1.0]], [[1.0]], [[0.0]], dt=0.1),
+            poilc_rs.FilteredILC(1.0),
+            poilc_rs.box_vertices((0.1, 0.1, 0.1), domain="continuous"),
+            n=N,
+            continuous_model=([[-1.0]], [[1.0]], [[1.0]], [[0.0]]),
+        ),
+    ),
     E("adaptive-f-phi-zero", ValueError, "phi", lambda t: poilc_rs.adaptive_f((1.0, 3.0, -2.0), 0.0)),
     E("adaptive-f-phi-nan", ValueError, "phi", lambda t: poilc_rs.adaptive_f((1.0, 3.0, -2.0), np.nan)),
     E(

@@ -100,6 +100,29 @@ def test_perturbations_of_the_model_are_its_perturbed_plants() -> None:
         assert bound == poilc_rs.convergence(model, law, plant, n=200).lifted_bound
 
 
+def test_continuous_perturbations_scale_the_continuous_matrices() -> None:
+    # Eq. 65 in the continuous domain scales the continuous-time A, B, C, then holds them: the
+    # plants are those of perturb_plant on the continuous system, not on the discrete model
+    # (whose matrices are not continuous-time ones; scaling those gave unstable plants here).
+    a = np.array([[0.0, 1.0], [-4.0, -0.4]])
+    b, c, dt = np.array([0.0, 1.0]), np.array([1.0, 0.0]), 0.01
+    continuous = (a, b, c, 0.0)
+    model = poilc_rs.perturb_plant(poilc_rs.StateSpace(a, b, c, 0.0), 0.0, 0.0, 0.0, domain="continuous", dt=dt)
+    law = poilc_rs.FilteredILC(0.5, q_zero_phase=False)
+    box = poilc_rs.box_vertices((0.2, 0.1, 0.1), domain="continuous")
+    result = poilc_rs.convergence(model, law, box, n=150, continuous_model=continuous)
+    for (da, db, dc), plant, bound in zip(box.deltas, result.plants, result.lifted, strict=True):
+        want = poilc_rs.perturb_plant(poilc_rs.StateSpace(a, b, c, 0.0), da, db, dc, domain="continuous", dt=dt)
+        np.testing.assert_array_equal(plant.A, want.A)
+        np.testing.assert_array_equal(plant.B, want.B)
+        assert np.max(np.abs(np.linalg.eigvals(plant.A))) < 1.0
+        assert bound == poilc_rs.convergence(model, law, want, n=150).lifted_bound
+    with pytest.raises(ValueError, match="continuous_model"):
+        poilc_rs.convergence(model, law, box, n=150)
+    with pytest.raises(ValueError, match="continuous_model"):
+        poilc_rs.convergence(model, law, box, n=150, continuous_model=(1.1 * a, b, c, 0.0))
+
+
 def test_exact_inverse_contracts_by_one_minus_gain() -> None:
     model = _double_mass_like(21)
     if inverse_radius(model) > 0.99:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from poilc_rs import ModelFreeILC, NormOptimalILC, StateSpace, hssv, run_trials
@@ -68,3 +70,57 @@ def test_the_run_in_rule_gives_the_shipped_run_in(preset):
     assert chosen == hssv.DESIGN_RUN_IN[preset]
     assert set(ratios) == set(hssv.RUN_IN_GRID)
     assert ratios[chosen] <= hssv.RUN_IN_SATURATION * min(ratios.values())
+
+
+def test_low_pass_is_the_first_order_butterworth_at_its_cut_off():
+    # (LP1): unit gain at DC, |Q| = 1/sqrt(2) at the cut-off (the pre-warped bilinear transform
+    # keeps the analogue prototype's half-power point), a zero at z = -1.
+    cutoff, dt = 0.5, hssv.SAMPLING_TIME
+    num, den = hssv.low_pass(cutoff, dt)
+    z = np.exp(1j * 2 * np.pi * cutoff * dt)
+    assert np.polyval(num, 1.0) / np.polyval(den, 1.0) == pytest.approx(1.0, rel=1e-15)
+    assert abs(np.polyval(num, z) / np.polyval(den, z)) == pytest.approx(1 / np.sqrt(2), rel=1e-12)
+    assert np.polyval(num, -1.0) == pytest.approx(0.0, abs=1e-18)
+
+
+@pytest.mark.parametrize("preset", hssv.PRESETS)
+def test_the_shipped_filter_is_certified_on_every_vertex_of_the_eq66_box(preset):
+    # The check FILTER_RULE relies on: the lifted bound of the chosen (k, f_c) is certified below 1
+    # on the 8 vertex plants (eq. 65 on the continuous matrices: stable plants, the ones the
+    # reproduction runs). The map over N samples is a compression of the one over the rule's
+    # N + s (the products are causal and Q's factors are compressions), so the reduced horizon is
+    # certified too.
+    from poilc_rs import box_vertices, convergence
+
+    model = hssv.model(preset)
+    vertices = box_vertices(hssv.UNCERTAINTY_BOUNDS_EQ66, domain="continuous")
+    law = hssv.filtered_law(preset, *hssv.FILTER_CHOICE[preset])
+    continuous = hssv.continuous_matrices(None, preset)
+    result = convergence(model, law, vertices, n=HORIZON + hssv.DESIGN_RUN_IN[preset], continuous_model=continuous)
+    for plant, deltas in zip(result.plants, hssv.sign_vertices(hssv.UNCERTAINTY_BOUNDS_EQ66), strict=True):
+        np.testing.assert_allclose(plant.A, _vertex_plant(preset, deltas).A, rtol=0, atol=1e-14)
+        assert np.max(np.abs(np.linalg.eigvals(plant.A))) < 1.0
+    bound = result.lifted_bound
+    assert result.monotone and bound.certificate in ("counted", "product")
+    # What it certifies, on the worst vertex: U_{j+1} - U_j = M (U_j - U_{j-1}), so successive
+    # input changes shrink by at least the upper side (the error itself need not fall).
+    reference = hssv.design(preset, horizon=HORIZON).reference()
+    plant = result.plants[result.worst_lifted]
+    inputs = [
+        np.asarray(run_trials(model, reference, law, j, hssv.INITIAL_STATE, plant).final_input) for j in range(1, 7)
+    ]
+    steps = [float(np.linalg.norm(b - a)) for a, b in itertools.pairwise(inputs)]
+    assert steps[0] > 0.0
+    for before, after in itertools.pairwise(steps):
+        assert after <= bound.upper * before * (1 + 1e-9)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("preset", hssv.PRESETS)
+def test_the_filter_rule_gives_the_shipped_filter(preset):
+    chosen, compared = hssv.choose_filter(preset)
+    assert chosen == hssv.FILTER_CHOICE[preset]
+    assert set(compared) == {(k, f) for k in hssv.FILTER_GAINS for f in hssv.FILTER_CUTOFFS}
+    certified = {key: ratio for key, (upper, ratio) in compared.items() if upper < 1.0}
+    assert all(np.isnan(ratio) for key, (upper, ratio) in compared.items() if key not in certified)
+    assert compared[chosen][1] == min(certified.values())

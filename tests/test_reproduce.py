@@ -286,11 +286,12 @@ def test_report_is_short_and_plain(tiny_run):
     # The report before issue 18 was 75 KB at the paper's settings and dumped every key; the
     # tiny run has the same structure (the numbers only differ in their digits): what it held
     # then is held to a quarter of that. The tracking study's section came later (issue 17, one
-    # row a design) and has a budget of its own.
+    # row a design) and has a budget of its own: 1000 bytes of setup, figures and the design's
+    # own rows, and 100 a compared design.
     sections = re.split(r"\n(?=## )", report)
     tracking = [s for s in sections if s.startswith("## Extension: what tracking is achievable")]
     assert len(tracking) == 1
-    assert len(tracking[0].encode()) <= 2500
+    assert len(tracking[0].encode()) <= 1000 + 100 * len(experiments.TRACKING_LABELS)
     assert len(report.encode()) - len(tracking[0].encode()) <= 75155 // 4
     text = re.sub(r"\]\([^)]*\)|<!--.*?-->", "", report)  # figure paths and section markers hold names
     assert not re.findall(r"\b[a-z0-9]+_[a-z0-9]+_[a-z0-9_]+\b", text), "snake_case keys leak into the report"

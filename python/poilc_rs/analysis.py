@@ -33,6 +33,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from types import SimpleNamespace
 from typing import Any, Literal
 
 import numpy as np
@@ -200,13 +201,52 @@ def frequency_magnitude(model: StateSpace, law: Any, plant: StateSpace, omega: F
     return np.asarray(np.abs(q * (1.0 - learning * gp)), dtype=np.float64)
 
 
-def _plant_set(model: StateSpace, plants: Any) -> tuple[StateSpace, ...]:
+#: How closely the zero-order hold of ``continuous_model`` must reproduce ``model`` (max abs).
+CONTINUOUS_MATCH_TOLERANCE: float = 1e-10
+
+
+def _continuous_source(model: StateSpace, continuous_model: Any) -> Any:
+    """``continuous_model`` checked: its zero-order hold at ``model.dt`` is ``model``."""
+    if model.dt is None:
+        raise ValueError("model: continuous-domain perturbations need a discrete model (dt)")
+    if isinstance(continuous_model, (tuple, list)) and len(continuous_model) == 4:
+        continuous_model = SimpleNamespace(**dict(zip("ABCD", continuous_model, strict=True)))
+    try:
+        held = perturb_plant(continuous_model, 0.0, 0.0, 0.0, domain="continuous", dt=model.dt)
+    except (AttributeError, TypeError) as exc:
+        raise TypeError(
+            f"continuous_model: expected (A, B, C, D) as a system with those attributes, got "
+            f"{type(continuous_model).__name__}"
+        ) from exc
+    for name in "ABCD":
+        a, b = np.asarray(getattr(held, name)), np.asarray(getattr(model, name))
+        if a.shape != b.shape or not np.allclose(a, b, rtol=0.0, atol=CONTINUOUS_MATCH_TOLERANCE):
+            raise ValueError(
+                f"continuous_model: its zero-order hold at dt = {model.dt:g} is not the model ({name} differs by "
+                f"more than {CONTINUOUS_MATCH_TOLERANCE:g}); give the continuous system the model was made from"
+            )
+    return continuous_model
+
+
+def _plant_set(model: StateSpace, plants: Any, continuous_model: Any = None) -> tuple[StateSpace, ...]:
     if plants is None:
         return (model,)
     if isinstance(plants, Perturbations):
-        dt = model.dt
+        # Eq. 65 in the continuous domain scales the continuous-time matrices, then discretises:
+        # it needs those matrices, which the discrete model does not carry.
+        source = None
+        if any(plants.continuous):
+            if continuous_model is None:
+                raise ValueError(
+                    "continuous_model: plants holds continuous-domain perturbations (eq. 65 on the "
+                    "continuous-time matrices); pass continuous_model=, the continuous (A, B, C, D) whose "
+                    "zero-order hold is the model, as for poilc_rs.sweep"
+                )
+            source = _continuous_source(model, continuous_model)
         return tuple(
-            perturb_plant(model, *map(float, d), domain="continuous" if c else "discrete", dt=dt if c else None)
+            perturb_plant(source, *map(float, d), domain="continuous", dt=model.dt)
+            if c
+            else perturb_plant(model, *map(float, d), domain="discrete")
             for d, c in zip(plants.deltas, plants.continuous, strict=True)
         )
     if isinstance(plants, (list, tuple)):
@@ -277,6 +317,7 @@ def convergence(
     workers: int | None = None,
     client: Any = None,
     chunk_size: int = 16,
+    continuous_model: Any = None,
 ) -> Convergence:
     """Convergence analysis of a filter law designed on ``model`` and run on ``plants``.
 
@@ -290,7 +331,8 @@ def convergence(
     plants : plant, list of plants, Perturbations, optional
         The true systems G_p in M = Q (I − L G_p) (eq. C1). Default: the model itself.
         :class:`~poilc_rs.Perturbations` (e.g. ``box_vertices(bounds)``, ``random_box(bounds,
-        k)``) perturb the model by eq. 65 (continuous entries discretised at ``model.dt``).
+        k)``) perturb the model by eq. 65; continuous-domain entries scale the matrices of
+        ``continuous_model`` and discretise them by zero-order hold at ``model.dt``.
     n : int
         The horizon N of the lifted check.
     grid : int, optional
@@ -301,6 +343,10 @@ def convergence(
         Threads for a set of plants (default: Python's choice).
     client : dask.distributed.Client, optional
         Run the plants as Dask tasks of ``chunk_size`` plants each on this client.
+    continuous_model : (A, B, C, D) or system-like, optional
+        The continuous-time system whose zero-order hold at ``model.dt`` is ``model`` (checked
+        to :data:`CONTINUOUS_MATCH_TOLERANCE`); required by continuous-domain perturbations, as
+        in :func:`poilc_rs.sweep`.
 
     Returns
     -------
@@ -314,7 +360,8 @@ def convergence(
         ``law`` not one of the laws above (naming ``law``).
     ValueError
         A bad ``n``, ``grid``, ``lead`` ≥ N, a multi-channel ``model`` or plant, a matrix P-type
-        gain, a non-minimum-phase model of the inverse law (each named).
+        gain, a non-minimum-phase model of the inverse law, continuous-domain perturbations
+        without ``continuous_model`` or with one whose hold is not ``model`` (each named).
 
     Examples
     --------
@@ -338,7 +385,7 @@ def convergence(
     if grid < 2:
         raise ValueError(f"grid: needs at least 2 frequencies, got {grid}")
     chunk_size = as_count(chunk_size, "chunk_size")
-    plant_set = _plant_set(model, plants)
+    plant_set = _plant_set(model, plants, continuous_model)
     for i, p in enumerate(plant_set):
         _check_siso(p, "model" if plants is None else f"plants[{i}]")
     options = {
@@ -374,6 +421,7 @@ def convergence(
 
 
 __all__ = [
+    "CONTINUOUS_MATCH_TOLERANCE",
     "CONVERGENCE_LAWS",
     "DEFAULT_GRID",
     "Certificate",

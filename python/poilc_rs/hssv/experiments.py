@@ -24,6 +24,7 @@ import numpy as np
 
 from .._history import STOP_DIVERGED, STOP_F_ZERO
 from .._run_in import with_run_in
+from ..analysis import convergence
 from ..laws import (
     F0_RULES,
     F_SIGN_CHOICES,
@@ -1158,50 +1159,58 @@ def gradient_and_noilc_with_limits(preset: str | None, config: ReproduceConfig) 
     histories = {}
     exact_trials = min(config.trials, EXACT_LIMIT_TRIALS)
     numbers["exact_limit_trials"] = exact_trials
-    for case, kwargs in cases.items():
-        for name, law in laws.items():
-            if name == "noilc_constrained" and case not in EXACT_LIMIT_CASES:
-                continue
-            trials = exact_trials if name == "noilc_constrained" else None
-            h = _run(preset, config, law, trials=trials, **kwargs)
-            histories[(case, name)] = h
-            s = _summary(h)
-            numbers[f"{case}_{name}_final_ratio"] = s["final_ratio"]
-            numbers[f"{case}_{name}_monotone"] = s["monotone"]
-            numbers[f"{case}_{name}_strictly_monotone"] = s["strictly_monotone"]
-            numbers[f"{case}_{name}_max_abs_input"] = s["max_abs_input"]
-            numbers[f"{case}_{name}_stop_reason"] = s["stop_reason"]
-            if name == "gradient" and case == "case1":
-                monotone_gradient &= s["monotone"]
-            if name.endswith("_limited"):
-                box_respected &= s["max_abs_input"] <= u_max * (1 + 1e-12)
-            if name == "noilc_constrained":
-                exact_respected &= s["max_abs_input"] <= u_max + EXACT_LIMIT_TOLERANCE
-                exact_stops[case] = s["stop_reason"]
-                clipped = np.asarray(histories[(case, "noilc_limited")].error_norm)
-                clipped_ratio = float(clipped[exact_trials] / clipped[0]) if clipped[0] > 0 else 0.0
-                numbers[f"{case}_noilc_limited_ratio_at_exact_trials"] = clipped_ratio
-                exact_lower[case] = s["final_ratio"] < clipped_ratio
+    runs = [(case, name) for case in cases for name in laws if name != "noilc_constrained" or case in EXACT_LIMIT_CASES]
+    # The runs are independent: two at a time (the QPs of the exact law dominate the section).
+    limit_fractions = [fraction * peak if peak > 0 else 1.0 for fraction in INPUT_LIMIT_FRACTIONS]
+    jobs: list[tuple[Any, int | None, dict[str, Any]]] = [
+        (laws[name], exact_trials if name == "noilc_constrained" else None, cases[case]) for case, name in runs
+    ]
+    jobs += [(NormOptimalILC(w=1.0, input_weight=q), None, {}) for q in INPUT_WEIGHT_SWEEP]
+    jobs += [(NormOptimalILC(w=1.0, u_max=limit), None, {}) for limit in limit_fractions]
+    jobs += [(NormOptimalILC(w=1.0, u_max=limit), exact_trials, {}) for limit in limit_fractions]
+    jobs += [(_constrained_noilc(limit), exact_trials, {}) for limit in limit_fractions]
+    done = iter(_parallel_map(lambda job: _run(preset, config, job[0], trials=job[1], **job[2]), jobs))
+    for case, name in runs:
+        h = next(done)
+        histories[(case, name)] = h
+        s = _summary(h)
+        numbers[f"{case}_{name}_final_ratio"] = s["final_ratio"]
+        numbers[f"{case}_{name}_monotone"] = s["monotone"]
+        numbers[f"{case}_{name}_strictly_monotone"] = s["strictly_monotone"]
+        numbers[f"{case}_{name}_max_abs_input"] = s["max_abs_input"]
+        numbers[f"{case}_{name}_stop_reason"] = s["stop_reason"]
+        if name == "gradient" and case == "case1":
+            monotone_gradient &= s["monotone"]
+        if name.endswith("_limited"):
+            box_respected &= s["max_abs_input"] <= u_max * (1 + 1e-12)
+        if name == "noilc_constrained":
+            exact_respected &= s["max_abs_input"] <= u_max + EXACT_LIMIT_TOLERANCE
+            exact_stops[case] = s["stop_reason"]
+            clipped = np.asarray(histories[(case, "noilc_limited")].error_norm)
+            clipped_ratio = float(clipped[exact_trials] / clipped[0]) if clipped[0] > 0 else 0.0
+            numbers[f"{case}_noilc_limited_ratio_at_exact_trials"] = clipped_ratio
+            exact_lower[case] = s["final_ratio"] < clipped_ratio
     trade_q = []
     for q in INPUT_WEIGHT_SWEEP:
-        h = _run(preset, config, NormOptimalILC(w=1.0, input_weight=q))
+        h = next(done)
         trade_q.append((q, float(np.max(np.abs(h.final_input))), float(h.error_norm[-1])))
         numbers[f"tradeoff_q={q:g}_max_abs_input"] = trade_q[-1][1]
         numbers[f"tradeoff_q={q:g}_final_error_norm"] = trade_q[-1][2]
     trade_box = []
     trade_box_short = []  # the clipped sweep at the exact law's trial count, to compare like with like
     for fraction in INPUT_LIMIT_FRACTIONS:
-        h = _run(preset, config, NormOptimalILC(w=1.0, u_max=fraction * peak if peak > 0 else 1.0))
+        h = next(done)
         trade_box.append((fraction, float(np.max(np.abs(h.final_input))), float(h.error_norm[-1])))
         numbers[f"tradeoff_umax={fraction:g}peak_max_abs_input"] = trade_box[-1][1]
         numbers[f"tradeoff_umax={fraction:g}peak_final_error_norm"] = trade_box[-1][2]
-        h = _run(preset, config, NormOptimalILC(w=1.0, u_max=fraction * peak if peak > 0 else 1.0), trials=exact_trials)
+    for fraction in INPUT_LIMIT_FRACTIONS:
+        h = next(done)
         trade_box_short.append((fraction, float(np.max(np.abs(h.final_input))), float(h.error_norm[-1])))
         numbers[f"tradeoff_umax={fraction:g}peak_max_abs_input_at_exact_trials"] = trade_box_short[-1][1]
         numbers[f"tradeoff_umax={fraction:g}peak_error_norm_at_exact_trials"] = trade_box_short[-1][2]
     trade_exact = []
     for fraction in INPUT_LIMIT_FRACTIONS:
-        h = _run(preset, config, _constrained_noilc(fraction * peak if peak > 0 else 1.0), trials=exact_trials)
+        h = next(done)
         trade_exact.append((fraction, float(np.max(np.abs(h.final_input))), float(h.error_norm[-1])))
         numbers[f"tradeoff_exact_umax={fraction:g}peak_max_abs_input"] = trade_exact[-1][1]
         numbers[f"tradeoff_exact_umax={fraction:g}peak_final_error_norm"] = trade_exact[-1][2]
@@ -1333,6 +1342,12 @@ def gradient_and_noilc_with_limits(preset: str | None, config: ReproduceConfig) 
 #: The tracking study: the tighter deflection limit of its clipped variant of the design, rad.
 TRACKING_TIGHT_LIMIT: float = 0.1
 
+#: The tracking study's designs whose runs are shorter than config.trials: the constrained QP
+#: (one QP a trial, ~0.05-0.1 s at N = 5200) and, beside it for a like-with-like comparison,
+#: the clipped NOILC at the same trial count.
+TRACKING_SHORT_TRIALS: int = 10
+TRACKING_SHORT: tuple[str, ...] = ("noilc_clipped_run_in", "constrained_run_in")
+
 #: The tracking study's designs in words (REPORT.md and figure legends); ``design`` is
 #: :func:`poilc_rs.hssv.design`.
 TRACKING_LABELS: dict[str, str] = {
@@ -1345,9 +1360,14 @@ TRACKING_LABELS: dict[str, str] = {
     "mf_gradient": "model-free gradient",
     "mf_gradient_run_in": "model-free gradient, run-in",
     "mf_cg": "model-free CG",
-    "design": "the design: model-free CG, run-in, |δ_c| clipped at 0.15",
-    "design_tight": f"model-free CG, run-in, |δ_c| clipped at {TRACKING_TIGHT_LIMIT:g}",
+    "design": f"the design: model-free CG, run-in, clip {tracking.DEFLECTION_LIMIT:g} rad",
+    "design_tight": f"model-free CG, run-in, clip {TRACKING_TIGHT_LIMIT:g} rad",
+    "filtered": "P-type, Q by the convergence check",
+    "filtered_run_in": "P-type, Q by the convergence check, run-in",
+    "noilc_clipped_run_in": f"NOILC, run-in, clip {tracking.DEFLECTION_LIMIT:g} rad",
+    "constrained_run_in": f"NOILC, run-in, |δ_c| <= {tracking.DEFLECTION_LIMIT:g} rad in its QP",
 }
+
 
 #: The tracking study's designs also run under the fresh measurement noise of Case 3 (the
 #: model-free laws get a draw of their own for each plant experiment, eq. N1 of rust/noise.rs).
@@ -1358,6 +1378,7 @@ TRACKING_NOISE_DESIGNS: tuple[str, ...] = (
     "noilc_run_in",
     "gradient",
     "gradient_run_in",
+    "filtered_run_in",
     "design",
 )
 
@@ -1372,6 +1393,7 @@ def _tracking_laws(preset: str) -> dict[str, tuple[Any, int]]:
     every run-in is the shipped design's)."""
     chosen = tracking.design(cast(vehicle.Preset, preset))
     s = chosen.run_in
+    filtered = tracking.filtered_law(cast(vehicle.Preset, preset), *tracking.FILTER_CHOICE[preset])
     return {
         "paper": (AdaptiveWeightPOILC(w=1.0), 0),
         "paper_run_in": (AdaptiveWeightPOILC(w=1.0), s),
@@ -1384,6 +1406,10 @@ def _tracking_laws(preset: str) -> dict[str, tuple[Any, int]]:
         "mf_cg": (ModelFreeILC(method="conjugate-gradient"), 0),
         "design": (chosen.law, s),
         "design_tight": (ModelFreeILC(method="conjugate-gradient", u_max=TRACKING_TIGHT_LIMIT), s),
+        "filtered": (filtered, 0),
+        "filtered_run_in": (filtered, s),
+        "noilc_clipped_run_in": (NormOptimalILC(w=1.0, u_max=chosen.u_max), s),
+        "constrained_run_in": (_constrained_noilc(chosen.u_max), s),
     }
 
 
@@ -1398,8 +1424,16 @@ def _reference(preset: str, config: ReproduceConfig, run_in: int) -> Any:
     return command if run_in == 0 else with_run_in(command, run_in)
 
 
-def _box_sweep(preset: str, config: ReproduceConfig, laws: Sequence[Any], run_in: int, box: Perturbations) -> Any:
-    """The (perturbation x law) runs of one run-in on the box, in Rust on all cores."""
+def _box_sweep(
+    preset: str,
+    config: ReproduceConfig,
+    laws: Sequence[Any],
+    run_in: int,
+    box: Perturbations,
+    trials: int | None = None,
+) -> Any:
+    """The (perturbation x law) runs of one run-in on the box, in Rust on all cores, for
+    ``trials`` updates (default config.trials)."""
     setup = _setup(preset, config.horizon, config.dt)
     adaptive = any(isinstance(law, AdaptiveWeightPOILC) for law in laws)
     return sweep(
@@ -1407,7 +1441,7 @@ def _box_sweep(preset: str, config: ReproduceConfig, laws: Sequence[Any], run_in
         _reference(preset, config, run_in),
         list(laws),
         box,
-        config.trials,
+        config.trials if trials is None else trials,
         x0=vehicle.INITIAL_STATE,
         mu=False,
         continuous_model=vehicle.continuous_matrices(None, cast(vehicle.Preset, preset)),
@@ -1511,20 +1545,31 @@ def tracking_study(preset: str | None, config: ReproduceConfig) -> dict:
         "box_samples": config.box_samples,
     }
     vertices = _box(vehicle.UNCERTAINTY_BOUNDS_EQ66, 0)
-    groups: list[tuple[int, list[str], Perturbations]] = [
-        (0, [n for n, (_, r) in laws.items() if r == 0], vertices),
-        (chosen.run_in, [n for n, (_, r) in laws.items() if r > 0 and n != "design"], vertices),
-        (chosen.run_in, ["design"], box),
+    short = min(config.trials, TRACKING_SHORT_TRIALS)
+    numbers["short_trials"] = short
+    rest = [n for n in laws if n not in TRACKING_SHORT]
+    groups: list[tuple[int, list[str], Perturbations, int]] = [
+        (0, [n for n in rest if laws[n][1] == 0], vertices, config.trials),
+        (chosen.run_in, [n for n in rest if laws[n][1] > 0 and n != "design"], vertices, config.trials),
+        (chosen.run_in, ["design"], box, config.trials),
+        (chosen.run_in, list(TRACKING_SHORT), vertices, short),
     ]
     worst_points: dict[str, tuple[int, tuple[float, ...]]] = {}
-    for run_in, names, points in groups:
-        result = _box_sweep(preset, config, [laws[n][0] for n in names], run_in, points)
+    for run_in, names, points, trials in groups:
+        result = _box_sweep(preset, config, [laws[n][0] for n in names], run_in, points, trials)
         for index, name in enumerate(names):
             stats = _box_numbers(result, index)
             numbers.update({f"{name}_{key}": value for key, value in stats.items()})
             numbers[f"{name}_summary"] = _summary_text(stats)
             if name in TRACKING_RERUN:
                 worst_points[name] = (run_in, tuple(stats["worst_deltas"]))
+    numbers["filtered_certified_upper"] = convergence(
+        setup["plant"],
+        laws["filtered"][0],
+        vertices,
+        n=config.horizon + chosen.run_in,
+        continuous_model=vehicle.continuous_matrices(None, cast(vehicle.Preset, preset)),
+    ).lifted_bound.upper
     reruns = _parallel_map(
         lambda name: _box_run(preset, config, laws[name][0], *worst_points[name]), list(TRACKING_RERUN)
     )
@@ -1794,23 +1839,24 @@ EXPERIMENTS: list[Experiment] = [
         "ext_tracking",
         "Extension: what tracking is achievable",
         tracking_study,
-        setup="Not in the paper (issue 17). Each design has the nominal model and one setting, {trials} updates "
-        "on the 8 vertices of the eq. 66 box (continuous A, B, C); the design (poilc_rs.hssv.design: model-free "
-        "conjugate-gradient ILC, a run-in chosen on the nominal model, |δ_c| clipped at 0.15 rad) also on "
-        "{box_samples} random samples (--box-samples 1000: the full study). Design rows: share monotone (no rise "
-        "at all) / share at error ratio 1e-3 / worst ratio. Under Case 3 noise each model-free experiment gets "
-        "its own draw; noise-free = the learned input on the noise-free plant.",
+        setup="Every design: the nominal model, one setting, {trials} updates on the 8 vertices of the eq. 66 box "
+        "(continuous A, B, C; NOILC clipped and in the QP: at most "
+        f"{TRACKING_SHORT_TRIALS}, a QP a trial); the design also on {{box_samples}} random "
+        "samples (full study: --box-samples 1000). Filtered (k, f_c): poilc_rs.hssv.choose_filter. Rows: "
+        "share monotone / share at error ratio 1e-3 / worst ratio. Noise: Case 3, a draw per experiment; "
+        "noise-free: the learned input, noise-free plant.",
         quantities=(
-            ("box points, the design (vertices + samples)", "box_points"),
+            ("design: box points (vertices + samples)", "box_points"),
             ("run-in (samples)", "run_in"),
             *tuple((label, f"{name}_summary") for name, label in TRACKING_LABELS.items()),
-            ("the design: median error ratio", "design_median_ratio"),
-            ("the design: largest deflection (rad)", "design_max_abs_input"),
-            ("the design: largest deflection rate, worst point (rad/s)", "design_worst_max_rate"),
-            ("the design: plant runs", "design_plant_runs"),
-            ("the design, eq. 67 box", "eq67_design_summary"),
-            (f"NOILC, run-in, fresh noise: measured / noise-free final error {_ERROR}", "noise_noilc_run_in_summary"),
-            (f"the design, fresh noise: measured / noise-free final error {_ERROR}", "noise_design_summary"),
+            ("filtered: certified ||Q (I - L G_p)|| <=", "filtered_certified_upper"),
+            ("design: median error ratio", "design_median_ratio"),
+            ("design: largest deflection (rad)", "design_max_abs_input"),
+            ("design: largest deflection rate, worst point (rad/s)", "design_worst_max_rate"),
+            ("design: plant runs", "design_plant_runs"),
+            ("design, eq. 67 box", "eq67_design_summary"),
+            (f"NOILC, run-in, noise: measured / noise-free error {_ERROR}", "noise_noilc_run_in_summary"),
+            (f"design, noise: measured / noise-free error {_ERROR}", "noise_design_summary"),
         ),
     ),
 ]
@@ -1830,6 +1876,8 @@ __all__ = [
     "TRACKING_LABELS",
     "TRACKING_NOISE_DESIGNS",
     "TRACKING_RERUN",
+    "TRACKING_SHORT",
+    "TRACKING_SHORT_TRIALS",
     "TRACKING_TIGHT_LIMIT",
     "WEIGHT_EFFECT_MIN",
     "WEIGHT_SWEEP",

@@ -24,6 +24,13 @@ The run-in is chosen by a stated rule on the nominal model only (:data:`RUN_IN_R
 :func:`choose_run_in`), never per perturbed plant; :data:`DESIGN_RUN_IN` holds its result at the
 paper's horizon and trial count (a test checks the rule still gives it). The reproduction's
 "What tracking is achievable" experiment measures the design on the box.
+
+The module also holds the study's filtered comparison design, the filter law an engineer would
+try first: P-type learning with a zero-phase low-pass Q (:func:`filtered_law`), its gain and
+cut-off chosen by the robust convergence check (:func:`poilc_rs.convergence` on the vertices of
+the box, :data:`FILTER_RULE`, :func:`choose_filter`, :data:`FILTER_CHOICE`). It is certified to
+converge on the whole box, and it tracks far worse than the design: the bandwidth the box leaves
+a fixed filter is small.
 """
 
 from __future__ import annotations
@@ -36,9 +43,11 @@ import numpy as np
 from .._history import TrialHistory
 from .._run_in import RunIn, with_run_in
 from .._validation import as_count
-from ..laws import ModelFreeILC
+from ..analysis import convergence
+from ..laws import FilteredILC, ModelFreeILC
 from ..plant import StateSpace
 from ..trials import run_trials
+from ..uncertainty import box_vertices
 from . import vehicle
 
 __all__ = [
@@ -46,13 +55,20 @@ __all__ = [
     "DESIGN_HORIZON",
     "DESIGN_RUN_IN",
     "DESIGN_TRIALS",
+    "FILTER_CHOICE",
+    "FILTER_CUTOFFS",
+    "FILTER_GAINS",
+    "FILTER_RULE",
     "RUN_IN_GRID",
     "RUN_IN_RULE",
     "RUN_IN_SATURATION",
     "TARGET_RATIO",
     "Design",
+    "choose_filter",
     "choose_run_in",
     "design",
+    "filtered_law",
+    "low_pass",
 ]
 
 #: The cavitator deflection limit the design is held to and clips at, rad (≈ 8.6°).
@@ -82,6 +98,96 @@ RUN_IN_RULE: str = (
 #: The result of :data:`RUN_IN_RULE` per preset at N = :data:`DESIGN_HORIZON`,
 #: K = :data:`DESIGN_TRIALS` (``tests/test_hssv_design.py`` re-derives it).
 DESIGN_RUN_IN: dict[str, int] = {"physical": 200, "paper-consistent": 200}
+
+
+#: The filtered comparison design of the reproduction's tracking study: P-type learning L = k /
+#: G_m(1), k a fraction of the inverse DC gain of the nominal model (the learning acts in Q's
+#: pass band, far below the 2.2 Hz resonance, where G ≈ G(1); the sign follows the DC gain, which
+#: is negative on the paper-consistent preset), and Q the first-order low-pass of cut-off f_c
+#: (:func:`low_pass`) applied zero-phase (forward-backward, eq. L3). The fractions k and the
+#: cut-offs f_c (Hz; None: no Q) :func:`choose_filter` chooses from:
+FILTER_GAINS: tuple[float, ...] = (0.005, 0.01, 0.02, 0.05, 0.1, 0.2)
+FILTER_CUTOFFS: tuple[float | None, ...] = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, None)
+
+#: The rule that chose (k, f_c), in words.
+FILTER_RULE: str = (
+    f"of the grid k in {FILTER_GAINS} x 1/G_m(1), f_c in {FILTER_CUTOFFS} Hz (None: no Q), the pairs whose certified "
+    "upper side of ||Q (I - L G_p)|| (eq. C1 of rust/convergence, poilc_rs.convergence) is below 1 on all 8 "
+    "vertices of the eq. 66 box over the run-in horizon (N + s samples; it bounds the N-sample map too); of "
+    f"those, the one with the least error ratio ||E_K||/||E_0|| after K = {DESIGN_TRIALS} updates on the "
+    "nominal plant with the run-in"
+)
+
+#: The result of :data:`FILTER_RULE` per preset, (k, f_c), at N = :data:`DESIGN_HORIZON`, K =
+#: :data:`DESIGN_TRIALS` (``tests/test_hssv_design.py`` re-derives it).
+FILTER_CHOICE: dict[str, tuple[float, float | None]] = {"physical": (0.01, None), "paper-consistent": (0.005, 1.0)}
+
+
+def low_pass(cutoff: float, dt: float) -> tuple[list[float], list[float]]:
+    """The first-order Butterworth low-pass of cut-off ``cutoff`` Hz at sampling time ``dt`` s, by
+    the bilinear transform with the cut-off pre-warped, K = tan(π f_c dt):
+
+    Q(z) = K (z + 1) / ((1 + K) z + K − 1),                                             (LP1)
+
+    as (num, den) in descending powers of z, normalised so that den[0] = 1 (Q(1) = 1)."""
+    k = float(np.tan(np.pi * cutoff * dt))
+    return [k / (1.0 + k), k / (1.0 + k)], [1.0, (k - 1.0) / (k + 1.0)]
+
+
+def filtered_law(preset: vehicle.Preset, gain: float, cutoff: float | None) -> FilteredILC:
+    """The filtered comparison law for ``preset``: L = ``gain`` / G_m(1), Q = :func:`low_pass`
+    (``cutoff`` Hz) applied zero-phase, or no Q for ``cutoff=None`` (see :data:`FILTER_GAINS`)."""
+    plant = vehicle.model(preset)
+    a, b, c, d = (np.asarray(x, dtype=float) for x in (plant.A, plant.B, plant.C, plant.D))
+    dc_gain = float((c @ np.linalg.solve(np.eye(a.shape[0]) - a, b) + d).item())
+    q = None if cutoff is None else low_pass(cutoff, plant.dt or vehicle.SAMPLING_TIME)
+    return FilteredILC.p_type(gain / dc_gain, Q=q, q_zero_phase=True)
+
+
+def choose_filter(
+    preset: vehicle.Preset, horizon: int = DESIGN_HORIZON, trials: int = DESIGN_TRIALS
+) -> tuple[tuple[float, float | None] | None, dict[tuple[float, float | None], tuple[float, float]]]:
+    """The (k, f_c) of :data:`FILTER_RULE` for ``preset``, and what it compared.
+
+    Parameters
+    ----------
+    preset : {"physical", "paper-consistent"}
+        The model preset.
+    horizon : int
+        N, the command samples (the design's run-in, :data:`DESIGN_RUN_IN`, comes on top).
+    trials : int
+        K, the updates of each nominal run.
+
+    Returns
+    -------
+    tuple of (tuple or None, dict)
+        The chosen (k, f_c), None when no pair of the grid is certified, and
+        ``{(k, f_c): (certified upper side on the worst vertex, nominal ratio or nan)}``; the
+        nominal ratio is run only for the certified pairs.
+    """
+    vehicle._check_preset(preset)
+    horizon = as_count(horizon, "horizon")
+    trials = as_count(trials, "trials")
+    plant = vehicle.model(preset)
+    run_in = DESIGN_RUN_IN[preset]
+    reference = with_run_in(_command(plant, horizon), run_in)
+    vertices = box_vertices(vehicle.UNCERTAINTY_BOUNDS_EQ66, domain="continuous")
+    continuous = vehicle.continuous_matrices(None, preset)
+    compared: dict[tuple[float, float | None], tuple[float, float]] = {}
+    for gain in FILTER_GAINS:
+        for cutoff in FILTER_CUTOFFS:
+            law = filtered_law(preset, gain, cutoff)
+            upper = convergence(
+                plant, law, vertices, n=horizon + run_in, continuous_model=continuous
+            ).lifted_bound.upper
+            ratio = float("nan")
+            if upper < 1.0:
+                e = np.asarray(run_trials(plant, reference, law, trials, x0=vehicle.INITIAL_STATE).error_norm)
+                ratio = float(e[-1] / e[0])
+            compared[(gain, cutoff)] = (upper, ratio)
+    certified = [key for key, (upper, _) in compared.items() if upper < 1.0]
+    chosen = min(certified, key=lambda key: compared[key][1]) if certified else None
+    return chosen, compared
 
 
 def _law() -> ModelFreeILC:
