@@ -1385,7 +1385,7 @@ TRACKING_NOISE_DESIGNS: tuple[str, ...] = (
 
 #: The designs rerun on their worst point of the box (the figure, the deflection rate and the
 #: plant runs).
-TRACKING_RERUN: tuple[str, ...] = ("paper", "noilc_run_in", "mf_cg", "design")
+TRACKING_RERUN: tuple[str, ...] = ("paper", "noilc_run_in", "filtered", "mf_cg", "design")
 
 
 def _tracking_laws(preset: str) -> dict[str, tuple[Any, int]]:
