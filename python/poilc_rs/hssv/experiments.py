@@ -1626,7 +1626,7 @@ def tracking_study(preset: str | None, config: ReproduceConfig) -> dict:
             figure,
             121,
             {TRACKING_LABELS[name]: h for name, h in histories.items()},
-            f"Tracking: error at each design's worst point, preset {preset}",
+            f"error at each design's worst point ({preset})",
         )
         axes = figure.add_subplot(122)
         design_history = histories["design"]

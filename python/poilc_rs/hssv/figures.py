@@ -22,6 +22,20 @@ def new_figure(enabled: bool, *args: Any, **kwargs: Any) -> Any:
     return pyplot.figure(*args, **kwargs)
 
 
+#: The resolution of the reproduction's PNG figures, dots per inch.
+FIGURE_DPI: int = 120
+
+
+def render_figure(payload: bytes, path: str) -> None:
+    """Draws a pickled figure to ``path`` at :data:`FIGURE_DPI` (the reproduction's drawing
+    process runs this)."""
+    import pickle
+
+    load_pyplot()
+    figure = pickle.loads(payload)
+    figure.savefig(path, dpi=FIGURE_DPI)
+
+
 def load_pyplot() -> Any:
     """matplotlib.pyplot on the Agg backend; ImportError naming the plot extra without it."""
     try:
@@ -121,6 +135,7 @@ def output_axes(
 
 
 __all__ = [
+    "FIGURE_DPI",
     "LOG_SPAN_MIN",
     "PLOT_EXTRA_HINT",
     "SAME_CURVE_RTOL",
@@ -130,5 +145,6 @@ __all__ = [
     "load_pyplot",
     "new_figure",
     "output_axes",
+    "render_figure",
     "styled_curves",
 ]

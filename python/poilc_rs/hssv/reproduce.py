@@ -13,8 +13,12 @@ The command line is :mod:`poilc_rs.cli`.
 from __future__ import annotations
 
 import json
+import multiprocessing
+import pickle
 import platform
 from collections.abc import Sequence
+from concurrent.futures import Future, ProcessPoolExecutor
+from contextlib import nullcontext
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +26,7 @@ import numpy as np
 
 from .criteria import OPEN_CHOICES
 from .experiments import EXPERIMENTS, Experiment, ReproduceConfig, clear_caches
-from .figures import load_pyplot
+from .figures import load_pyplot, render_figure
 from .report import json_ready, render_report
 
 
@@ -62,27 +66,20 @@ def run(
     records = []
     jobs = _jobs(chosen, config)
     bar = tqdm(jobs, desc="reproduce", unit="experiment", disable=(None if progress is None else not progress))
-    for experiment, preset in bar:
-        bar.set_postfix_str(f"{experiment.name}" + (f" [{preset}]" if preset else ""))
-        record: dict[str, Any] = {
-            "name": experiment.name,
-            "title": experiment.title,
-            "preset": preset,
-            "description": experiment.description,
-            "setup": experiment.setup.format(
-                trials=config.trials,
-                horizon=config.horizon,
-                dt_ms=f"{1e3 * config.dt:g}",
-                duration_s=f"{config.horizon * config.dt:g}",
-                box_samples=config.box_samples,
-            ),
-            "quantities": [list(q) for q in experiment.quantities],
-        }
-        outcome = experiment.function(preset, config)
-        record.update(status="done", numbers=outcome.get("numbers", {}), claims=outcome.get("claims", []))
-        record["figure"] = _save_figure(outcome.get("figure"), experiment, preset, config)
-        record["series"] = outcome.get("series", {})
-        records.append(json_ready(record))
+    # The figures are drawn (rasterised, ~1 s of CPU each) by a process of their own while the
+    # next experiments compute: matplotlib is not thread-safe, a pickled figure is ~0.04 s.
+    painter = (
+        ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=load_pyplot)
+        if config.figures
+        else nullcontext(None)
+    )
+    with painter as pool:
+        pending: list[Future[None]] = []
+        for experiment, preset in bar:
+            bar.set_postfix_str(f"{experiment.name}" + (f" [{preset}]" if preset else ""))
+            records.append(_run_job(experiment, preset, config, pool, pending))
+        for drawn in pending:
+            drawn.result()  # a failed drawing raises here, before results.json is written
     clear_caches()
     results = {
         "schema": 2,
@@ -95,6 +92,31 @@ def run(
     (config.out / "results.json").write_text(json.dumps(results, indent=2, allow_nan=False) + "\n", encoding="utf-8")
     (config.out / "REPORT.md").write_text(render_report(results), encoding="utf-8")
     return results
+
+
+def _run_job(
+    experiment: Experiment, preset: str | None, config: ReproduceConfig, pool: Any, pending: list[Future[None]]
+) -> dict[str, Any]:
+    """One experiment on one preset: its JSON-ready record; its figure is sent to ``pool``."""
+    record: dict[str, Any] = {
+        "name": experiment.name,
+        "title": experiment.title,
+        "preset": preset,
+        "description": experiment.description,
+        "setup": experiment.setup.format(
+            trials=config.trials,
+            horizon=config.horizon,
+            dt_ms=f"{1e3 * config.dt:g}",
+            duration_s=f"{config.horizon * config.dt:g}",
+            box_samples=config.box_samples,
+        ),
+        "quantities": [list(q) for q in experiment.quantities],
+    }
+    outcome = experiment.function(preset, config)
+    record.update(status="done", numbers=outcome.get("numbers", {}), claims=outcome.get("claims", []))
+    record["figure"] = _save_figure(outcome.get("figure"), experiment, preset, config, pool, pending)
+    record["series"] = outcome.get("series", {})
+    return json_ready(record)
 
 
 def files_written(results: dict[str, Any]) -> list[str]:
@@ -110,12 +132,21 @@ def files_written(results: dict[str, Any]) -> list[str]:
     return files
 
 
-def _save_figure(figure: Any, experiment: Experiment, preset: str | None, config: ReproduceConfig) -> str | None:
+def _save_figure(
+    figure: Any,
+    experiment: Experiment,
+    preset: str | None,
+    config: ReproduceConfig,
+    pool: Any,
+    pending: list[Future[None]],
+) -> str | None:
+    """Sends ``figure`` to the drawing process (closed here); returns its path in the output."""
     if figure is None:
         return None
     relative = Path("figures") / (experiment.name + (f"-{preset}" if preset else "") + ".png")
-    figure.savefig(config.out / relative, dpi=120)
+    payload = pickle.dumps(figure)
     load_pyplot().close(figure)
+    pending.append(pool.submit(render_figure, payload, str(config.out / relative)))
     return relative.as_posix()
 
 
