@@ -701,10 +701,40 @@ struct Riccati {
     quu: Vec<f64>,
 }
 
+/// Runs `$body::<NX>` with the augmented state size as a constant for the small sizes (the
+/// loops over it unroll: 2–3× faster for the HSSV's n + 1 = 3), and with NX = 0 (the size read
+/// at run time) otherwise. The arithmetic, and so every result, is the same either way.
+macro_rules! with_state_size {
+    ($self:ident . $body:ident ( $($arg:expr),* )) => {
+        match $self.nx {
+            2 => $self.$body::<2>($($arg),*),
+            3 => $self.$body::<3>($($arg),*),
+            4 => $self.$body::<4>($($arg),*),
+            5 => $self.$body::<5>($($arg),*),
+            _ => $self.$body::<0>($($arg),*),
+        }
+    };
+}
+
 impl Riccati {
+    /// The augmented state size: `NX`, or `self.nx` for NX = 0 (see [`with_state_size`]).
+    #[inline(always)]
+    fn size<const NX: usize>(&self) -> usize {
+        if NX == 0 {
+            self.nx
+        } else {
+            NX
+        }
+    }
+
     /// (R6) backwards for the stage curvatures [along ē_v, ē_r, ē_y] of H_t in (R5).
     fn factor(&mut self, curvature: &[[f64; 3]]) {
-        let nx = self.nx;
+        with_state_size!(self.factor_sized(curvature))
+    }
+
+    /// [`Riccati::factor`] for the state size `NX` (0: read at run time).
+    fn factor_sized<const NX: usize>(&mut self, curvature: &[[f64; 3]]) {
+        let nx = self.size::<NX>();
         let n = nx - 1;
         let mut p = vec![0.0; nx * nx];
         let mut pa = vec![0.0; nx * nx];
@@ -767,7 +797,12 @@ impl Riccati {
     /// −g_r e_n + g_y c̃, g_v = g_v + g_r + g_y D), then forwards: Δv into `dv`, Δz into `dz`;
     /// `feed` holds k_t.
     fn solve(&self, g: &[f64], feed: &mut [f64], dv: &mut [f64], dz: &mut [f64]) {
-        let nx = self.nx;
+        with_state_size!(self.solve_sized(g, feed, dv, dz))
+    }
+
+    /// [`Riccati::solve`] for the state size `NX` (0: read at run time).
+    fn solve_sized<const NX: usize>(&self, g: &[f64], feed: &mut [f64], dv: &mut [f64], dz: &mut [f64]) {
+        let nx = self.size::<NX>();
         let n = nx - 1;
         let dim = dv.len();
         let mut p = vec![0.0; nx];
