@@ -12,6 +12,7 @@
 //! trial reads as a multiple of it in the same run.
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use poilc_rs::filters::ModelFreeMethod;
 use poilc_rs::laws::{FSign, InitialF, Law, LawKind, PlantConstants, Psi};
 use poilc_rs::lifted::LiftedOperator;
 use poilc_rs::noise::MeasurementNoise;
@@ -62,6 +63,7 @@ fn trials(c: &mut Criterion) {
             f_sign: FSign::Printed,
             constants,
         };
+        let model_free = LawKind::ModelFree { step: None, method: ModelFreeMethod::ConjugateGradient };
         let p = Plant { operator: &model, free_response: &d };
         let p_physical = Plant { operator: &physical_model, free_response: &physical_d };
         let quiet = MeasurementNoise::None;
@@ -74,6 +76,8 @@ fn trials(c: &mut Criterion) {
             ("gradient", LawKind::Gradient { w: 1.0 }, &quiet, false),
             ("norm_optimal", LawKind::NormOptimal { w: 1.0, input_weight: 0.0 }, &quiet, false),
             ("owens_feng_gaussian_noise", LawKind::OwensFeng { w: 1.0 }, &noise, false),
+            ("model_free", model_free.clone(), &quiet, false),
+            ("model_free_gaussian_noise", model_free, &noise, false),
         ];
         let options = TrialOptions { trials: 300, tol: None, record_outputs: false, run_in: 0 };
         let mut group = c.benchmark_group(format!("trials_300/N={n}"));

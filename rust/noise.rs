@@ -213,6 +213,32 @@ impl TrialNoise<'_> {
     }
 }
 
+impl<'a> TrialNoise<'a> {
+    /// This noise over `dim` samples as a table where that is cheaper: a Gaussian drawn into
+    /// `buffer` a block at a time ([`fill_standard_normal`], SIMD) and scaled, entry i = σ·g(i),
+    /// the product [`Self::add`] adds (so `Table` entry plus y is bit for bit `add(i, y)`); the
+    /// other kinds unchanged. `buffer` is resized to `dim` for a Gaussian and left alone
+    /// otherwise. The one conversion of [`MeasurementNoise::for_trial_in`] and
+    /// [`MeasurementNoise::for_experiment_in`].
+    pub fn tabulated(self, dim: usize, buffer: &'a mut Vec<f64>) -> TrialNoise<'a> {
+        match self {
+            TrialNoise::Gaussian { sigma, key } => {
+                draw_into(buffer, dim, key);
+                buffer.iter_mut().for_each(|v| *v *= sigma);
+                TrialNoise::Table(buffer)
+            }
+            TrialNoise::GaussianChannels { variances, key } => {
+                draw_into(buffer, dim, key);
+                for (i, v) in buffer.iter_mut().enumerate() {
+                    *v *= variances[i % variances.len()].sqrt();
+                }
+                TrialNoise::Table(buffer)
+            }
+            other => other,
+        }
+    }
+}
+
 /// Measurement noise of §4.2.
 #[derive(Debug, Clone, PartialEq)]
 pub enum MeasurementNoise {
@@ -382,21 +408,7 @@ impl MeasurementNoise {
     /// several times faster than one draw per [`TrialNoise::add`]. `buffer` is resized to `dim`
     /// for a Gaussian noise and left alone otherwise.
     pub fn for_trial_in<'a>(&'a self, trial: usize, dim: usize, buffer: &'a mut Vec<f64>) -> TrialNoise<'a> {
-        match self.for_trial(trial, dim) {
-            TrialNoise::Gaussian { sigma, key } => {
-                draw_into(buffer, dim, key);
-                buffer.iter_mut().for_each(|v| *v *= sigma);
-                TrialNoise::Table(buffer)
-            }
-            TrialNoise::GaussianChannels { variances, key } => {
-                draw_into(buffer, dim, key);
-                for (i, v) in buffer.iter_mut().enumerate() {
-                    *v *= variances[i % variances.len()].sqrt();
-                }
-                TrialNoise::Table(buffer)
-            }
-            other => other,
-        }
+        self.for_trial(trial, dim).tabulated(dim, buffer)
     }
 
     /// The noise of experiment `experiment` (1 adjoint, 2 step) after trial `trial` of a
@@ -414,6 +426,19 @@ impl MeasurementNoise {
             }
             _ => None,
         }
+    }
+
+    /// [`Self::for_experiment`] over `dim` samples with a Gaussian drawn into `buffer` a block
+    /// at a time ([`TrialNoise::tabulated`]): the same values as one draw per
+    /// [`TrialNoise::add`], several times faster.
+    pub fn for_experiment_in<'a>(
+        &'a self,
+        trial: usize,
+        experiment: u32,
+        dim: usize,
+        buffer: &'a mut Vec<f64>,
+    ) -> Option<TrialNoise<'a>> {
+        self.for_experiment(trial, experiment).map(|q| q.tabulated(dim, buffer))
     }
 
     /// Whether the noise is the same in every run (situation 1), so that it cancels in a
@@ -631,6 +656,31 @@ mod tests {
         let moving = MeasurementNoise::Sinusoid { amplitude: 1.0, frequency: 0.1, phase: 0.0, phase_step: 0.1 };
         assert_eq!(moving.repeats_every_run(), None);
         assert_eq!(noise.repeats_every_run(), Some(false));
+    }
+
+    #[test]
+    fn experiment_tables_are_the_draws_one_at_a_time() {
+        // for_experiment_in (a block at a time, σ·g in a table) against for_experiment (one
+        // draw per add), bit for bit, signed zeros included (σ = 0, y = ±0).
+        for noise in [
+            MeasurementNoise::Gaussian { variance: 0.3, seed: 5, same_every_trial: false },
+            MeasurementNoise::Gaussian { variance: 0.0, seed: 6, same_every_trial: false },
+            MeasurementNoise::GaussianChannels { variances: vec![0.5, 0.0, 2.0], seed: 7, same_every_trial: false },
+        ] {
+            let mut buffer = vec![1.0; 3];
+            for (trial, experiment) in [(0, 1), (3, 1), (3, 2)] {
+                let scalar = noise.for_experiment(trial, experiment).unwrap();
+                let table = noise.for_experiment_in(trial, experiment, 1001, &mut buffer).unwrap();
+                assert!(matches!(table, TrialNoise::Table(q) if q.len() == 1001));
+                for i in 0..1001 {
+                    for y in [0.0, -0.0, 0.25] {
+                        assert_eq!(table.add(i, y).to_bits(), scalar.add(i, y).to_bits(), "{noise:?} {i}");
+                    }
+                }
+            }
+        }
+        let repeating = MeasurementNoise::Gaussian { variance: 1.0, seed: 1, same_every_trial: true };
+        assert!(repeating.for_experiment_in(0, 1, 10, &mut Vec::new()).is_none());
     }
 
     #[test]

@@ -239,6 +239,8 @@ pub fn run_trials(
         theorem: try_with_capacity("trials", k)?,
     };
     let mut experiments: Vec<u32> = try_with_capacity("trials", if model_free { k } else { 0 })?;
+    // An experiment's Gaussian noise, drawn a block at a time (model-free laws).
+    let mut experiment_noise = Vec::new();
 
     let sensor =
         Sensor { free_response: plant.free_response, noise, reference, skip, noise_buffer: RefCell::default() };
@@ -291,13 +293,16 @@ pub fn run_trials(
             // with the noise difference Q_{j,e} − Q_j of (M5) when the noise changes between
             // runs (drawn by (N1) of crate::noise; none added when it repeats: bit for bit the
             // noise-free response).
-            let trial_noise = noise.for_trial(j, n);
+            // Both as tables where Gaussian: the trial's draws are those its measurement made
+            // (the sensor's buffer), each experiment's drawn a block at a time.
+            let mut drawn = sensor.noise_buffer.borrow_mut();
+            let trial_noise = sensor.trial_noise(j, n, &mut drawn);
             let mut count = 0u32;
             let experiment = |x: &[f64], out: &mut [f64]| {
                 plant.operator.apply(x, out);
                 count += 1;
-                if let Some(q) = noise.for_experiment(j, count) {
-                    out.iter_mut().enumerate().for_each(|(i, v)| *v = q.add(i, *v) - trial_noise.add(i, 0.0));
+                if let Some(q) = noise.for_experiment_in(j, count, out.len(), &mut experiment_noise) {
+                    add_experiment_noise(out, q, trial_noise);
                 }
             };
             runner.plan_model_free(experiment, u_cur, &e[cur], u_next).map(|(record, count)| {
@@ -485,11 +490,39 @@ struct Sensor<'a> {
     noise: &'a MeasurementNoise,
     reference: &'a [f64],
     skip: usize,
-    /// A Gaussian trial's noise, drawn a block at a time ([`MeasurementNoise::for_trial_in`]).
-    noise_buffer: RefCell<Vec<f64>>,
+    /// A Gaussian trial's noise, drawn a block at a time ([`Self::trial_noise`]).
+    noise_buffer: RefCell<NoiseTable>,
+}
+
+/// The Gaussian noise of the trial last measured, as a table ([`Sensor::trial_noise`]).
+#[derive(Default)]
+struct NoiseTable {
+    /// The trial the values were drawn for (`None`: nothing drawn, or not a Gaussian noise).
+    trial: Option<usize>,
+    values: Vec<f64>,
+}
+
+/// An experiment's output `out` of a model-free update with the noise difference
+/// Q_{j,e} − Q_j of (M5): `q` the experiment's noise, `trial` the trial's, sample by sample as
+/// `q.add(i, y) − trial.add(i, 0)` whatever their kind (tables where Gaussian: the same values).
+fn add_experiment_noise(out: &mut [f64], q: TrialNoise<'_>, trial: TrialNoise<'_>) {
+    out.iter_mut().enumerate().for_each(|(i, v)| *v = q.add(i, *v) - trial.add(i, 0.0));
 }
 
 impl Sensor<'_> {
+    /// Q_trial over `dim` samples ([`MeasurementNoise::for_trial_in`]): a Gaussian as a table
+    /// in `table`, drawn a block at a time unless `table` holds that trial's already (the
+    /// experiments of a model-free update reuse the draws of the trial measured before them).
+    fn trial_noise<'b>(&'b self, trial: usize, dim: usize, table: &'b mut NoiseTable) -> TrialNoise<'b> {
+        let q = self.noise.for_trial(trial, dim);
+        let gaussian = matches!(q, TrialNoise::Gaussian { .. } | TrialNoise::GaussianChannels { .. });
+        if gaussian && table.trial == Some(trial) && table.values.len() == dim {
+            return TrialNoise::Table(&table.values);
+        }
+        table.trial = gaussian.then_some(trial);
+        q.tabulated(dim, &mut table.values)
+    }
+
     /// Sample i of a trial whose G U there is `g`: (y_i, e_i) with y_i = g + d_i + Q(i) and
     /// e_i = r_i − y_i, the noise as `add_noise(i, ·)`. Both measurement paths use it.
     #[inline(always)]
@@ -501,7 +534,7 @@ impl Sensor<'_> {
     /// With `y` = G U of trial `trial`: y += d + Q_trial, e = r − y; returns the norms.
     fn finish(&self, trial: usize, y: &mut [f64], e: &mut [f64]) -> Norms {
         let mut buffer = self.noise_buffer.borrow_mut();
-        let q = self.noise.for_trial_in(trial, y.len(), &mut buffer);
+        let q = self.trial_noise(trial, y.len(), &mut buffer);
         let add_noise = |i, v| q.add(i, v);
         let (mut head, mut sum) = (0.0, 0.0);
         for (i, (yi, ei)) in y.iter_mut().zip(e.iter_mut()).enumerate() {
@@ -577,7 +610,7 @@ impl Sensor<'_> {
     ) -> Norms {
         // Without noise the sample loop stays small enough to be inlined into the recursion.
         let mut buffer = self.noise_buffer.borrow_mut();
-        match self.noise.for_trial_in(trial, y.len(), &mut buffer) {
+        match self.trial_noise(trial, y.len(), &mut buffer) {
             TrialNoise::None => self.fused(realization, &mut input, y, e, |_, v| v),
             // A Gaussian noise arrives here as a table (drawn a block at a time), as `add` would.
             TrialNoise::Table(q) => self.fused(realization, &mut input, y, e, |i, v| v + q[i]),
@@ -1337,6 +1370,62 @@ mod tests {
             let scale = h.final_input.iter().map(|v| v.abs()).fold(0.0, f64::max);
             for (a, b) in learner.next_input().iter().zip(&h.final_input) {
                 assert!((a - b).abs() <= 1e-9 * scale, "{step:?} {method:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn model_free_experiment_noise_is_the_scalar_draws_bit_for_bit() {
+        // The experiments' noise Q_{j,e} − Q_j of (M5), now tables drawn a block at a time (the
+        // trial's reused from its measurement), against the scalar path it replaced: one draw
+        // per TrialNoise::add for both, the trial's redrawn. Same iterates, norms and steps bit
+        // for bit, for a scalar and a per-channel Gaussian (σ = 0 included: signed zeros).
+        use crate::filters::ModelFreeMethod;
+        let n = 57;
+        let ss = crate::plant::StateSpace::siso(&[0.7, 0.2, -0.1, 0.4], &[1.0, 0.5], &[1.0, -0.3], 0.0, None).unwrap();
+        let g = LiftedOperator::from_plant(&ss, n).unwrap();
+        let r: Vec<f64> = (0..n).map(|i| (i as f64 * 0.2).sin() + 0.1).collect();
+        let d: Vec<f64> = (0..n).map(|i| 0.3 * 0.8f64.powi(i as i32)).collect();
+        let plant = Plant { operator: &g, free_response: &d };
+        let trials = 6;
+        let opts = TrialOptions { trials, tol: None, record_outputs: false, run_in: 0 };
+        for noise in [
+            MeasurementNoise::Gaussian { variance: 1e-3, seed: 7, same_every_trial: false },
+            MeasurementNoise::GaussianChannels { variances: vec![0.0], seed: 8, same_every_trial: false },
+        ] {
+            for (step, method) in [(Some(0.3), ModelFreeMethod::Gradient), (None, ModelFreeMethod::ConjugateGradient)] {
+                let law = Law::new(LawKind::ModelFree { step, method }, None).unwrap();
+                let h = run_trials(&g, &plant, &r, &law, None, &noise, &opts).unwrap();
+                assert_eq!(h.stop, StopReason::Trials);
+                // The old loop: every draw one at a time.
+                let mut runner = LawRunner::new(&law, &g).unwrap();
+                let (mut u, mut u_next, mut y, mut e) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+                for j in 0..=trials {
+                    g.apply(&u, &mut y);
+                    let q = noise.for_trial(j, n);
+                    let mut sum = 0.0;
+                    for i in 0..n {
+                        y[i] = q.add(i, y[i] + d[i]);
+                        e[i] = r[i] - y[i];
+                        sum += e[i] * e[i];
+                    }
+                    assert_eq!(sum.sqrt().to_bits(), h.error_norm[j].to_bits(), "{noise:?} {method:?} trial {j}");
+                    if j == trials {
+                        break;
+                    }
+                    let mut count = 0u32;
+                    let experiment = |x: &[f64], out: &mut [f64]| {
+                        g.apply(x, out);
+                        count += 1;
+                        if let Some(qe) = noise.for_experiment(j, count) {
+                            out.iter_mut().enumerate().for_each(|(i, v)| *v = qe.add(i, *v) - q.add(i, 0.0));
+                        }
+                    };
+                    let Ok((record, _)) = runner.plan_model_free(experiment, &u, &e, &mut u_next) else { panic!() };
+                    assert_eq!(record.beta.unwrap().to_bits(), h.beta.as_ref().unwrap()[j].to_bits(), "{j}");
+                    std::mem::swap(&mut u, &mut u_next);
+                }
+                assert!(u.iter().zip(&h.final_input).all(|(a, b)| a.to_bits() == b.to_bits()), "{noise:?}");
             }
         }
     }
