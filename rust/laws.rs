@@ -816,13 +816,9 @@ impl LawRunner {
             LawKind::Filtered { ref learning, .. } => {
                 let update = self.filtered.as_ref().expect("LawRunner::new builds the filter law");
                 if update.step(u, e, u_next).is_err() {
-                    return Err(Step::NonFinite("the learning update Q (U_j + L E_j) overflowed"));
+                    return Err(Step::NonFinite(FILTERED_OVERFLOW));
                 }
-                let beta = match *learning {
-                    Learning::Inverse { gain } => Some(gain),
-                    _ => None,
-                };
-                (StepRecord { beta, ..Default::default() }, InputUpdate::Written)
+                (filtered_record(learning), InputUpdate::Written)
             }
             LawKind::Constrained { .. } => {
                 u_next.copy_from_slice(u);
@@ -845,6 +841,32 @@ impl LawRunner {
             }
         };
         Ok(planned)
+    }
+}
+
+/// What [`Step::NonFinite`] says when the filter or inverse law's update overflows.
+pub const FILTERED_OVERFLOW: &str = "the learning update Q (U_j + L E_j) overflowed";
+
+/// The record of a filter or inverse law's update: β = γ for the inverse law.
+fn filtered_record(learning: &Learning) -> StepRecord {
+    let beta = match *learning {
+        Learning::Inverse { gain } => Some(gain),
+        _ => None,
+    };
+    StepRecord { beta, ..Default::default() }
+}
+
+impl LawRunner {
+    /// The filter or inverse law's update with its record when the update runs forward in time
+    /// only ([`FilteredUpdate::streams`]), so that the trial loop can run it inside the next
+    /// trial's simulation ([`FilteredUpdate::stream`]) instead of planning it; `None` otherwise.
+    pub fn streamed_update(&self) -> Option<(&FilteredUpdate, StepRecord)> {
+        match &self.law.kind {
+            LawKind::Filtered { learning: learning @ (Learning::Filter { .. } | Learning::Inverse { .. }), .. } => {
+                self.filtered.as_ref().filter(|f| f.streams()).map(|f| (f, filtered_record(learning)))
+            }
+            _ => None,
+        }
     }
 }
 

@@ -41,7 +41,7 @@ use std::cell::RefCell;
 
 use crate::error::{ensure_finite, ensure_len, try_with_capacity, Error, Result};
 use crate::filters::AfterAdjoint;
-use crate::laws::{updated_input, InputUpdate, Law, LawRunner, Step, StepRecord};
+use crate::laws::{updated_input, InputUpdate, Law, LawRunner, Step, StepRecord, FILTERED_OVERFLOW};
 use crate::lifted::{LiftedOperator, LinearOperator};
 use crate::noise::{MeasurementNoise, TrialNoise};
 use crate::plant::{dot, LiftedRealization};
@@ -286,7 +286,12 @@ pub fn run_trials(
         }
         let nxt = 1 - cur;
         let (u_cur, u_next) = split_pair(&mut u, cur);
-        let planned = if model_free {
+        // A filter or inverse law whose update runs forward in time only is not planned: it
+        // runs inside the next trial's simulation (below), same arithmetic.
+        let streamed = plant.operator.realization().and(runner.streamed_update()).map(|(_, record)| record);
+        let planned = if let Some(record) = streamed {
+            Ok((record, InputUpdate::Written))
+        } else if model_free {
             // The experiments run on the plant: its zero-state response G_plant δ (eq. M1–M3),
             // with the noise difference Q_{j,e} − Q_j of (M5) when the noise changes between
             // runs (drawn by (N1) of crate::noise; none added when it repeats: bit for bit the
@@ -327,14 +332,7 @@ pub fn run_trials(
             }
             // An overflow in the first update is a scale problem of the input, not a run that
             // diverged; later it ends the run like a non-finite output.
-            Err(Step::NonFinite(what)) if j == 0 => {
-                return Err(Error::Numerical(format!(
-                    "the first update is not finite: {what} (‖E_0‖ = {:e}); the reference, the \
-                     noise or the plant's gain (unstable over this horizon?) is too large for \
-                     double precision; rescale the problem",
-                    e2.sqrt()
-                )))
-            }
+            Err(Step::NonFinite(what)) if j == 0 => return Err(first_update_not_finite(what, e2)),
             Err(_) => {
                 stop = StopReason::Diverged;
                 break;
@@ -343,6 +341,27 @@ pub fn run_trials(
         let (e_cur, e_next) = split_pair(&mut e, cur);
         let y_next = &mut y[nxt];
         let (e2_law_next, e2_next) = match (plant.operator.realization(), update) {
+            // The update streamed into the next trial's simulation, in one pass.
+            (Some(realization), _) if streamed.is_some() => {
+                let limit = law.input_limit;
+                match sensor.measure_streamed_update(
+                    realization,
+                    j + 1,
+                    &runner,
+                    limit,
+                    (u_cur, e_cur),
+                    u_next,
+                    y_next,
+                    e_next,
+                ) {
+                    Some(norms) => norms,
+                    None if j == 0 => return Err(first_update_not_finite(FILTERED_OVERFLOW, e2)),
+                    None => {
+                        stop = StopReason::Diverged;
+                        break;
+                    }
+                }
+            }
             // The update and the simulation of the next trial in one pass (same arithmetic).
             (Some(realization), InputUpdate::Axpy { beta, .. }) => {
                 let d = runner.direction(update, e_cur);
@@ -448,6 +467,17 @@ pub fn run_trials(
         }),
         message,
     })
+}
+
+/// The error of a first update that is not finite (`what` overflowed; ‖E_0‖² = `e2`): a scale
+/// problem of the input, not a run that diverged.
+fn first_update_not_finite(what: &str, e2: f64) -> Error {
+    Error::Numerical(format!(
+        "the first update is not finite: {what} (‖E_0‖ = {:e}); the reference, the noise or the \
+         plant's gain (unstable over this horizon?) is too large for double precision; rescale the \
+         problem",
+        e2.sqrt()
+    ))
 }
 
 /// What the model-free laws need of the plant and the noise: Gᵀ E = R G R E (eq. G2) holds for a
@@ -563,6 +593,40 @@ impl Sensor<'_> {
             v
         };
         self.measure_streamed(realization, trial, input, y, e)
+    }
+
+    /// The filter or inverse law's forward-only update ([`LawRunner::streamed_update`]) from
+    /// (U_j, E_j) = `previous`, clamped to ±`limit` into `u_next`, and trial `trial` measured
+    /// with it, in one pass: the law's recursions run inside the plant's, with the arithmetic of
+    /// the law's step followed by [`Self::measure_written`]. `None` when an update entry is not
+    /// finite (the step's overflow).
+    #[allow(clippy::too_many_arguments)]
+    fn measure_streamed_update(
+        &self,
+        realization: &LiftedRealization,
+        trial: usize,
+        runner: &LawRunner,
+        limit: Option<f64>,
+        previous: (&[f64], &[f64]),
+        u_next: &mut [f64],
+        y: &mut [f64],
+        e: &mut [f64],
+    ) -> Option<Norms> {
+        let (u, e_previous) = previous;
+        let update = runner.streamed_update()?.0;
+        assert!(u.len() == u_next.len() && e_previous.len() == u_next.len());
+        let (mut finite, mut norms) = (true, None);
+        update.stream(u, e_previous, &mut |value| {
+            let input = |i: usize| {
+                let v = value(i);
+                finite &= v.is_finite();
+                let v = limit.map_or(v, |m| v.clamp(-m, m));
+                u_next[i] = v;
+                v
+            };
+            norms = Some(self.measure_streamed(realization, trial, input, y, e));
+        });
+        norms.filter(|_| finite)
     }
 
     /// y = G U + d + Q, e = r − y and ‖e‖² of trial `trial`, U entry i from `input(i)` (called
@@ -1338,6 +1402,44 @@ mod tests {
             for (a, b) in learner.next_input().iter().zip(&h.final_input) {
                 assert!((a - b).abs() <= 1e-9 * scale, "{step:?} {method:?}");
             }
+        }
+    }
+
+    #[test]
+    fn streamed_filter_updates_equal_the_learners_steps_bit_for_bit() {
+        // The loop streams a forward-only filter or inverse update into the next trial's
+        // simulation; the Learner plans it (fused step) and measures separately. Same bits,
+        // for a lead (the tail of L2), a causal and a zero-phase Q, the inverse with and
+        // without Q, and an input limit.
+        use crate::filters::inverse::tests::plant_from_tf;
+        use crate::filters::{Filter, FilterMode};
+        use crate::laws::Learning;
+        let plant = plant_from_tf(&[1.0, -0.4], &[1.0, -0.9, 0.2]);
+        let n = 40;
+        let model = LiftedOperator::from_plant(&plant, n).unwrap();
+        let r: Vec<f64> = (0..n).map(|i| (0.2 * i as f64).sin()).collect();
+        let q = || Some(Filter::transfer_function("Q", &[0.3], &[1.0, -0.7]).unwrap());
+        let pd = || Filter::transfer_function("kd", &[0.5, -0.1], &[1.0, 0.0]).unwrap();
+        let cases = [
+            (Learning::Filter { filter: pd(), lead: 2 }, None, FilterMode::Lead(0), None),
+            (Learning::Filter { filter: pd(), lead: 1 }, q(), FilterMode::Lead(0), Some(0.4)),
+            (Learning::Filter { filter: pd(), lead: 0 }, q(), FilterMode::ZeroPhase, None),
+            (Learning::Inverse { gain: 0.7 }, None, FilterMode::Lead(0), Some(0.5)),
+            (Learning::Inverse { gain: 0.7 }, q(), FilterMode::Lead(0), None),
+        ];
+        for (learning, q, q_mode, limit) in cases {
+            let law = Law::new(LawKind::Filtered { learning, q, q_mode }, limit).unwrap();
+            let h = run(&model, &model, &r, &law, 6);
+            assert_eq!(h.stop, StopReason::Trials);
+            let mut learner = Learner::new(&model, &r, &law, None).unwrap();
+            for j in 0..6 {
+                let mut y = vec![0.0; n];
+                model.apply(learner.next_input(), &mut y);
+                let (norm, _) = learner.update(&model, &y).unwrap();
+                assert_eq!(norm.to_bits(), h.error_norm[j].to_bits(), "{law:?} trial {j}");
+            }
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(learner.next_input()), bits(&h.final_input), "{law:?}");
         }
     }
 

@@ -176,12 +176,12 @@ fn rename(err: Error, name: &str, part: &str) -> Error {
 }
 
 /// One sample at a time of a filter from the zero state.
-trait Step {
+pub(crate) trait Step {
     fn step(&mut self, x: f64) -> f64;
 }
 
 /// One pass of a stepper over a signal, monomorphised for each stepper type.
-trait Pass {
+pub(crate) trait Pass {
     fn run(self, stepper: impl Step);
 }
 
@@ -269,7 +269,7 @@ impl Step for StateSpaceStepDynamic<'_> {
 
 impl Filter {
     /// Runs `pass` with the stepper of this filter: the state in registers up to order 4.
-    fn dispatch(&self, pass: impl Pass) {
+    pub(crate) fn dispatch(&self, pass: impl Pass) {
         fn tf<const K: usize>(b: &[f64], a: &[f64]) -> TransferFunctionStep<K> {
             TransferFunctionStep {
                 b0: b[0],
@@ -322,6 +322,31 @@ struct Backward<'b>(&'b mut [f64]);
 impl Pass for Backward<'_> {
     fn run(self, mut stepper: impl Step) {
         self.0.iter_mut().rev().for_each(|v| *v = stepper.step(*v));
+    }
+}
+
+/// [`Backward`] that also reports whether every value it wrote is finite (the check of a
+/// learning update, in the same pass).
+pub(crate) struct BackwardChecked<'b>(pub &'b mut [f64], pub &'b mut bool);
+
+impl Pass for BackwardChecked<'_> {
+    fn run(self, mut stepper: impl Step) {
+        let mut finite = true;
+        self.0.iter_mut().rev().for_each(|v| {
+            *v = stepper.step(*v);
+            finite &= v.is_finite();
+        });
+        *self.1 = finite;
+    }
+}
+
+/// The identity as a stepper (no filter).
+pub(crate) struct Identity;
+
+impl Step for Identity {
+    #[inline(always)]
+    fn step(&mut self, x: f64) -> f64 {
+        x
     }
 }
 

@@ -41,6 +41,7 @@
 use nalgebra::{linalg::Schur, DMatrix};
 
 use crate::error::{Error, Result};
+use crate::filters::filter::{Pass, Step};
 use crate::lifted::LinearOperator;
 use crate::plant::{dot, flush_tiny, positive, LiftedRealization, StateSpace};
 
@@ -112,51 +113,81 @@ impl InverseModel {
         self.spectral_radius
     }
 
-    /// (I2) on `x`, forward or reversed in time, into `y`; the state in registers up to n = 4.
-    fn solve(&self, x: &[f64], y: &mut [f64], reversed: bool) {
-        match self.n {
-            1 => self.solve_fixed::<1>(x, y, reversed),
-            2 => self.solve_fixed::<2>(x, y, reversed),
-            3 => self.solve_fixed::<3>(x, y, reversed),
-            4 => self.solve_fixed::<4>(x, y, reversed),
-            _ => self.solve_dynamic(x, y, reversed),
-        }
-    }
-
-    fn solve_fixed<const K: usize>(&self, x: &[f64], y: &mut [f64], reversed: bool) {
-        let a: [[f64; K]; K] = std::array::from_fn(|r| std::array::from_fn(|j| self.a[r * K + j]));
-        let b: [f64; K] = std::array::from_fn(|r| self.b[r]);
-        let c: [f64; K] = std::array::from_fn(|r| self.c_l[r]);
-        let inv_g = 1.0 / self.g_l;
-        let mut s = [0.0; K];
-        let mut step = |xi: f64, yi: &mut f64| {
-            let u = (xi - dot(&c, &s)) * inv_g;
-            s = std::array::from_fn(|r| flush_tiny(dot(&a[r], &s) + b[r] * u));
-            *yi = u;
-        };
-        if reversed {
-            x.iter().zip(y.iter_mut()).rev().for_each(|(xi, yi)| step(*xi, yi));
-        } else {
-            x.iter().zip(y.iter_mut()).for_each(|(xi, yi)| step(*xi, yi));
-        }
-    }
-
-    fn solve_dynamic(&self, x: &[f64], y: &mut [f64], reversed: bool) {
-        let n = self.n;
-        let mut s = vec![0.0; n];
-        let mut next = vec![0.0; n];
-        let mut step = |xi: f64, yi: &mut f64| {
-            let u = (xi - dot(&self.c_l, &s)) / self.g_l;
-            for (r, nr) in next.iter_mut().enumerate() {
-                *nr = flush_tiny(dot(&self.a[r * n..(r + 1) * n], &s) + self.b[r] * u);
+    /// Runs `pass` with the stepper of (I2): u_i from Y_i = `step(Y_i)`, the state in registers
+    /// up to n = 4.
+    pub(crate) fn dispatch(&self, pass: impl Pass) {
+        fn fixed<const K: usize>(m: &InverseModel) -> InverseStep<K> {
+            InverseStep {
+                a: std::array::from_fn(|r| std::array::from_fn(|j| m.a[r * K + j])),
+                b: std::array::from_fn(|r| m.b[r]),
+                c: std::array::from_fn(|r| m.c_l[r]),
+                inv_g: 1.0 / m.g_l,
+                s: [0.0; K],
             }
-            std::mem::swap(&mut s, &mut next);
-            *yi = u;
-        };
-        if reversed {
-            x.iter().zip(y.iter_mut()).rev().for_each(|(xi, yi)| step(*xi, yi));
+        }
+        match self.n {
+            1 => pass.run(fixed::<1>(self)),
+            2 => pass.run(fixed::<2>(self)),
+            3 => pass.run(fixed::<3>(self)),
+            4 => pass.run(fixed::<4>(self)),
+            n => pass.run(InverseStepDynamic { model: self, s: vec![0.0; n], next: vec![0.0; n] }),
+        }
+    }
+}
+
+/// (I2) with the K states in registers: u = (Y − C_l s) / g_l, s ← A s + B u.
+struct InverseStep<const K: usize> {
+    a: [[f64; K]; K],
+    b: [f64; K],
+    c: [f64; K],
+    inv_g: f64,
+    s: [f64; K],
+}
+
+impl<const K: usize> Step for InverseStep<K> {
+    #[inline(always)]
+    fn step(&mut self, x: f64) -> f64 {
+        let u = (x - dot(&self.c, &self.s)) * self.inv_g;
+        self.s = std::array::from_fn(|r| flush_tiny(dot(&self.a[r], &self.s) + self.b[r] * u));
+        u
+    }
+}
+
+/// (I2) of any order.
+struct InverseStepDynamic<'m> {
+    model: &'m InverseModel,
+    s: Vec<f64>,
+    next: Vec<f64>,
+}
+
+impl Step for InverseStepDynamic<'_> {
+    #[inline]
+    fn step(&mut self, x: f64) -> f64 {
+        let m = self.model;
+        let n = m.n;
+        let u = (x - dot(&m.c_l, &self.s)) / m.g_l;
+        for (r, nr) in self.next.iter_mut().enumerate() {
+            *nr = flush_tiny(dot(&m.a[r * n..(r + 1) * n], &self.s) + m.b[r] * u);
+        }
+        std::mem::swap(&mut self.s, &mut self.next);
+        u
+    }
+}
+
+/// `y ← G⁻¹ x` (or `R G⁻¹ R x` when `reversed`).
+struct Solve<'b> {
+    x: &'b [f64],
+    y: &'b mut [f64],
+    reversed: bool,
+}
+
+impl Pass for Solve<'_> {
+    fn run(self, mut stepper: impl Step) {
+        let pairs = self.x.iter().zip(self.y.iter_mut());
+        if self.reversed {
+            pairs.rev().for_each(|(xi, yi)| *yi = stepper.step(*xi));
         } else {
-            x.iter().zip(y.iter_mut()).for_each(|(xi, yi)| step(*xi, yi));
+            pairs.for_each(|(xi, yi)| *yi = stepper.step(*xi));
         }
     }
 }
@@ -170,11 +201,11 @@ impl LinearOperator for InverseModel {
     }
     /// `y = G⁻¹ x` (I2).
     fn apply(&self, x: &[f64], y: &mut [f64]) {
-        self.solve(x, y, false);
+        self.dispatch(Solve { x, y, reversed: false });
     }
     /// `y = G⁻ᵀ x = R G⁻¹ R x`.
     fn apply_transpose(&self, x: &[f64], y: &mut [f64]) {
-        self.solve(x, y, true);
+        self.dispatch(Solve { x, y, reversed: true });
     }
 }
 

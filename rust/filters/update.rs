@@ -34,7 +34,7 @@ use crate::error::{ensure_len, Error, Result};
 use crate::lifted::{LiftedOperator, LinearOperator};
 use crate::plant::LiftedRealization;
 
-use super::filter::{Filter, FilterMode, FilterOperator};
+use super::filter::{BackwardChecked, Filter, FilterMode, FilterOperator, Identity, Pass, Step};
 use super::gradient::{Adjoint, Scaled};
 use super::inverse::InverseModel;
 
@@ -48,9 +48,156 @@ pub fn pd_coefficients(kp: f64, kd: f64) -> Result<([f64; 2], [f64; 2])> {
 
 /// (F1) over a horizon of N samples: a learning operator L (any [`LinearOperator`]) and an
 /// optional Q filter. A step allocates nothing.
+///
+/// When L is a filter or γ G⁻¹ (both recursions forward in time) and Q is causal or the
+/// zero-phase Fᵀ F of (L3), a step is fused: one forward pass runs L, adds U_j and runs Q's
+/// forward recursion sample by sample, and (zero-phase) one backward pass runs Fᵀ in place and
+/// checks the result — the same arithmetic in the same order as the separate passes (the
+/// generic route, kept for any other L or Q), so the iterates are bit for bit the same.
 pub struct FilteredUpdate {
     l: Box<dyn LinearOperator>,
     q: Option<FilterOperator>,
+    /// L as a recursion the fused step can run (filter or inverse laws).
+    stepped: Option<Stepped>,
+}
+
+/// A learning operator whose recursion runs sample by sample, forward in time.
+#[derive(Debug, Clone)]
+enum Stepped {
+    /// A filter advanced by `lead` samples (L2).
+    Filter { filter: Filter, lead: usize },
+    /// γ G⁻¹ (I1).
+    Inverse { model: InverseModel, gain: f64 },
+}
+
+/// `factor ·` a stepper: the γ of the inverse law, as [`Scaled`] applies it (after the recursion).
+struct ScaledStep<S> {
+    inner: S,
+    factor: f64,
+}
+
+impl<S: Step> Step for ScaledStep<S> {
+    #[inline(always)]
+    fn step(&mut self, x: f64) -> f64 {
+        self.inner.step(x) * self.factor
+    }
+}
+
+/// A pass handed a stepper scaled by `factor` ([`ScaledStep`]).
+struct ScaledPass<P> {
+    pass: P,
+    factor: f64,
+}
+
+impl<P: Pass> Pass for ScaledPass<P> {
+    fn run(self, stepper: impl Step) {
+        self.pass.run(ScaledStep { inner: stepper, factor: self.factor });
+    }
+}
+
+/// The forward pass of a fused step: `out(t) = Q_f(u(t) + (L e)(t))`, L advanced by `lead`
+/// (L2: the last `lead` samples of L e are 0) and Q_f the causal filter `q` (the identity when
+/// `None`); `finite` says whether every `out(t)` is finite. [`Pass::run`] takes L's stepper.
+struct UpdateForward<'b> {
+    e: &'b [f64],
+    u: &'b [f64],
+    out: &'b mut [f64],
+    lead: usize,
+    q: Option<&'b Filter>,
+    finite: &'b mut bool,
+}
+
+impl UpdateForward<'_> {
+    /// The loop with both steppers: the arithmetic of L's pass ([`FilterMode::Lead`]), the
+    /// `+= u` and Q's forward pass, in their order, one sample at a time.
+    #[inline(always)]
+    fn run_with(self, mut l: impl Step, mut q: impl Step) {
+        let (e, u, k) = (self.e, self.u, self.lead);
+        let len = e.len();
+        let mut finite = true;
+        for &v in &e[..k.min(len)] {
+            l.step(v);
+        }
+        for i in k..len {
+            let v = q.step(l.step(e[i]) + u[i - k]);
+            self.out[i - k] = v;
+            finite &= v.is_finite();
+        }
+        for t in len - k.min(len)..len {
+            let v = q.step(0.0 + u[t]);
+            self.out[t] = v;
+            finite &= v.is_finite();
+        }
+        *self.finite = finite;
+    }
+}
+
+/// [`UpdateForward`] holding L's stepper, run with Q's.
+struct WithLearning<'b, S> {
+    update: UpdateForward<'b>,
+    l: S,
+}
+
+impl<S: Step> Pass for WithLearning<'_, S> {
+    fn run(self, q: impl Step) {
+        self.update.run_with(self.l, q);
+    }
+}
+
+/// The forward-only step pulled one entry at a time: `consumer` gets `input(t)` = entry t of
+/// `u + L e` through the causal `q` (or none), valid when called once for each t in increasing
+/// order — the same stepper calls in the same order as [`UpdateForward`], so the same values.
+struct UpdatePulled<'b> {
+    e: &'b [f64],
+    u: &'b [f64],
+    lead: usize,
+    q: Option<&'b Filter>,
+    consumer: &'b mut dyn FnMut(&mut dyn FnMut(usize) -> f64),
+}
+
+impl UpdatePulled<'_> {
+    #[inline(always)]
+    fn run_with(self, mut l: impl Step, mut q: impl Step) {
+        let (e, u, k) = (self.e, self.u, self.lead);
+        let len = e.len();
+        for &v in &e[..k.min(len)] {
+            l.step(v);
+        }
+        let mut input = |t: usize| {
+            let lv = if t + k < len { l.step(e[t + k]) } else { 0.0 };
+            q.step(lv + u[t])
+        };
+        (self.consumer)(&mut input);
+    }
+}
+
+struct PulledWithLearning<'b, S> {
+    update: UpdatePulled<'b>,
+    l: S,
+}
+
+impl<S: Step> Pass for PulledWithLearning<'_, S> {
+    fn run(self, q: impl Step) {
+        self.update.run_with(self.l, q);
+    }
+}
+
+impl Pass for UpdatePulled<'_> {
+    fn run(self, l: impl Step) {
+        match self.q {
+            None => self.run_with(l, Identity),
+            Some(q) => q.dispatch(PulledWithLearning { update: self, l }),
+        }
+    }
+}
+
+impl Pass for UpdateForward<'_> {
+    fn run(self, l: impl Step) {
+        match self.q {
+            None => self.run_with(l, Identity),
+            Some(q) => q.dispatch(WithLearning { update: self, l }),
+        }
+    }
 }
 
 /// The Q filter of the shorthands in `q_mode` (causal `Lead(0)`, or zero-phase in either
@@ -70,13 +217,14 @@ impl FilteredUpdate {
                 ));
             }
         }
-        Ok(FilteredUpdate { l, q })
+        Ok(FilteredUpdate { l, q, stepped: None })
     }
 
     /// The filter law: L a filter advanced by `lead` samples (L2), Q in `q_mode`.
     pub fn filtered(l: Filter, lead: usize, q: Option<Filter>, q_mode: FilterMode, dim: usize) -> Result<Self> {
+        let stepped = Stepped::Filter { filter: l.clone(), lead };
         let l = FilterOperator::new(l, FilterMode::Lead(lead), dim)?;
-        FilteredUpdate::new(Box::new(l), q_operator(q, q_mode, dim)?)
+        Ok(FilteredUpdate { stepped: Some(stepped), ..FilteredUpdate::new(Box::new(l), q_operator(q, q_mode, dim)?)? })
     }
 
     /// P-type: L(z) = k_p, advanced by `lead`.
@@ -100,7 +248,8 @@ impl FilteredUpdate {
         dim: usize,
     ) -> Result<Self> {
         let l = Scaled::positive("gain", gain, InverseModel::new(model, dim)?)?;
-        FilteredUpdate::new(Box::new(l), q_operator(q, q_mode, dim)?)
+        let stepped = Stepped::Inverse { model: l.inner().clone(), gain };
+        Ok(FilteredUpdate { stepped: Some(stepped), ..FilteredUpdate::new(Box::new(l), q_operator(q, q_mode, dim)?)? })
     }
 
     /// Fixed-step gradient ILC (G1): L = β Gᵀ through the model's `apply_transpose`.
@@ -132,16 +281,80 @@ impl FilteredUpdate {
         ensure_len("u", u, n)?;
         ensure_len("e", e, n)?;
         ensure_len("next", next, n)?;
-        self.l.apply(e, next);
-        next.iter_mut().zip(u).for_each(|(v, ui)| *v += ui);
-        if let Some(q) = &self.q {
-            q.apply_in_place(next);
-        }
-        if next.iter().all(|v| v.is_finite()) {
+        let finite = match self.fused_step(u, e, next) {
+            Some(finite) => finite,
+            None => {
+                self.l.apply(e, next);
+                next.iter_mut().zip(u).for_each(|(v, ui)| *v += ui);
+                if let Some(q) = &self.q {
+                    q.apply_in_place(next);
+                }
+                next.iter().all(|v| v.is_finite())
+            }
+        };
+        if finite {
             Ok(())
         } else {
             Err(Error::Numerical("the learning update overflowed to a non-finite input".into()))
         }
+    }
+
+    /// L's stepper and lead, Q's forward filter (`None`: no Q) and whether a backward pass
+    /// follows (zero-phase Q), when the step can be fused; `None` otherwise.
+    #[allow(clippy::type_complexity)]
+    fn fusable(&self) -> Option<(&Stepped, usize, Option<&Filter>, bool)> {
+        let stepped = self.stepped.as_ref()?;
+        let (q_forward, zero_phase) = match &self.q {
+            None => (None, false),
+            Some(q) => match q.mode() {
+                FilterMode::Lead(0) => (Some(q.filter()), false),
+                FilterMode::ZeroPhase => (Some(q.filter()), true),
+                FilterMode::Lead(_) | FilterMode::ZeroPhaseReversed => return None,
+            },
+        };
+        let lead = match stepped {
+            Stepped::Filter { lead, .. } => *lead,
+            Stepped::Inverse { .. } => 0,
+        };
+        Some((stepped, lead, q_forward, zero_phase))
+    }
+
+    /// True when a step is one forward pass (L a filter or γ G⁻¹, Q none or causal), so that
+    /// [`Self::stream`] can run it inside another forward recursion.
+    pub fn streams(&self) -> bool {
+        self.fusable().is_some_and(|(_, _, _, zero_phase)| !zero_phase)
+    }
+
+    /// A forward-only step ([`Self::streams`]) pulled entry by entry: `consumer` is handed
+    /// `input(t)` = entry t of Q (u + L e), which it must call once for each t in increasing
+    /// order (as [`crate::plant::LiftedRealization::stream`] calls its input) — the arithmetic of
+    /// [`Self::step`], value for value. Returns false (consumer not called) when the step does
+    /// not stream. Lengths are the caller's to check.
+    pub fn stream(&self, u: &[f64], e: &[f64], consumer: &mut dyn FnMut(&mut dyn FnMut(usize) -> f64)) -> bool {
+        let Some((stepped, lead, q, false)) = self.fusable() else { return false };
+        let pulled = UpdatePulled { e, u, lead, q, consumer };
+        match stepped {
+            Stepped::Filter { filter, .. } => filter.dispatch(pulled),
+            Stepped::Inverse { model, gain } => model.dispatch(ScaledPass { pass: pulled, factor: *gain }),
+        }
+        true
+    }
+
+    /// The fused step (struct docs) when L and Q allow it: `Some(every entry finite)`, with
+    /// `next` written; `None` otherwise (nothing written).
+    fn fused_step(&self, u: &[f64], e: &[f64], next: &mut [f64]) -> Option<bool> {
+        let (stepped, lead, q_forward, zero_phase) = self.fusable()?;
+        let mut finite = true;
+        let forward = UpdateForward { e, u, out: &mut *next, lead, q: q_forward, finite: &mut finite };
+        match stepped {
+            Stepped::Filter { filter, .. } => filter.dispatch(forward),
+            Stepped::Inverse { model, gain } => model.dispatch(ScaledPass { pass: forward, factor: *gain }),
+        }
+        if let (true, Some(q)) = (zero_phase, q_forward) {
+            // (L3): Fᵀ of the forward pass's F x, in place, checked on the way.
+            q.dispatch(BackwardChecked(next, &mut finite));
+        }
+        Some(finite)
     }
 
     /// M = Q (I − L G) of (F2) for the model `g`, as an operator.
@@ -279,6 +492,46 @@ mod tests {
             let mut next = vec![0.0; n];
             law.step(&u, &e, &mut next).unwrap();
             assert_close(&next, &want, 1e-12, &format!("trial {trial}"));
+        }
+    }
+
+    #[test]
+    fn streamed_and_fused_steps_equal_the_separate_passes_bit_for_bit() {
+        // The fused step and the pulled stream against the generic route (L, + u, Q, check)
+        // of the same operators, for filters of every order kernel, leads, each Q mode and
+        // the inverse law.
+        let mut rng = StdRng::seed_from_u64(4242);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for trial in 0..80 {
+            let n = rng.random_range(1..60usize);
+            let (ln, ld) = random_filter(&mut rng);
+            let (qn, qd) = random_filter(&mut rng);
+            let q = (trial % 4 != 0).then(|| Filter::transfer_function("Q", &qn, &qd).unwrap());
+            let qmode = [FilterMode::Lead(0), FilterMode::ZeroPhase, FilterMode::ZeroPhaseReversed][trial % 3];
+            let q_op = || q_operator(q.clone(), qmode, n).unwrap();
+            let (law, generic) = if trial % 5 == 4 {
+                let realization = plant_from_tf(&[1.0, -0.4], &[1.0, -0.9, 0.2]).lifted_realization().unwrap();
+                let inverse = Scaled::positive("gain", 0.8, InverseModel::new(&realization, n).unwrap()).unwrap();
+                let law = FilteredUpdate::inverse_model(&realization, 0.8, q.clone(), qmode, n).unwrap();
+                (law, FilteredUpdate::new(Box::new(inverse), q_op()).unwrap())
+            } else {
+                let (lf, lead) = (Filter::transfer_function("L", &ln, &ld).unwrap(), rng.random_range(0..n));
+                let l = FilterOperator::new(lf.clone(), FilterMode::Lead(lead), n).unwrap();
+                let law = FilteredUpdate::filtered(lf, lead, q.clone(), qmode, n).unwrap();
+                (law, FilteredUpdate::new(Box::new(l), q_op()).unwrap())
+            };
+            let u: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let e: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let (mut want, mut got) = (vec![0.0; n], vec![0.0; n]);
+            generic.step(&u, &e, &mut want).unwrap();
+            law.step(&u, &e, &mut got).unwrap();
+            assert_eq!(bits(&got), bits(&want), "fused, trial {trial}");
+            let mut pulled = Vec::new();
+            let streamed = law.stream(&u, &e, &mut |input| pulled = (0..n).map(&mut *input).collect());
+            assert_eq!(streamed, law.streams(), "trial {trial}");
+            if streamed {
+                assert_eq!(bits(&pulled), bits(&want), "streamed, trial {trial}");
+            }
         }
     }
 
