@@ -74,7 +74,7 @@ fn filters(c: &mut Criterion) {
 
 /// The bracket of ‖Q (I − L G_p)‖₂ at N = 5000 for the plant above and a plant with 10 % more
 /// gain and slower poles: the counted route (lead 1, causal Q; 7 states) and the product route
-/// (zero-phase Q), and the gradient law's triangle route.
+/// (zero-phase Q), and the triangle routes of the gradient law and of norm-optimal ILC (eq. C6/C7).
 fn convergence(c: &mut Criterion) {
     let model = plant();
     let true_plant = {
@@ -93,6 +93,7 @@ fn convergence(c: &mut Criterion) {
         ("counted: P lead 1, causal Q", law(p_lead(), FilterMode::Lead(0))),
         ("product: P lead 1, zero-phase Q", law(p_lead(), FilterMode::ZeroPhase)),
         ("triangle: gradient β Gᵀ, causal Q", law(Learning::Gradient { step: 0.1 }, FilterMode::Lead(0))),
+        ("triangle: norm-optimal w = 1", Law::new(LawKind::NormOptimal { w: 1.0, input_weight: 0.0 }, None).unwrap()),
     ] {
         group.bench_function(format!("bracket/{name}/N=5000"), |b| {
             b.iter(|| lifted_convergence(&law, &model, &true_plant, N, &options).unwrap())

@@ -691,10 +691,16 @@ impl NormOptimalUpdate {
         ensure_len("b", b, self.dim * self.m)?;
         ensure_finite("b", b)?;
         let mut f = vec![0.0; self.dim * self.m];
-        self.backward_sweep(|_| 0.0, |k| b[k], &mut f);
-        self.forward_sweep(&mut f, |_, _| ());
+        self.solve_shifted_normal_into(b, &mut f);
         ensure_solution_finite(&f)?;
         Ok(f)
+    }
+
+    /// `f` ← x solving (GᵀQG + R_ρ) x = b, unchecked (lengths N·m; the kernel of
+    /// [`NormOptimalUpdate::solve_shifted_normal`], for operators built on it).
+    pub(crate) fn solve_shifted_normal_into(&self, b: &[f64], f: &mut [f64]) {
+        self.backward_sweep(|_| 0.0, |k| b[k], f);
+        self.forward_sweep(f, |_, _| ());
     }
 
     /// y = (GᵀQG + R_ρ) x by the recursions (for residual checks).

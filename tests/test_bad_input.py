@@ -730,7 +730,13 @@ CASES = [
         "convergence-law-unsupported",
         TypeError,
         "law",
-        lambda t: poilc_rs.convergence(plant(), poilc_rs.NormOptimalILC(), n=N),
+        lambda t: poilc_rs.convergence(plant(), poilc_rs.GradientPOILC(w=1.0), n=N),
+    ),
+    E(
+        "convergence-norm-optimal-array-weights",
+        ValueError,
+        "law",
+        lambda t: poilc_rs.convergence(plant(), poilc_rs.NormOptimalILC(R=np.full(N, 0.5)), n=N),
     ),
     E(
         "convergence-p-type-matrix",

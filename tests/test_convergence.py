@@ -123,7 +123,7 @@ def test_plot_draws_the_magnitude_against_one() -> None:
 @pytest.mark.parametrize(
     ("call", "error", "name"),
     [
-        (lambda m: poilc_rs.convergence(m, poilc_rs.NormOptimalILC(w=1.0), n=10), TypeError, "law"),
+        (lambda m: poilc_rs.convergence(m, poilc_rs.GradientPOILC(w=1.0), n=10), TypeError, "law"),
         (lambda m: poilc_rs.convergence(m, poilc_rs.FilteredILC(1.0, lead=10), n=10), ValueError, "lead"),
         (lambda m: poilc_rs.convergence(m, poilc_rs.FilteredILC(1.0), n=0), ValueError, "n"),
         (lambda m: poilc_rs.convergence(m, poilc_rs.FilteredILC(1.0), n=10, grid=1), ValueError, "grid"),

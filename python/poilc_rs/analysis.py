@@ -1,4 +1,4 @@
-"""Convergence analysis of the filter laws (issue 15, item 6): :func:`convergence`.
+"""Convergence analysis of the filter laws and norm-optimal ILC (issue 15, item 6): :func:`convergence`.
 
 For a law U_{j+1} = Q (U_j + L E_j) designed on ``model`` and run on a true ``plant`` G_p, the
 inputs obey U_{j+1} − U_∞ = M (U_j − U_∞) with
@@ -6,7 +6,14 @@ inputs obey U_{j+1} − U_∞ = M (U_j − U_∞) with
     M = Q (I − L G_p)                                                              (eq. C1)
 
 (``rust/convergence``; with Q = I and no lead ‖M‖₂ is also the norm of the error map
-I − G_p L). Two checks, per plant:
+I − G_p L). For :class:`~poilc_rs.NormOptimalILC` (weights Q = q I, R = w I, ρ =
+``input_weight``) the input map is instead
+
+    M = I − H⁻¹ (ρ I + G_mᵀ Q G_p),   H = G_mᵀ Q G_m + R + ρ I                        (eq. C3)
+
+(for ρ = 0, M = I − L G_p with L = (G_mᵀ Q G_m + R)⁻¹ G_mᵀ Q; ``rust/convergence/noilc.rs``),
+the map of the inputs, not of the errors (E_{j+1} = (I − G_p L) E_j, the classical criterion,
+has the same non-zero eigenvalues but in general another norm). Two checks, per plant:
 
 * **lifted**: ‖M‖₂ over the horizon N as a bracket ``[lower, upper]`` (:class:`LiftedBound`).
   ``upper < 1`` *certifies* monotone convergence of the inputs in the 2-norm. ``certificate``
@@ -15,11 +22,15 @@ I − G_p L). Two checks, per plant:
   at most 8 states in all); ``"product"`` — the upper side, as ‖T_F‖ ‖T_F (I − L G_p)‖ for a
   zero-phase Q = Fᵀ F (‖T_F‖² ‖I − L G_p‖ for F Fᵀ), each factor counted, the lower side a
   Lanczos Ritz value; ``"triangle"`` — the upper side by the triangle inequality (the gradient
-  law; too many states), never below 1.
+  law; too many states), never below 1; for norm-optimal ILC the bound (eq. C6)
+  ‖M‖₂ ≤ max r_i / (c₋ + q₋ σ̲²) + φ √q₊ ‖G_p − G_m‖₂ with c₋ = min r_i + ρ, σ̲ a counted
+  lower bound of σ_min(G_m) (0 for a non-minimum-phase model) and φ ≤ 1/(2√c₋): below 1 for
+  the model itself when σ̲ > 0, and for a plant close enough to it.
 * **frequency**: the classical sufficient condition sup_ω |Q(e^{iω}) (1 − L(e^{iω}) Ĝ_p(e^{iω}))|
   < 1 on a grid of [0, π] (:class:`FrequencyCheck`), with Ĝ(z) = z^l G(z) (the lifted
   convention: row i of G is y(l + i)), the lead as e^{iωk}, a zero-phase Q as |Q|², the inverse
-  model as γ/Ĝ_m and the gradient as β conj(Ĝ_m). It is a grid evaluation, not a certificate
+  model as γ/Ĝ_m, the gradient as β conj(Ĝ_m) and norm-optimal ILC as
+  |1 − (ρ + q conj(Ĝ_m) Ĝ_p) / (q |Ĝ_m|² + w + ρ)| (the infinite-horizon limit of eq. C3). It is a grid evaluation, not a certificate
   between the grid points, and it ignores the end effects of a finite horizon.
 
 For a set of plants (a list, or :class:`~poilc_rs.Perturbations` of the model such as
@@ -33,14 +44,14 @@ from __future__ import annotations
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 import numpy as np
 
 from . import _core
 from ._history import PLOT_EXTRA_HINT
 from ._validation import FloatArray, as_count
-from .laws import FilteredILC, GradientILC, InverseModelILC, PTypeILC, check_law
+from .laws import FilteredILC, GradientILC, InverseModelILC, NormOptimalILC, PTypeILC, check_law
 from .plant import StateSpace, as_state_space
 from .spectral import DEFAULT_INERTIA_MAX_DIM, DEFAULT_MAX_ITERATIONS, DEFAULT_TOL, spectral_options
 from .uncertainty import Perturbations, perturb_plant
@@ -50,13 +61,14 @@ Certificate = Literal["counted", "product", "triangle"]
 DEFAULT_GRID = 2048
 """Frequencies of the frequency check on [0, π]."""
 
-CONVERGENCE_LAWS = (PTypeILC, FilteredILC, InverseModelILC, GradientILC)
+CONVERGENCE_LAWS = (PTypeILC, FilteredILC, InverseModelILC, GradientILC, NormOptimalILC)
 """The laws :func:`convergence` analyses."""
 
 
 @dataclass(frozen=True)
 class LiftedBound:
-    """‖Q (I − L G_p)‖₂ over the horizon (eq. C1): ``estimate`` within ``[lower, upper]``.
+    """‖Q (I − L G_p)‖₂ over the horizon (eq. C1; eq. C3 for norm-optimal ILC): ``estimate``
+    within ``[lower, upper]``.
 
     ``certificate`` (module docstring) says which sides are certified; ``monotone`` is True when
     ``upper < 1``, a certificate of monotone convergence of the inputs in the 2-norm."""
@@ -185,6 +197,11 @@ def frequency_magnitude(model: StateSpace, law: Any, plant: StateSpace, omega: F
     docstring)."""
     z = np.exp(1j * np.asarray(omega, dtype=np.float64))
     gp = _frequency_response(plant, z)
+    if isinstance(law, NormOptimalILC):
+        gm = _frequency_response(model, z)
+        q_weight, rho = _noilc_scalars(law)
+        ratio = (rho + q_weight * np.conj(gm) * gp) / (q_weight * np.abs(gm) ** 2 + law.w + rho)
+        return np.asarray(np.abs(1.0 - ratio), dtype=np.float64)
     if isinstance(law, PTypeILC):
         learning: Any = float(np.asarray(law.gain))
     elif isinstance(law, FilteredILC):
@@ -198,6 +215,18 @@ def frequency_magnitude(model: StateSpace, law: Any, plant: StateSpace, omega: F
         qz = _polynomial_ratio(law.Q, z)
         q = qz if law.q_zero_phase is False else np.abs(qz) ** 2
     return np.asarray(np.abs(q * (1.0 - learning * gp)), dtype=np.float64)
+
+
+def _noilc_scalars(law: NormOptimalILC) -> tuple[float, float]:
+    """(q, ρ) of a norm-optimal law with Q = q I and R = w I; ``ValueError`` naming ``law`` for
+    per-sample or matrix weights, which :func:`convergence` does not analyse."""
+    for name in ("Q", "R"):
+        if isinstance(getattr(law, name), np.ndarray):
+            raise ValueError(
+                f"law: NormOptimalILC with an array {name} (per-sample or matrix weights) is not analysed by "
+                "convergence(), whose frequency check needs constant weights; give Q and R as numbers (or w)"
+            )
+    return (1.0 if law.Q is None else float(cast(float, law.Q))), float(law.input_weight)
 
 
 def _plant_set(model: StateSpace, plants: Any) -> tuple[StateSpace, ...]:
@@ -278,17 +307,20 @@ def convergence(
     client: Any = None,
     chunk_size: int = 16,
 ) -> Convergence:
-    """Convergence analysis of a filter law designed on ``model`` and run on ``plants``.
+    """Convergence analysis of a filter law or norm-optimal ILC designed on ``model`` and run on
+    ``plants``.
 
     Parameters
     ----------
     model : StateSpace or system-like
         What the law knows (its L for the inverse-model and gradient laws); single input and
         output.
-    law : PTypeILC, FilteredILC, InverseModelILC or GradientILC
-        The law (a P-type gain must be a number).
+    law : PTypeILC, FilteredILC, InverseModelILC, GradientILC or NormOptimalILC
+        The law (a P-type gain must be a number; norm-optimal weights Q, R numbers, the map is
+        eq. C3 and its upper side eq. C6, certificate ``"triangle"``).
     plants : plant, list of plants, Perturbations, optional
-        The true systems G_p in M = Q (I − L G_p) (eq. C1). Default: the model itself.
+        The true systems G_p in M = Q (I − L G_p) (eq. C1; eq. C3 for norm-optimal ILC).
+        Default: the model itself.
         :class:`~poilc_rs.Perturbations` (e.g. ``box_vertices(bounds)``, ``random_box(bounds,
         k)``) perturb the model by eq. 65 (continuous entries discretised at ``model.dt``).
     n : int
@@ -314,7 +346,8 @@ def convergence(
         ``law`` not one of the laws above (naming ``law``).
     ValueError
         A bad ``n``, ``grid``, ``lead`` ≥ N, a multi-channel ``model`` or plant, a matrix P-type
-        gain, a non-minimum-phase model of the inverse law (each named).
+        gain, a non-minimum-phase model of the inverse law, array weights of norm-optimal ILC
+        (each named).
 
     Examples
     --------
@@ -324,6 +357,9 @@ def convergence(
     >>> bound = result.lifted_bound
     >>> bound.certificate, bound.monotone
     ('counted', True)
+    >>> noilc = poilc_rs.convergence(plant, poilc_rs.NormOptimalILC(w=0.1), n=200).lifted_bound
+    >>> noilc.certificate, noilc.monotone
+    ('triangle', True)
     """
     model = as_state_space(model, "model")
     _check_siso(model, "model")
@@ -331,8 +367,10 @@ def convergence(
     if not isinstance(law, CONVERGENCE_LAWS):
         raise TypeError(
             f"law: {type(law).__name__} has no fixed learning operator; convergence() analyses PTypeILC, "
-            "FilteredILC, InverseModelILC and GradientILC"
+            "FilteredILC, InverseModelILC, GradientILC and NormOptimalILC"
         )
+    if isinstance(law, NormOptimalILC):
+        _noilc_scalars(law)
     n = as_count(n, "n")
     grid = as_count(grid, "grid")
     if grid < 2:

@@ -42,6 +42,11 @@
 //! [`COUNT_ROUNDING_MARGIN`] (a cascade whose modes cancel, plant ≈ model, puts clustered
 //! singular values at the top), the Ritz lower sides carry [`RITZ_ROUNDING_FACTOR`]. A count
 //! that fails to settle ([`Error::Numerical`]) leaves the triangle bound, never an error.
+//!
+//! Norm-optimal ILC has its own input map (C3), derived with its certified upper side (C6) in
+//! [`noilc`].
+
+mod noilc;
 
 use crate::error::{Error, Result};
 use crate::filters::{Filter, FilterMode, FilteredUpdate, InverseModel};
@@ -305,7 +310,7 @@ fn law_parts(law: &Law, model: &StateSpace, dim: usize) -> Result<(Learner, Opti
             "law",
             format!(
                 "{} is not one of the laws convergence() analyses: PTypeILC with a scalar gain, FilteredILC, \
-                 InverseModelILC and GradientILC",
+                 InverseModelILC, GradientILC and NormOptimalILC",
                 other.name()
             ),
         )),
@@ -384,7 +389,8 @@ fn check_siso(argument: &str, p: &StateSpace) -> Result<()> {
 }
 
 /// The bracket of ‖Q (I − L G_p)‖₂ (C1) for `law` built from `model`, run on `plant`, over
-/// N = `dim` samples. Errors name `model`, `plant`, `law`, `lead` or `n`.
+/// N = `dim` samples; for norm-optimal ILC the bracket of ‖M‖₂ of (C3) ([`noilc`]). Errors
+/// name `model`, `plant`, `law`, `lead`, `n` (or the norm-optimal weights `Q`, `R`).
 pub fn lifted_convergence(
     law: &Law,
     model: &StateSpace,
@@ -397,6 +403,9 @@ pub fn lifted_convergence(
     }
     check_siso("model", model)?;
     check_siso("plant", plant)?;
+    if let Some(weights) = noilc::weights_of(&law.kind) {
+        return noilc::noilc_convergence(&weights, model, plant, dim, options);
+    }
     let (learner, q, q_mode) = law_parts(law, model, dim)?;
     let gp = Block::plant(plant, "plant")?;
     let qb = q.as_ref().map(Block::filter);

@@ -1,5 +1,6 @@
-//! Binding of [`crate::convergence`]: the certified bracket of ‖Q (I − L G_p)‖₂ for one plant,
-//! computed with the GIL released (the Python package runs many plants on threads).
+//! Binding of [`crate::convergence`]: the certified bracket of ‖Q (I − L G_p)‖₂ (eq. C1), or of
+//! the norm-optimal input map (eq. C3), for one plant, computed with the GIL released (the
+//! Python package runs many plants on threads).
 
 use pyo3::prelude::*;
 
@@ -14,8 +15,8 @@ use crate::spectral::InertiaMethod;
 /// (bracket of the norm, certificate, counted order, inertia method, counts, applications).
 type Convergence = (PyBracket, Wrap<Certificate>, usize, Wrap<InertiaMethod>, usize, usize);
 
-/// The bracket of ‖Q (I − L G_p)‖₂ (eq. C1) for `law` built from `model` and run on `plant`
-/// over `n` samples.
+/// The bracket of ‖Q (I − L G_p)‖₂ (eq. C1; eq. C3 for norm-optimal ILC) for `law` built from
+/// `model` and run on `plant` over `n` samples.
 #[pyfunction(name = "lifted_convergence")]
 fn py_lifted_convergence(
     py: Python<'_>,
