@@ -123,9 +123,10 @@ impl UpdateForward<'_> {
             self.out[i - k] = v;
             finite &= v.is_finite();
         }
-        for t in len - k.min(len)..len {
-            let v = q.step(0.0 + u[t]);
-            self.out[t] = v;
+        let tail = len - k.min(len);
+        for (out, &ut) in self.out[tail..len].iter_mut().zip(&u[tail..len]) {
+            let v = q.step(0.0 + ut);
+            *out = v;
             finite &= v.is_finite();
         }
         *self.finite = finite;
@@ -152,6 +153,9 @@ struct UpdatePulled<'b> {
     u: &'b [f64],
     lead: usize,
     q: Option<&'b Filter>,
+    // A consumer that pulls the input (the plant's recursion): a named alias would have to fix
+    // the inner closure's lifetimes, which the callers' closures leave higher-ranked.
+    #[allow(clippy::type_complexity)]
     consumer: &'b mut dyn FnMut(&mut dyn FnMut(usize) -> f64),
 }
 
@@ -330,6 +334,7 @@ impl FilteredUpdate {
     /// order (as [`crate::plant::LiftedRealization::stream`] calls its input) — the arithmetic of
     /// [`Self::step`], value for value. Returns false (consumer not called) when the step does
     /// not stream. Lengths are the caller's to check.
+    #[allow(clippy::type_complexity)] // the consumer's type, as in `UpdatePulled`
     pub fn stream(&self, u: &[f64], e: &[f64], consumer: &mut dyn FnMut(&mut dyn FnMut(usize) -> f64)) -> bool {
         let Some((stepped, lead, q, false)) = self.fusable() else { return false };
         let pulled = UpdatePulled { e, u, lead, q, consumer };
