@@ -374,18 +374,26 @@ def rows_mimo(n: int, repeat: int) -> list[dict[str, object]]:
 
 
 def rows_laws(n: int, repeat: int) -> list[dict[str, object]]:
-    """One trial of each filter and model-free law on the HSSV (physical preset), per trial and
-    against one plain simulation of the plant (G u from Python); a model-free trial is divided by
-    the plant runs it makes (the trial and its experiments), as issue 15 counts it."""
+    """One trial of each filter and model-free law on the HSSV (physical preset), against one
+    plain simulation of the plant (G u from Python); a model-free trial is divided by the plant
+    runs it makes (the trial and its experiments), as issue 15 counts it.
+
+    A plant run is (T(300) − T(0)) over the plant runs of the 300 updates (300, plus a model-free
+    law's experiments), T(k) the median time of ``run_trials`` with k updates, so the setup (the
+    filters, the law's state, E_0's trial) is not counted; every law is checked
+    to make all 300 updates (``full_run``). The PD gains (0.01/g₁, 0.001/g₁) and the zero-phase
+    first-order Q (pole 0.95) are chosen so that the law converges on this plant; the larger
+    gains 0.5/g₁ diverge after 4 updates, and a row that stops early times its setup instead.
+    """
     plant, r, x0 = hssv_case(n, "physical")
     G = poilc_rs.LiftedOperator.from_plant(plant, n)
     u = np.sin(np.arange(n) * 1e-3)
     simulation = median_time(lambda: G @ u, repeat)
     s2 = poilc_rs.spectral_bounds(G).s2.upper
-    gain = 0.5 / float(plant.markov_parameters(1)[0])
+    g1 = float(plant.markov_parameters(1)[0])
     low_pass = ([0.05], [1.0, -0.95])
     laws: dict[str, object] = {
-        "FilteredILC.pd_type + zero-phase Q": poilc_rs.FilteredILC.pd_type(gain, 0.1 * gain, Q=low_pass),
+        "FilteredILC.pd_type + zero-phase Q": poilc_rs.FilteredILC.pd_type(0.01 / g1, 0.001 / g1, Q=low_pass),
         "InverseModelILC": poilc_rs.InverseModelILC(0.5),
         "GradientILC": poilc_rs.GradientILC(1.0 / s2),
         "ModelFreeILC (fixed step)": poilc_rs.ModelFreeILC(1.0 / s2),
@@ -393,15 +401,21 @@ def rows_laws(n: int, repeat: int) -> list[dict[str, object]]:
     }
     rows: list[dict[str, object]] = [{"work": "plain simulation G u", "N": n, "poilc_rs": simulation, "samples": n}]
     for name, law in laws.items():
+
+        def run(updates: int, law: object = law) -> poilc_rs.TrialHistory:
+            return poilc_rs.run_trials(G, r, law, updates, plant=plant, x0=x0)
+
         try:
-            history = poilc_rs.run_trials(G, r, law, TRIALS, plant=plant, x0=x0)
+            full_run(f"{name}, N = {n}", lambda: run(TRIALS), TRIALS)
         except ValueError as exc:  # e.g. the inverse of a non-minimum-phase model
             rows.append({"work": f"{name}: refused ({str(exc)[:40]}…)", "N": n})
             continue
-        runs = 1 + (int(history.experiments[0]) if history.experiments is not None else 0)
-        trial = median_time(lambda law=law: poilc_rs.run_trials(G, r, law, TRIALS, plant=plant, x0=x0), repeat)
-        per_run = trial / (history.updates + 1) / runs
-        work = f"{name} ({per_run / simulation:.2f}× a simulation, {history.updates} updates)"
+        history = run(TRIALS)
+        # The plant runs of the 300 updates: one trial each, and the experiments they cost.
+        runs = TRIALS + (int(np.sum(history.experiments)) if history.experiments is not None else 0)
+        setup = median_time(lambda: run(0), repeat)
+        per_run = (median_time(lambda: run(TRIALS), repeat) - setup) / runs
+        work = f"{name} ({per_run / simulation:.2f}× a simulation)"
         rows.append({"work": work, "N": n, "poilc_rs": per_run, "samples": n})
     return rows
 
