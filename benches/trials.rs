@@ -15,7 +15,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use poilc_rs::filters::ModelFreeMethod;
 use poilc_rs::laws::{FSign, InitialF, Law, LawKind, PlantConstants, Psi};
 use poilc_rs::lifted::LiftedOperator;
-use poilc_rs::noise::MeasurementNoise;
+use poilc_rs::noise::{fill_standard_normal, MeasurementNoise};
 use poilc_rs::spectral::{spectral_bounds, SpectralMethod, SpectralOptions};
 use poilc_rs::trials::{run_trials, Plant, StopReason, TrialOptions};
 
@@ -98,6 +98,12 @@ fn trials(c: &mut Criterion) {
             );
             group.bench_function(name, |bch| bch.iter(run));
         }
+        // One trial's N standard normal draws alone (the block kernel the noisy rows use), so the
+        // noise's share of a trial reads off the same run (issue 19 item 6: at most a fifth).
+        let mut draws = vec![0.0; n];
+        group.bench_function("gaussian_draws_one_trial", |bch| {
+            bch.iter(|| fill_standard_normal(0x5EED, 0, std::hint::black_box(&mut draws)))
+        });
         common::floor::bench_latency_n2(&mut group, n);
         group.finish();
     }
