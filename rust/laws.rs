@@ -60,6 +60,7 @@ use crate::filters::{
 use crate::lifted::{LiftedOperator, LinearOperator};
 use crate::norm_optimal::{NormOptimalUpdate, NormOptimalWeights};
 use crate::plant::dot;
+use std::sync::Arc;
 
 /// The plant constants a law may need: S² = λ_max(GᵀG) and the extreme eigenvalues of G + Gᵀ.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -436,7 +437,8 @@ pub enum InputUpdate {
     /// Gᵀ E_j (the gradient law's direction) or Γ E_j (P-type with a gain matrix, β = 1); see
     /// [`LawRunner::direction`].
     Axpy { beta: f64, along_error: bool },
-    /// U_{j+1} was written into `u_next` (norm-optimal ILC), still to be clamped.
+    /// U_{j+1} was written into `u_next` (norm-optimal, constrained and filter laws), still to
+    /// be clamped.
     Written,
 }
 
@@ -450,6 +452,14 @@ pub fn updated_input(u: f64, beta: f64, d: f64, limit: Option<f64>) -> f64 {
     }
 }
 
+/// What [`LawRunner::new`] computes from the law and the model alone and no run changes — the
+/// norm-optimal Riccati gains (N4)–(N6) — shared between the runners of a sweep's runs (which
+/// all have the same nominal model) instead of computed for each.
+#[derive(Debug, Clone, Default)]
+pub struct Precomputed {
+    noilc: Option<Arc<NormOptimalUpdate>>,
+}
+
 /// A law with its state (F_j) and scratch buffers for a fixed N.
 pub struct LawRunner {
     law: Law,
@@ -459,8 +469,9 @@ pub struct LawRunner {
     scratch2: Vec<f64>,
     /// F_j for the coming update (adaptive law).
     f_current: f64,
-    /// The precomputed norm-optimal solver (NormOptimal only).
-    noilc: Option<NormOptimalUpdate>,
+    /// The precomputed norm-optimal solver (NormOptimal only), shared with every runner made
+    /// from the same [`Precomputed`].
+    noilc: Option<Arc<NormOptimalUpdate>>,
     /// Q (U_j + L E_j) with L a filter or γ G⁻¹ (Filtered, but not the gradient law).
     filtered: Option<FilteredUpdate>,
     /// The Q filter of the fixed-step gradient law, whose L = β Gᵀ runs on the model.
@@ -483,6 +494,19 @@ impl LawRunner {
     /// norm-optimal ones adds a multiple of E_j (p channels) to U_j (m channels), so needs a
     /// square plant, m = p.
     pub fn new(law: &Law, model: &LiftedOperator) -> Result<Self> {
+        Self::with_precomputed(law, model, &Precomputed::default())
+    }
+
+    /// What this runner precomputed from the law and the model alone ([`Precomputed`]), for
+    /// more runners of the same law and model ([`Self::with_precomputed`]).
+    pub fn precomputed(&self) -> Precomputed {
+        Precomputed { noilc: self.noilc.clone() }
+    }
+
+    /// [`Self::new`], reusing `precomputed` (from a runner of the same `law` and `model`, or
+    /// empty) instead of computing it again: a runner in the same state as a new one, bit for
+    /// bit.
+    pub fn with_precomputed(law: &Law, model: &LiftedOperator, precomputed: &Precomputed) -> Result<Self> {
         let (rows, cols) = (model.rows(), model.cols());
         let any_shape = matches!(
             law.kind,
@@ -587,7 +611,14 @@ impl LawRunner {
         let noilc = match noilc_weights {
             Some(weights) => {
                 let realization = state_space(model, law)?;
-                Some(NormOptimalUpdate::with_weights(realization, model.horizon(), &weights)?)
+                // Shared when it was built for the same G, N and weights (else built anew).
+                let same = |u: &&Arc<NormOptimalUpdate>| {
+                    u.weights() == &weights && u.dim() == model.horizon() && u.realization() == realization
+                };
+                match precomputed.noilc.as_ref().filter(same) {
+                    Some(shared) => Some(Arc::clone(shared)),
+                    None => Some(Arc::new(NormOptimalUpdate::with_weights(realization, model.horizon(), &weights)?)),
+                }
             }
             None => None,
         };

@@ -7,7 +7,7 @@
 //! Riccati gains — come with the [`Law`] or from the one nominal operator); the output is produced
 //! by the perturbed plant of eq. 49 with ΔA = δ_a A, ΔB = δ_b B, ΔC = δ_c C (eq. 65, through
 //! [`perturb_plant`]), started from the same x0 (so d of eq. 12 is the perturbed plant's free
-//! response). Each run is exactly [`run_trials`] with `model` = nominal and `plant` = perturbed.
+//! response). Each run is exactly [`run_trials`](crate::trials::run_trials) with `model` = nominal and `plant` = perturbed.
 //!
 //! # Row order and determinism
 //!
@@ -35,7 +35,7 @@
 //! stop code [`STOP_ERROR`], NaN summaries, and the message is kept in [`SweepTable::errors`].
 //!
 //! Memory: the table (about 100 bytes a row) plus, per worker thread, the buffers of one
-//! [`run_trials`] (a few N-vectors); no N-vector is kept per run.
+//! [`run_trials`](crate::trials::run_trials) (a few N-vectors); no N-vector is kept per run.
 
 use std::ops::Range;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -43,12 +43,12 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use rayon::prelude::*;
 
 use crate::error::{ensure_finite, ensure_len, Error, Result};
-use crate::laws::{Law, LawRunner};
+use crate::laws::{Law, LawRunner, Precomputed};
 use crate::lifted::LiftedOperator;
 use crate::noise::MeasurementNoise;
 use crate::plant::StateSpace;
 use crate::spectral::SpectralOptions;
-use crate::trials::{run_trials, Plant, StopReason, TrialOptions};
+use crate::trials::{run_trials_precomputed, Plant, StopReason, TrialOptions};
 #[cfg(test)]
 use crate::uncertainty::{box_vertices, random_box};
 use crate::uncertainty::{
@@ -223,6 +223,8 @@ pub struct Sweep {
     model_operator: LiftedOperator,
     x0: Vec<f64>,
     relative_degree: usize,
+    /// Each law's model-only precomputation, made once for every run of the law.
+    precomputed: Vec<Precomputed>,
 }
 
 fn perturbation_error(index: usize, p: &Perturbation, error: Error) -> Error {
@@ -301,13 +303,16 @@ impl Sweep {
         }
         let relative_degree = spec.model.relative_degree()?;
         let model_operator = LiftedOperator::from_plant(&spec.model, n)?;
-        for law in &spec.laws {
-            LawRunner::new(law, &model_operator)?; // e.g. the norm-optimal gains must exist
-        }
+        // Each law prepared once (e.g. the norm-optimal gains, which must exist), for every run.
+        let precomputed = spec
+            .laws
+            .iter()
+            .map(|law| LawRunner::new(law, &model_operator).map(|r| r.precomputed()))
+            .collect::<Result<_>>()?;
         if spec.perturbations.iter().any(|p| matches!(p.domain, PerturbationDomain::Continuous { .. })) {
             check_continuous(&spec)?;
         }
-        let sweep = Sweep { spec, model_operator, x0, relative_degree };
+        let sweep = Sweep { spec, model_operator, x0, relative_degree, precomputed };
         // Every perturbed plant, before any run (cheap: a small matrix exponential at most).
         sweep
             .spec
@@ -367,7 +372,7 @@ impl Sweep {
         }
     }
 
-    fn run_one(&self, p: &Perturbation, law: &Law, seed: u64) -> RunSummary {
+    fn run_one(&self, p: &Perturbation, law: &Law, precomputed: &Precomputed, seed: u64) -> RunSummary {
         let n = self.spec.reference.len();
         let seeded;
         let noise = match self.spec.noise.seed() {
@@ -390,7 +395,8 @@ impl Sweep {
                 free_response.iter_mut().zip(d).for_each(|(f, d)| *f += d);
             }
             let plant = Plant { operator: &operator, free_response: &free_response };
-            run_trials(&self.model_operator, &plant, &self.spec.reference, law, None, noise, &options)
+            let (model, reference) = (&self.model_operator, &self.spec.reference);
+            run_trials_precomputed(model, &plant, reference, law, precomputed, None, noise, &options)
         });
         let h = match history {
             Ok(h) => h,
@@ -463,7 +469,7 @@ impl Sweep {
             .into_par_iter()
             .map(|row| {
                 let (p, l, s) = self.key(row);
-                self.run_one(&spec.perturbations[p], &spec.laws[l], spec.seeds[s])
+                self.run_one(&spec.perturbations[p], &spec.laws[l], &self.precomputed[l], spec.seeds[s])
             })
             .collect();
 
@@ -580,6 +586,7 @@ pub const CONTINUOUS_MATCH_RTOL: f64 = 1e-10;
 mod tests {
     use super::*;
     use crate::laws::{LawKind, PlantConstants};
+    use crate::trials::run_trials;
 
     const DT: f64 = 0.01;
 

@@ -41,7 +41,7 @@ use std::cell::RefCell;
 
 use crate::error::{ensure_finite, ensure_len, try_with_capacity, Error, Result};
 use crate::filters::AfterAdjoint;
-use crate::laws::{updated_input, InputUpdate, Law, LawRunner, Step, StepRecord, FILTERED_OVERFLOW};
+use crate::laws::{updated_input, InputUpdate, Law, LawRunner, Precomputed, Step, StepRecord, FILTERED_OVERFLOW};
 use crate::lifted::{LiftedOperator, LinearOperator};
 use crate::noise::{MeasurementNoise, TrialNoise};
 use crate::plant::{dot, LiftedRealization};
@@ -160,6 +160,22 @@ pub fn run_trials(
     noise: &MeasurementNoise,
     options: &TrialOptions,
 ) -> Result<TrialHistory> {
+    run_trials_precomputed(model, plant, reference, law, &Precomputed::default(), u0, noise, options)
+}
+
+/// [`run_trials`] with the law's model-only precomputation (the norm-optimal gains) taken from
+/// `precomputed` ([`LawRunner::with_precomputed`]) when it fits: the same history, bit for bit.
+#[allow(clippy::too_many_arguments)]
+pub fn run_trials_precomputed(
+    model: &LiftedOperator,
+    plant: &Plant<'_>,
+    reference: &[f64],
+    law: &Law,
+    precomputed: &Precomputed,
+    u0: Option<&[f64]>,
+    noise: &MeasurementNoise,
+    options: &TrialOptions,
+) -> Result<TrialHistory> {
     // Outputs, errors and the reference have N·p entries, inputs N·m (time-major).
     let (n, cols) = (model.rows(), model.cols());
     ensure_len("reference", reference, n)?;
@@ -200,7 +216,7 @@ pub fn run_trials(
     if model_free {
         check_model_free(plant, noise)?;
     }
-    let mut runner = LawRunner::new(law, model)?;
+    let mut runner = LawRunner::with_precomputed(law, model, precomputed)?;
     let record_outputs = options.record_outputs;
     if record_outputs {
         let total = options.trials.checked_add(1).and_then(|t| t.checked_mul(n));
@@ -1490,6 +1506,35 @@ mod tests {
                     std::mem::swap(&mut u, &mut u_next);
                 }
                 assert!(u.iter().zip(&h.final_input).all(|(a, b)| a.to_bits() == b.to_bits()), "{noise:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn norm_optimal_loop_equals_the_learners_steps_bit_for_bit() {
+        // The loop fuses norm-optimal ILC's clamp into the next trial's simulation; the Learner
+        // clamps (LawRunner::apply) and measures separately. Same bits: SISO and 2×2 (fixed
+        // kernels) and 5 states (dynamic kernel), with and without an input limit and an
+        // input weight.
+        use crate::plant::random_stable_mimo;
+        let n = 60;
+        for (order, channels, seed) in [(2, 1, 3u64), (3, 2, 5), (5, 1, 7), (5, 2, 9)] {
+            let plant = random_stable_mimo(order, channels, channels, seed, true);
+            let model = LiftedOperator::from_plant(&plant, n).unwrap();
+            let r: Vec<f64> = (0..n * channels).map(|i| (0.2 * i as f64).sin()).collect();
+            for (limit, rho) in [(None, 0.0), (Some(0.3), 0.01)] {
+                let law = Law::new(LawKind::NormOptimal { w: 0.5, input_weight: rho }, limit).unwrap();
+                let h = run(&model, &model, &r, &law, 6);
+                assert_eq!(h.stop, StopReason::Trials);
+                let mut learner = Learner::new(&model, &r, &law, None).unwrap();
+                for j in 0..6 {
+                    let mut y = vec![0.0; n * channels];
+                    model.apply(learner.next_input(), &mut y);
+                    let (norm, _) = learner.update(&model, &y).unwrap();
+                    assert_eq!(norm.to_bits(), h.error_norm[j].to_bits(), "n={order} m={channels} trial {j}");
+                }
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(learner.next_input()), bits(&h.final_input), "n={order} m={channels} {limit:?}");
             }
         }
     }
