@@ -323,7 +323,11 @@ def rows_convergence(n: int, repeat: int, preset: str = "physical") -> list[dict
     row["poilc_rs"] = median_time(lambda: poilc_rs.convergence(model, law, plant, n=n, grid=2), repeat)
     if n <= 2000:
         row["reference"] = median_time(lambda: reference.convergence.lifted_norm(model, law, plant, n), 1)
-    return [row]
+    # Norm-optimal ILC (w = 1) on the same plant: the Ritz value of (C3) and the counts of (C6)–(C7).
+    noilc = poilc_rs.NormOptimalILC(w=1.0)
+    noilc_row: dict[str, object] = {"work": f"convergence bracket, norm-optimal ILC ({preset})", "N": n}
+    noilc_row["poilc_rs"] = median_time(lambda: poilc_rs.convergence(model, noilc, plant, n=n, grid=2), repeat)
+    return [row, noilc_row]
 
 
 def rows_mimo(n: int, repeat: int) -> list[dict[str, object]]:

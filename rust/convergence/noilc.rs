@@ -76,7 +76,19 @@ use crate::error::Result;
 use crate::lifted::{LiftedOperator, LinearOperator};
 use crate::norm_optimal::{Blocks, NormOptimalUpdate, NormOptimalWeights};
 use crate::plant::{Dimensions, LiftedRealization, StateSpace};
-use crate::spectral::{s2_bounds, spectral_bounds_of, InertiaMethod, SpectralOptions, MAX_COUNTED_ORDER};
+use crate::spectral::{s2_bounds_of, InertiaMethod, SpectralOptions, MAX_COUNTED_ORDER};
+
+/// The relative tolerance of the counts behind the upper side (C6)–(C7): S̄, σ̲ and the two
+/// gaps. That side is a triangle inequality whose terms are widened by
+/// [`COUNT_ROUNDING_MARGIN`] (1e−7) anyway, and what is read from it is whether ‖M‖₂ < 1, so
+/// brackets of relative width 1e−6 are plenty; the spectral default (1e−10) costs about twice
+/// the counts for digits the verdict never reads. A looser `tol` of the caller is kept.
+pub const NOILC_COUNT_RTOL: f64 = 1e-6;
+
+/// The options of the counts of (C6)–(C7): `options` with `tol` at least [`NOILC_COUNT_RTOL`].
+fn count_options(options: &SpectralOptions) -> SpectralOptions {
+    SpectralOptions { tol: options.tol.max(NOILC_COUNT_RTOL), ..*options }
+}
 
 /// The map (C3) as an operator: products by (C3) and (C4), O(N) each.
 pub(crate) struct NoilcInputMap {
@@ -232,7 +244,7 @@ fn block_norm(block: &Block, dim: usize, options: &SpectralOptions) -> (f64, usi
         return (young, 0);
     }
     let op = Realized(invariant(block), dim);
-    match spectral_bounds_of(&op, &h, Some(&op.0), options) {
+    match s2_bounds_of(&op, &h, Some(&op.0), options) {
         Ok(b) if b.s2.upper.is_finite() => {
             (young.min(b.s2.upper.max(0.0).sqrt() * (1.0 + COUNT_ROUNDING_MARGIN)), b.inertia_counts)
         }
@@ -251,6 +263,7 @@ pub(crate) fn noilc_convergence(
     options: &SpectralOptions,
 ) -> Result<ConvergenceBound> {
     let map = NoilcInputMap::new(weights, model, plant, dim)?;
+    let counted = count_options(options);
     let rho = weights.input_weight;
     let (q_min, q_max) = extremes(&Blocks::new(&weights.q, "Q", 1, "outputs", dim, 0.0)?, dim);
     let (r_min, r_max) = extremes(&Blocks::new(&weights.r, "R", 1, "inputs", dim, 0.0)?, dim);
@@ -263,7 +276,7 @@ pub(crate) fn noilc_convergence(
     // σ̲ ≤ σ_min(G_m) = 1/‖G_m⁻¹‖, counted on the inverse's realisation; 0 when it cannot be.
     let mut sigma_low = 0.0;
     if let Some(inv) = &inverse {
-        let (norm, c) = block_norm(inv, dim, options);
+        let (norm, c) = block_norm(inv, dim, &counted);
         if norm.is_finite() && norm > 0.0 {
             counts += c;
             if c > 0 {
@@ -273,7 +286,9 @@ pub(crate) fn noilc_convergence(
         }
     }
     // S̄ ≥ ‖G_m‖; +∞ when it cannot be counted (then φ = 1/(2√c₋)).
-    let s_high = match s2_bounds(&LiftedOperator::from_plant(model, dim)?, options) {
+    let model_operator = LiftedOperator::from_plant(model, dim)?;
+    let markov = model_operator.markov_blocks().expect("a single-input single-output model has them");
+    let s_high = match s2_bounds_of(&model_operator, markov, model_operator.realization(), &counted) {
         Ok(b) if b.s2.upper.is_finite() => {
             counts += b.inertia_counts;
             if inertia == InertiaMethod::None {
@@ -283,7 +298,7 @@ pub(crate) fn noilc_convergence(
         }
         _ => f64::INFINITY,
     };
-    let (gap, c) = block_norm(&difference(&gp, &gm), dim, options);
+    let (gap, c) = block_norm(&difference(&gp, &gm), dim, &counted);
     counts += c;
     let lambda_low = c_min + q_min * sigma_low * sigma_low;
     let lambda_high = (c_max + q_max * s_high * s_high).max(lambda_low);
@@ -294,7 +309,7 @@ pub(crate) fn noilc_convergence(
     if let Some(inv) = inverse.as_ref().filter(|_| gap > 0.0) {
         let mut relative = cascade(&gp, inv);
         relative.d -= 1.0;
-        let (delta, c) = block_norm(&relative, dim, options);
+        let (delta, c) = block_norm(&relative, dim, &counted);
         counts += c;
         let kappa = if r_min == r_max {
             let mu = q_max * s_high * s_high;

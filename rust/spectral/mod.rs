@@ -377,6 +377,108 @@ pub fn norm_squared_bounds(op: &dyn LinearOperator, g: &[f64], options: &Spectra
     s2_from_symbol(op, &symbol, options, S2_MIN_STEPS)
 }
 
+/// The choices [`spectral_bounds_of`] makes before any product: the count it can run, the
+/// symbol (which aims the start vectors and floors the probes) and the Lanczos budget.
+struct MatrixFreeSetup<'a> {
+    realization: Option<&'a LiftedRealization>,
+    inertia: InertiaMethod,
+    symbol: SymbolBounds,
+    sym_steps: usize,
+    watch_min: bool,
+}
+
+impl<'a> MatrixFreeSetup<'a> {
+    fn new(g: &[f64], realization: Option<&'a LiftedRealization>, options: &SpectralOptions) -> Result<Self> {
+        let n = g.len();
+        let realization = realization.filter(|r| has_state_space_count(r));
+        let inertia = if realization.is_some() {
+            InertiaMethod::StateSpace
+        } else if n <= options.inertia_max_dim {
+            InertiaMethod::Levinson
+        } else {
+            InertiaMethod::None
+        };
+        let grid = match (options.symbol_grid, inertia) {
+            (Some(m), _) => m,
+            // Counts bracket every quantity: the symbol only aims the start vectors (a grid step
+            // of π/N resolves the frequencies of the extreme eigenvectors) and floors the probes.
+            (None, InertiaMethod::StateSpace) => fast_even_len((2 * n).max(STATE_SPACE_SYMBOL_GRID_MIN)),
+            (None, _) => default_symbol_grid(g),
+        };
+        let symbol = symbol_bounds(g, grid)?;
+        let (sym_steps, watch_min) = match inertia {
+            InertiaMethod::StateSpace => (options.max_iterations.min(STATE_SPACE_LANCZOS_STEPS), false),
+            InertiaMethod::Levinson => (options.max_iterations.min(CERTIFIED_LANCZOS_MIN_CAP.max(n / 8)), true),
+            InertiaMethod::None => (options.max_iterations, true),
+        };
+        Ok(MatrixFreeSetup { realization, inertia, symbol, sym_steps, watch_min })
+    }
+
+    /// S² with its bracket: Lanczos on GᵀG, certified from above by the count of −GᵀG when
+    /// there is one. Returns (S², operator applications, counts).
+    fn certified_s2(
+        &self,
+        op: &dyn LinearOperator,
+        g: &[f64],
+        options: &SpectralOptions,
+    ) -> Result<(Bracket, usize, usize)> {
+        let n = g.len();
+        let inertia = self.inertia;
+        let s2_min_steps = if inertia == InertiaMethod::StateSpace { 0 } else { S2_MIN_STEPS };
+        // With state-space counts to follow, Lanczos on GᵀG gets the same short budget.
+        let gram_options = match inertia {
+            InertiaMethod::StateSpace => SpectralOptions { max_iterations: self.sym_steps, ..*options },
+            _ => *options,
+        };
+        let (mut s2, applications) = s2_from_symbol(op, &self.symbol, &gram_options, s2_min_steps)?;
+        let mut counts = 0usize;
+        let gram: Option<Box<dyn InertiaCount>> = match (inertia, self.realization) {
+            (InertiaMethod::StateSpace, Some(r)) => {
+                Some(Box::new(StateSpaceCount::new(r, g, CountedMatrix::NegatedGram)?))
+            }
+            (InertiaMethod::Levinson, _) if block_levinson_within(n, 2, options.inertia_max_dim) => {
+                Some(Box::new(BlockToeplitzCount::new(g, 1, 1, BlockToeplitzMatrix::Gram)?))
+            }
+            _ => None,
+        };
+        if let Some(mut gram) = gram {
+            // S² certified from above: λ_min(−GᵀG) = −S², from the Ritz value −θ (the state-space
+            // count of K, or the block Levinson count of K for Markov parameters alone).
+            let gram = gram.as_mut();
+            let margin = s2.estimate - s2.lower;
+            let floor = -s2.upper;
+            let (tol, radius) = (options.tol * s2.estimate, s2.estimate);
+            s2 = certify_min_eigenvalue(gram, -s2.estimate, margin, floor, tol, radius, &mut counts)?.negated();
+            s2.lower = s2.lower.max(0.0);
+        }
+        Ok((s2, applications, counts))
+    }
+}
+
+/// The `s2` of [`spectral_bounds_of`] alone, bit for bit, without the bracket of λ(G + Gᵀ)
+/// (its Lanczos run and its counts): for callers that need ‖G‖₂ only.
+pub fn s2_bounds_of(
+    op: &dyn LinearOperator,
+    g: &[f64],
+    realization: Option<&LiftedRealization>,
+    options: &SpectralOptions,
+) -> Result<NormBounds> {
+    check_markov(g)?;
+    let n = g.len();
+    if op.cols() != n {
+        return Err(Error::argument("G", format!("operator has dimension {}, first column {n}", op.cols())));
+    }
+    options.check(n)?;
+    let method = options.method_for(n);
+    if method == SpectralMethod::Dense {
+        let b = dense_spectral_bounds(g)?;
+        return Ok(NormBounds { s2: b.s2, method, operator_applications: 0, inertia: b.inertia, inertia_counts: 0 });
+    }
+    let setup = MatrixFreeSetup::new(g, realization, options)?;
+    let (s2, operator_applications, inertia_counts) = setup.certified_s2(op, g, options)?;
+    Ok(NormBounds { s2, method, operator_applications, inertia: setup.inertia, inertia_counts })
+}
+
 /// The counts of G + Gᵀ (below λ_min) and of −(G + Gᵀ) (above λ_max) that certify the brackets.
 type SymmetricCounts = (Box<dyn InertiaCount>, Box<dyn InertiaCount>);
 
@@ -404,23 +506,8 @@ pub fn spectral_bounds_of(
     if method == SpectralMethod::Dense {
         return dense_spectral_bounds(g);
     }
-
-    let realization = realization.filter(|r| has_state_space_count(r));
-    let inertia = if realization.is_some() {
-        InertiaMethod::StateSpace
-    } else if n <= options.inertia_max_dim {
-        InertiaMethod::Levinson
-    } else {
-        InertiaMethod::None
-    };
-    let grid = match (options.symbol_grid, inertia) {
-        (Some(m), _) => m,
-        // Counts bracket every quantity: the symbol only aims the start vectors (a grid step
-        // of π/N resolves the frequencies of the extreme eigenvectors) and floors the probes.
-        (None, InertiaMethod::StateSpace) => fast_even_len((2 * n).max(STATE_SPACE_SYMBOL_GRID_MIN)),
-        (None, _) => default_symbol_grid(g),
-    };
-    let symbol = symbol_bounds(g, grid)?;
+    let setup = MatrixFreeSetup::new(g, realization, options)?;
+    let MatrixFreeSetup { realization, inertia, ref symbol, sym_steps, watch_min } = setup;
     let stall = |scale: f64| 0.01 * options.tol * scale;
     let t = symmetric_part_column(g);
 
@@ -428,11 +515,6 @@ pub fn spectral_bounds_of(
     let mut applications = 0usize;
     let mut tmp = vec![0.0; n];
     let radius_guess = symbol.lambda_lower.abs().max(symbol.lambda_upper.abs());
-    let (sym_steps, watch_min) = match inertia {
-        InertiaMethod::StateSpace => (options.max_iterations.min(STATE_SPACE_LANCZOS_STEPS), false),
-        InertiaMethod::Levinson => (options.max_iterations.min(CERTIFIED_LANCZOS_MIN_CAP.max(n / 8)), true),
-        InertiaMethod::None => (options.max_iterations, true),
-    };
     let sym = lanczos_extremes(
         n,
         &start_vector(n, &[symbol.omega_real_min, symbol.omega_real_max]),
@@ -449,17 +531,11 @@ pub fn spectral_bounds_of(
     )?;
     let radius = sym.min.abs().max(sym.max.abs());
     let margin_sym = RITZ_ROUNDING_FACTOR * f64::EPSILON * (n as f64).sqrt() * radius;
-    let s2_min_steps = if inertia == InertiaMethod::StateSpace { 0 } else { S2_MIN_STEPS };
-    // With state-space counts to follow, Lanczos on GᵀG gets the same short budget.
-    let gram_options = match inertia {
-        InertiaMethod::StateSpace => SpectralOptions { max_iterations: sym_steps, ..*options },
-        _ => *options,
-    };
-    let (mut s2, gram_applications) = s2_from_symbol(op, &symbol, &gram_options, s2_min_steps)?;
+    let (s2, gram_applications, gram_counts) = setup.certified_s2(op, g, options)?;
     applications += gram_applications;
     let abs_tol = |v: f64| options.tol * v.abs().max(1e-6 * radius);
 
-    let mut counts = 0usize;
+    let mut counts = gram_counts;
     let symmetric: Option<SymmetricCounts> = match (inertia, realization) {
         (InertiaMethod::StateSpace, Some(r)) => {
             let below = StateSpaceCount::new(r, g, CountedMatrix::SymmetricPart)?;
@@ -501,23 +577,6 @@ pub fn spectral_bounds_of(
             Bracket { estimate: sym.max, lower: sym.max - margin_sym, upper: symbol.lambda_upper.max(sym.max) };
         negative = None;
         zero_shift = 0.0;
-    }
-    let gram: Option<Box<dyn InertiaCount>> = match (inertia, realization) {
-        (InertiaMethod::StateSpace, Some(r)) => Some(Box::new(StateSpaceCount::new(r, g, CountedMatrix::NegatedGram)?)),
-        (InertiaMethod::Levinson, _) if block_levinson_within(n, 2, options.inertia_max_dim) => {
-            Some(Box::new(BlockToeplitzCount::new(g, 1, 1, BlockToeplitzMatrix::Gram)?))
-        }
-        _ => None,
-    };
-    if let Some(mut gram) = gram {
-        // S² certified from above: λ_min(−GᵀG) = −S², from the Ritz value −θ (the state-space
-        // count of K, or the block Levinson count of K for Markov parameters alone).
-        let gram = gram.as_mut();
-        let margin = s2.estimate - s2.lower;
-        let floor = -s2.upper;
-        let (tol, radius) = (options.tol * s2.estimate, s2.estimate);
-        s2 = certify_min_eigenvalue(gram, -s2.estimate, margin, floor, tol, radius, &mut counts)?.negated();
-        s2.lower = s2.lower.max(0.0);
     }
     // The count at the (possibly nudged-down) shift s ≤ 0: neg = 0 proves λ_min ≥ s only, so
     // "positive" needs s = 0 exactly; neg = N means every eigenvalue is below s ≤ 0.
@@ -981,6 +1040,28 @@ mod tests {
 
     fn matrix_free() -> SpectralOptions {
         SpectralOptions { method: SpectralMethod::MatrixFree, ..Default::default() }
+    }
+
+    #[test]
+    fn s2_alone_is_the_s2_of_the_full_bounds_bit_for_bit() {
+        // State-space counts (a realisation), Levinson counts (Markov parameters alone) and the
+        // dense method, at the default and a loose tolerance.
+        for (order, seed, n) in [(2, 1u64, 300), (3, 2, 1000), (4, 3, 60)] {
+            let p = random_stable(order, seed);
+            let op = LiftedOperator::from_plant(&p, n).unwrap();
+            let g = op.markov_blocks().unwrap().to_vec();
+            let markov_only = LiftedOperator::from_markov(&g, Method::Fft).unwrap();
+            for options in [matrix_free(), SpectralOptions { tol: 1e-6, ..matrix_free() }, SpectralOptions::default()] {
+                for (operator, realization) in [(&op, op.realization()), (&markov_only, None)] {
+                    let full = spectral_bounds_of(operator, &g, realization, &options).unwrap();
+                    let alone = s2_bounds_of(operator, &g, realization, &options).unwrap();
+                    let bits = |b: Bracket| [b.estimate, b.lower, b.upper].map(f64::to_bits);
+                    assert_eq!(bits(alone.s2), bits(full.s2), "order {order} N = {n} {options:?}");
+                    assert_eq!(alone.inertia, full.inertia);
+                    assert!(alone.inertia_counts <= full.inertia_counts);
+                }
+            }
+        }
     }
 
     fn close(a: f64, b: f64, rtol: f64, scale: f64) -> bool {
