@@ -455,6 +455,17 @@ impl<'a> MatrixFreeSetup<'a> {
     }
 }
 
+/// The checks of [`spectral_bounds_of`] and [`s2_bounds_of`]: N and the method for it.
+fn check_of(op: &dyn LinearOperator, g: &[f64], options: &SpectralOptions) -> Result<(usize, SpectralMethod)> {
+    check_markov(g)?;
+    let n = g.len();
+    if op.cols() != n {
+        return Err(Error::argument("G", format!("operator has dimension {}, first column {n}", op.cols())));
+    }
+    options.check(n)?;
+    Ok((n, options.method_for(n)))
+}
+
 /// The `s2` of [`spectral_bounds_of`] alone, bit for bit, without the bracket of λ(G + Gᵀ)
 /// (its Lanczos run and its counts): for callers that need ‖G‖₂ only.
 pub fn s2_bounds_of(
@@ -463,13 +474,7 @@ pub fn s2_bounds_of(
     realization: Option<&LiftedRealization>,
     options: &SpectralOptions,
 ) -> Result<NormBounds> {
-    check_markov(g)?;
-    let n = g.len();
-    if op.cols() != n {
-        return Err(Error::argument("G", format!("operator has dimension {}, first column {n}", op.cols())));
-    }
-    options.check(n)?;
-    let method = options.method_for(n);
+    let (_, method) = check_of(op, g, options)?;
     if method == SpectralMethod::Dense {
         let b = dense_spectral_bounds(g)?;
         return Ok(NormBounds { s2: b.s2, method, operator_applications: 0, inertia: b.inertia, inertia_counts: 0 });
@@ -496,13 +501,7 @@ pub fn spectral_bounds_of(
     realization: Option<&LiftedRealization>,
     options: &SpectralOptions,
 ) -> Result<SpectralBounds> {
-    check_markov(g)?;
-    let n = g.len();
-    if op.cols() != n {
-        return Err(Error::argument("G", format!("operator has dimension {}, first column {n}", op.cols())));
-    }
-    options.check(n)?;
-    let method = options.method_for(n);
+    let (n, method) = check_of(op, g, options)?;
     if method == SpectralMethod::Dense {
         return dense_spectral_bounds(g);
     }
