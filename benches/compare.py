@@ -67,12 +67,18 @@ def median_time(fn: Callable[[], object], repeat: int, budget: float = 20.0) -> 
     return statistics.median(times)
 
 
-def full_run(name: str, run: Callable[[], poilc_rs.TrialHistory], trials: int) -> int:
-    """Runs ``run`` once and checks that it made all ``trials`` updates (a row that stops early
-    would time other work than it names); returns the measured trials, ``trials + 1``."""
-    history = run()
+def made_all(name: str, history: poilc_rs.TrialHistory, trials: int) -> poilc_rs.TrialHistory:
+    """``history``, checked to have made all ``trials`` updates (a row that stops early would
+    time other work than it names)."""
     if history.updates != trials:
         raise RuntimeError(f"{name}: stops after {history.updates} of {trials} updates ({history.stop_reason})")
+    return history
+
+
+def full_run(name: str, run: Callable[[], poilc_rs.TrialHistory], trials: int) -> int:
+    """Runs ``run`` once and checks that it made all ``trials`` updates (:func:`made_all`);
+    returns the measured trials, ``trials + 1``."""
+    made_all(name, run(), trials)
     return trials + 1
 
 
@@ -385,7 +391,7 @@ def rows_laws(n: int, repeat: int) -> list[dict[str, object]]:
     A plant run is (T(300) − T(0)) over the plant runs of the 300 updates (300, plus a model-free
     law's experiments), T(k) the median time of ``run_trials`` with k updates, so the setup (the
     filters, the law's state, E_0's trial) is not counted; every law is checked
-    to make all 300 updates (``full_run``). The PD gains (0.01/g₁, 0.001/g₁) and the zero-phase
+    to make all 300 updates (``made_all``). The PD gains (0.01/g₁, 0.001/g₁) and the zero-phase
     first-order Q (pole 0.95) are chosen so that the law converges on this plant; the larger
     gains 0.5/g₁ diverge after 4 updates, and a row that stops early times its setup instead.
     """
@@ -410,11 +416,10 @@ def rows_laws(n: int, repeat: int) -> list[dict[str, object]]:
             return poilc_rs.run_trials(G, r, law, updates, plant=plant, x0=x0)
 
         try:
-            full_run(f"{name}, N = {n}", lambda: run(TRIALS), TRIALS)
+            history = made_all(f"{name}, N = {n}", run(TRIALS), TRIALS)
         except ValueError as exc:  # e.g. the inverse of a non-minimum-phase model
             rows.append({"work": f"{name}: refused ({str(exc)[:40]}…)", "N": n})
             continue
-        history = run(TRIALS)
         # The plant runs of the 300 updates: one trial each, and the experiments they cost.
         runs = TRIALS + (int(np.sum(history.experiments)) if history.experiments is not None else 0)
         setup = median_time(lambda: run(0), repeat)

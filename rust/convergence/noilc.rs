@@ -76,7 +76,7 @@ use crate::error::Result;
 use crate::lifted::{LiftedOperator, LinearOperator};
 use crate::norm_optimal::{Blocks, NormOptimalUpdate, NormOptimalWeights};
 use crate::plant::{Dimensions, LiftedRealization, StateSpace};
-use crate::spectral::{s2_bounds_of, InertiaMethod, SpectralOptions, MAX_COUNTED_ORDER};
+use crate::spectral::{s2_bounds, s2_bounds_of, InertiaMethod, SpectralOptions, MAX_COUNTED_ORDER};
 
 /// The relative tolerance of the counts behind the upper side (C6)–(C7): S̄, σ̲ and the two
 /// gaps. That side is a triangle inequality whose terms are widened by
@@ -287,8 +287,7 @@ pub(crate) fn noilc_convergence(
     }
     // S̄ ≥ ‖G_m‖; +∞ when it cannot be counted (then φ = 1/(2√c₋)).
     let model_operator = LiftedOperator::from_plant(model, dim)?;
-    let markov = model_operator.markov_blocks().expect("a single-input single-output model has them");
-    let s_high = match s2_bounds_of(&model_operator, markov, model_operator.realization(), &counted) {
+    let s_high = match s2_bounds(&model_operator, &counted) {
         Ok(b) if b.s2.upper.is_finite() => {
             counts += b.inertia_counts;
             if inertia == InertiaMethod::None {

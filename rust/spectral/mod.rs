@@ -703,19 +703,16 @@ struct SymmetricBounds {
 /// S² = σ_max(G)² with its bracket for every lifted G: one input and one output or several
 /// (m ≠ p allowed), time-invariant or time-varying. The counterpart of [`spectral_bounds`] for
 /// plants where λ(G + Gᵀ) is undefined (m ≠ p); for a single-input single-output G it is the
-/// `s2` of [`spectral_bounds`], bit for bit.
+/// `s2` of [`spectral_bounds`], bit for bit, without the Lanczos run and the counts of
+/// λ(G + Gᵀ) ([`s2_bounds_of`]).
 pub fn s2_bounds(g: &LiftedOperator, options: &SpectralOptions) -> Result<NormBounds> {
-    if g.is_siso() && g.markov_blocks().is_some() {
-        let b = spectral_bounds(g, options)?;
-        return Ok(NormBounds {
-            s2: b.s2,
-            method: b.method,
-            operator_applications: b.operator_applications,
-            inertia: b.inertia,
-            inertia_counts: b.inertia_counts,
-        });
-    }
-    Ok(block_bounds(g, options, false)?.0)
+    let Some(markov) = g.markov_blocks().filter(|_| g.is_siso()) else {
+        return Ok(block_bounds(g, options, false)?.0);
+    };
+    ensure_squarable("G", markov)?;
+    let bounds = s2_bounds_of(g, markov, g.realization(), options)?;
+    ensure_finite_brackets(&[bounds.s2])?;
+    Ok(bounds)
 }
 
 /// An operator without any exact count (a time-varying G with more than [`MAX_COUNTED_ORDER`]
@@ -1058,6 +1055,8 @@ mod tests {
                     assert_eq!(bits(alone.s2), bits(full.s2), "order {order} N = {n} {options:?}");
                     assert_eq!(alone.inertia, full.inertia);
                     assert!(alone.inertia_counts <= full.inertia_counts);
+                    // The public entry answers a SISO G with the S² alone.
+                    assert_eq!(s2_bounds(operator, &options).unwrap(), alone);
                 }
             }
         }
