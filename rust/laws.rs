@@ -58,8 +58,8 @@ use crate::filters::{
     WeightedNorms,
 };
 use crate::lifted::{LiftedOperator, LinearOperator};
-use crate::norm_optimal::{NormOptimalUpdate, NormOptimalWeights};
-use crate::plant::dot;
+use crate::norm_optimal::{NormOptimalUpdate, NormOptimalWeights, PulledInput};
+use crate::plant::{dot, Dimensions};
 use std::sync::Arc;
 
 /// The plant constants a law may need: S² = λ_max(GᵀG) and the extreme eigenvalues of G + Gᵀ.
@@ -437,9 +437,12 @@ pub enum InputUpdate {
     /// Gᵀ E_j (the gradient law's direction) or Γ E_j (P-type with a gain matrix, β = 1); see
     /// [`LawRunner::direction`].
     Axpy { beta: f64, along_error: bool },
-    /// U_{j+1} was written into `u_next` (norm-optimal, constrained and filter laws), still to
-    /// be clamped.
+    /// U_{j+1} was written into `u_next` (constrained and filter laws), still to be clamped.
     Written,
+    /// The norm-optimal backward sweep is done, its f in the runner's scratch: U_{j+1} = U_j + Δ
+    /// is the forward sweep (N9, N10 of [`crate::norm_optimal`]), still to run and be clamped
+    /// ([`LawRunner::apply`], or pulled into the next trial by [`LawRunner::pull_norm_optimal`]).
+    NormOptimal,
 }
 
 /// U_j + β d_i, clamped to ±`limit`: one element of [`InputUpdate::Axpy`].
@@ -700,9 +703,14 @@ impl LawRunner {
         }
     }
 
-    /// Completes a planned update into `u_next` (the axpy, or the clamp of a written input).
-    pub fn apply(&self, update: InputUpdate, u: &[f64], e: &[f64], u_next: &mut [f64]) {
+    /// Completes a planned update into `u_next` (the axpy, the norm-optimal forward sweep, or the
+    /// clamp of a written input).
+    pub fn apply(&mut self, update: InputUpdate, u: &[f64], e: &[f64], u_next: &mut [f64]) {
         let limit = self.law.input_limit;
+        if update == InputUpdate::NormOptimal {
+            let noilc = self.noilc.as_ref().expect("planned by a norm-optimal runner");
+            noilc.forward_into(u, &mut self.scratch, u_next);
+        }
         match update {
             InputUpdate::Axpy { beta, .. } => {
                 let d = self.direction(update, e);
@@ -710,12 +718,26 @@ impl LawRunner {
                     *o = updated_input(*ui, beta, *di, limit);
                 }
             }
-            InputUpdate::Written => {
+            InputUpdate::Written | InputUpdate::NormOptimal => {
                 if let Some(m) = limit {
                     u_next.iter_mut().for_each(|v| *v = v.clamp(-m, m));
                 }
             }
         }
+    }
+
+    /// The forward sweep of a planned [`InputUpdate::NormOptimal`] pulled by `consumer` (the
+    /// next trial on a plant with dimensions `plant`): input(k) = U_j,k + Δ_k, unclamped, the
+    /// bits [`Self::apply`] writes before its clamp ([`NormOptimalUpdate::forward_pulled`]).
+    /// `Err(consumer)` when it cannot be pulled; then use [`Self::apply`].
+    pub(crate) fn pull_norm_optimal<C: PulledInput>(
+        &self,
+        u: &[f64],
+        plant: Dimensions,
+        consumer: C,
+    ) -> std::result::Result<C::Output, C> {
+        let noilc = self.noilc.as_ref().expect("planned by a norm-optimal runner");
+        noilc.forward_pulled(u, &self.scratch, plant, consumer)
     }
 
     /// Computes the update from U_j = `u` and E_j = `e` (‖E_j‖² = `e_norm2`): its record and
@@ -819,8 +841,8 @@ impl LawRunner {
             }
             LawKind::NormOptimal { .. } | LawKind::NormOptimalWeighted { .. } => {
                 let noilc = self.noilc.as_ref().expect("LawRunner::new builds the solver");
-                noilc.update_into(u, e, u_next, &mut self.scratch);
-                (StepRecord::default(), InputUpdate::Written)
+                noilc.backward_into(u, e, &mut self.scratch);
+                (StepRecord::default(), InputUpdate::NormOptimal)
             }
             LawKind::Filtered { learning: Learning::Gradient { step }, .. } => {
                 // U_{j+1} = Q (U_j + β G* E_j) (eqs. G1, W3); without Q the axpy may be fused.

@@ -55,15 +55,30 @@
 //! Δ_i = f_i − K_i s(i),   s(i+1) = A s(i) + B Δ_i,  s(0) = 0.                               (N9)
 //! ```
 //!
+//! The sweeps run (N8) and (N9) in their closed-loop form, with A_cl,i = A − B K_i and
+//! C_cl,i = C − D K_i stored beside K_i (substitute h_i into (N8) and Δ_i into (N9)):
+//!
+//! ```text
+//! p_i = A_cl,iᵀ p + (Q C_cl,i)ᵀ r_i − K_iᵀ β_i,    s(i+1) = A_cl,i s(i) + B f_i.              (N10)
+//! ```
+//!
+//! The same numbers in exact arithmetic, but each sweep's dependency chain from one step to the
+//! next is one n×n product (A_clᵀ p, A_cl s) instead of two products and the gain's (p → h → p,
+//! s → Δ → s): h_i and Δ_i branch off the chain. In a run of trials the forward sweep is pulled
+//! by the next trial's simulation ([`NormOptimalUpdate::forward_pulled`]), so that the sweep's
+//! chain and the plant's run side by side in one loop; a trial is then two passes over the
+//! horizon, the backward sweep and the fused forward one.
+//!
 //! (Completing the square in Δ_i: the stage cost plus V_{i+1} is ½ Δᵀ H Δ + Δᵀ (M s − h) + …,
 //! M = DᵀQC + BᵀPA, minimised at Δ = H⁻¹(h − M s) with value −½ (Ms − h)ᵀ H⁻¹ (Ms − h); its
 //! quadratic part in s gives (N6) — rearranged into Joseph form — and its linear part (N8).)
 //! The cross terms come from the feed-through: ½ (DΔ + Cs)ᵀQ(DΔ + Cs) contributes DᵀQD to H_i,
 //! DᵀQC to the cross term and DᵀQ r_i to h_i. For one input (m = 1) H_i is a number and the
-//! Cholesky solve is a division; with Q = 1, R = w this is, operation for operation, the SISO
-//! sweep this module had before MIMO plants (a unit test compares them bit for bit).
-//! (H_i, K_i, P_i) do not depend on the trial and are computed once in
-//! [`NormOptimalUpdate::new`] (O(N n²(n + m)) time, O(N n m) storage); each trial is one backward
+//! Cholesky solve is a division; with Q = 1, R = w the gains are, operation for operation, those
+//! of the SISO sweep this module had before MIMO plants, and the updates agree with it within
+//! the residual bound (a unit test compares them).
+//! (H_i, K_i, P_i, A_cl,i, Q C_cl,i) do not depend on the trial and are computed once in
+//! [`NormOptimalUpdate::new`] (O(N n²(n + m)) time, O(N n (n + m + p)) storage); each trial is one backward
 //! sweep for (f_i, p_i) and one forward sweep for (Δ_i, s(i)), O(N n (n + m + p)) each. Q_i C_i
 //! and Q_i D_i are formed once too (once in all for a time-invariant plant with a constant Q).
 //!
@@ -92,7 +107,7 @@
 //! inverse system run over N samples); the result would not be trustworthy. Use a small w > 0.
 
 use crate::error::{ensure_finite, ensure_len, Error, Result};
-use crate::plant::{dispatch, dot, fixed_rows, flush_tiny, positive, Fixed, LiftedRealization};
+use crate::plant::{dispatch, dot, fixed_rows, flush_tiny, positive, Dimensions, Fixed, Input, LiftedRealization};
 
 /// A weight of the cost (N1): Q (k = p, the outputs) or R (k = m, the inputs), at every sample
 /// or one per sample. Matrices are row-major and symmetric.
@@ -394,16 +409,38 @@ pub struct NormOptimalUpdate {
     q: Blocks,
     /// R_ρ,i = R_i + ρ I (m×m).
     curvature_shift: Blocks,
-    /// Q_i C_i (p×n) and Q_i D_i (p×m): one block, or one per sample when the plant or Q vary.
-    qc: Vec<f64>,
+    /// Q_i D_i (p×m): one block, or one per sample when the plant or Q vary.
     qd: Vec<f64>,
     weighted_varying: bool,
     /// For steps i < `first_varying` the gains equal those of `first_varying` exactly.
     first_varying: usize,
-    /// K_i (m×n, row-major) for i = first_varying … N−1, one block per step.
-    gains: Vec<f64>,
-    /// The factor of H_i ([`factor_curvature`]) for the same steps, m×m each.
-    factors: Vec<f64>,
+    /// One block a step for i = first_varying … N−1 ([`Self::stride`] entries each, row-major):
+    /// K_i (m×n), the factor of H_i ([`factor_curvature`], m×m), and the closed loop of (N10),
+    /// A − B K_i (n×n) and Q_i (C − D K_i) (p×n).
+    steps: Vec<f64>,
+}
+
+/// The stored block of one step as fixed-size arrays (the layout of `NormOptimalUpdate::steps`).
+#[derive(Clone, Copy)]
+struct StepFixed<const K: usize, const M: usize, const P: usize> {
+    k: [[f64; K]; M],
+    factor: [[f64; M]; M],
+    a_cl: [[f64; K]; K],
+    qc_cl: [[f64; K]; P],
+}
+
+impl<const K: usize, const M: usize, const P: usize> StepFixed<K, M, P> {
+    /// Entries of a block.
+    const STRIDE: usize = M * K + M * M + (K + P) * K;
+
+    #[inline(always)]
+    fn load(block: &[f64]) -> Self {
+        let block = &block[..Self::STRIDE];
+        let (k, rest) = block.split_at(M * K);
+        let (factor, rest) = rest.split_at(M * M);
+        let (a_cl, qc_cl) = rest.split_at(K * K);
+        StepFixed { k: fixed_rows(k), factor: fixed_rows(factor), a_cl: fixed_rows(a_cl), qc_cl: fixed_rows(qc_cl) }
+    }
 }
 
 impl NormOptimalUpdate {
@@ -460,7 +497,7 @@ impl NormOptimalUpdate {
         // Q_i C_i and Q_i D_i.
         let weighted_varying = realization.horizon().is_some() || q.varying;
         let count = if weighted_varying { dim } else { 1 };
-        let mut qc = Vec::with_capacity(count * p * n);
+        let mut qc: Vec<f64> = Vec::with_capacity(count * p * n);
         let mut qd = Vec::with_capacity(count * p * m);
         for i in 0..count {
             let (s, qi) = (realization.at(i), q.at(i));
@@ -489,9 +526,8 @@ impl NormOptimalUpdate {
         let mut rk = vec![0.0; m * n];
         let mut tmp = vec![0.0; n * n];
         let mut column = vec![0.0; m];
-        // Gains in backward order (i = N−1, N−2, …), reversed at the end.
-        let mut gains_rev: Vec<f64> = Vec::new();
-        let mut factors_rev: Vec<f64> = Vec::new();
+        // Step blocks in backward order (i = N−1, N−2, …), reversed at the end.
+        let mut steps_rev: Vec<f64> = Vec::new();
         for i in (0..dim).rev() {
             let s = realization.at(i);
             let (a, b, c, d) = (s.a, s.b, s.c_l, s.d_l);
@@ -531,12 +567,7 @@ impl NormOptimalUpdate {
                     "the Riccati sweep of the norm-optimal update overflowed at step {i} of {dim}"
                 )));
             }
-            gains_rev.extend_from_slice(&k);
-            factors_rev.extend_from_slice(&factor);
-            if i == 0 {
-                break;
-            }
-            // P_i = A_clᵀ P A_cl + C_clᵀ Q C_cl + Kᵀ R_ρ K, A_cl = A − B K, C_cl = C − D K (N6).
+            // A_cl = A − B K, C_cl = C − D K and Q C_cl: the closed loop of (N6) and (N10).
             for r in 0..n {
                 for j in 0..n {
                     a_cl[r * n + j] = a[r * n + j] - (0..m).map(|t| b[r * m + t] * k[t * n + j]).sum::<f64>();
@@ -552,6 +583,13 @@ impl NormOptimalUpdate {
                     qc_cl[r * n + j] = (0..p).map(|t| q_i[t * p + r] * c_cl[t * n + j]).sum();
                 }
             }
+            for block in [&k, &factor, &a_cl, &qc_cl] {
+                steps_rev.extend_from_slice(block);
+            }
+            if i == 0 {
+                break;
+            }
+            // P_i = A_clᵀ P A_cl + C_clᵀ Q C_cl + Kᵀ R_ρ K (N6).
             for r in 0..m {
                 for j in 0..n {
                     rk[r * n + j] = (0..m).map(|t| rc_i[t * m + r] * k[t * n + j]).sum();
@@ -579,16 +617,10 @@ impl NormOptimalUpdate {
             std::mem::swap(&mut pm, &mut p_next);
         }
         // Stored steps are first … N−1; steps before `first` repeat step `first` exactly.
-        let stored = factors_rev.len() / (m * m);
+        let stride = Self::stride_of(n, m, p);
+        let stored = steps_rev.len() / stride;
         let first = dim - stored;
-        let (gk, fk) = (m * n, m * m);
-        let mut gains = vec![0.0; stored * gk];
-        let mut factors = vec![0.0; stored * fk];
-        for t in 0..stored {
-            let row = stored - 1 - t;
-            gains[row * gk..(row + 1) * gk].copy_from_slice(&gains_rev[t * gk..(t + 1) * gk]);
-            factors[row * fk..(row + 1) * fk].copy_from_slice(&factors_rev[t * fk..(t + 1) * fk]);
-        }
+        let steps: Vec<f64> = steps_rev.chunks_exact(stride).rev().flatten().copied().collect();
         Ok(NormOptimalUpdate {
             realization: realization.clone(),
             dim,
@@ -599,12 +631,10 @@ impl NormOptimalUpdate {
             p,
             q,
             curvature_shift,
-            qc,
             qd,
             weighted_varying,
             first_varying: first,
-            gains,
-            factors,
+            steps,
         })
     }
 
@@ -631,7 +661,7 @@ impl NormOptimalUpdate {
     /// The number of steps whose Riccati gains are stored (the rest repeat the first stored one
     /// exactly, see the module docs).
     pub fn stored_gains(&self) -> usize {
-        self.factors.len() / (self.m * self.m)
+        self.steps.len() / Self::stride_of(self.n, self.m, self.p)
     }
 
     /// The realisation of G this update was built for.
@@ -663,14 +693,49 @@ impl NormOptimalUpdate {
     /// `u_next` ← u_{j+1} from u_j = `u`: [`NormOptimalUpdate::update_with_scratch`] without
     /// the copy of u_j, u_{j+1,k} = u_{j,k} + Δ_k (the same bits). Lengths as there.
     pub fn update_into(&self, u: &[f64], e: &[f64], u_next: &mut [f64], scratch: &mut Vec<f64>) {
-        assert_eq!(u.len(), self.dim * self.m, "norm-optimal update: u has the wrong length");
         assert_eq!(u_next.len(), self.dim * self.m, "norm-optimal update: u_next has the wrong length");
+        self.backward_into(u, e, scratch);
+        self.forward_sweep(scratch, |k, delta| u_next[k] = u[k] + delta);
+    }
+
+    /// The first half of [`Self::update_into`]: f of the backward sweep (N7, N10) for u_j = `u`
+    /// and e_j = `e` into `f` (resized to N·m), for [`Self::forward_into`] or
+    /// [`Self::forward_pulled`]. Lengths as in [`Self::update`].
+    pub(crate) fn backward_into(&self, u: &[f64], e: &[f64], f: &mut Vec<f64>) {
+        assert_eq!(u.len(), self.dim * self.m, "norm-optimal update: u has the wrong length");
         assert_eq!(e.len(), self.dim * self.p, "norm-optimal update: e has the wrong length");
-        scratch.resize(self.dim * self.m, 0.0);
+        f.resize(self.dim * self.m, 0.0);
         let rho = self.weights.input_weight;
         // Δ solves (N2): r = e, β = −ρ u (N3).
-        self.backward_sweep(|k| e[k], |k| -rho * u[k], scratch);
-        self.forward_sweep(scratch, |k, delta| u_next[k] = u[k] + delta);
+        self.backward_sweep(|k| e[k], |k| -rho * u[k], f);
+    }
+
+    /// The second half of [`Self::update_into`]: `u_next` ← u + Δ from the f of
+    /// [`Self::backward_into`] (overwritten with Δ).
+    pub(crate) fn forward_into(&self, u: &[f64], f: &mut [f64], u_next: &mut [f64]) {
+        assert_eq!(u_next.len(), self.dim * self.m, "norm-optimal update: u_next has the wrong length");
+        self.forward_sweep(f, |k, delta| u_next[k] = u[k] + delta);
+    }
+
+    /// The second half of [`Self::update_into`] pulled by the plant's recursion: `consumer` is
+    /// handed `input(k)` = u_k + Δ_k (the same bits as [`Self::forward_into`]), which it must
+    /// call once for each k in increasing order, with the fixed-size dimensions (n, m, p) of this
+    /// update's model; so the forward sweep (N9, N10) and the next trial's simulation run in one
+    /// loop, their dependency chains side by side. `Err(consumer)`, not called, when the model
+    /// has no fixed-size kernel or `plant` has other dimensions.
+    pub(crate) fn forward_pulled<C: PulledInput>(
+        &self,
+        u: &[f64],
+        f: &[f64],
+        plant: Dimensions,
+        consumer: C,
+    ) -> std::result::Result<C::Output, C> {
+        assert!(u.len() == self.dim * self.m && f.len() >= self.dim * self.m);
+        if plant != self.realization.dimensions() {
+            return Err(consumer);
+        }
+        let pull = Pull { update: self, consumer, u, f };
+        dispatch!(self.realization.dimensions(), pull, fixed, refuse())
     }
 
     /// [`NormOptimalUpdate::update`] with the lengths and finiteness checked, and the result too.
@@ -737,35 +802,66 @@ impl NormOptimalUpdate {
         Ok(y)
     }
 
-    #[inline]
-    fn step_index(&self, i: usize) -> usize {
-        i.saturating_sub(self.first_varying)
+    /// Entries of a step block (K, the factor of H, A_cl, Q C_cl; `steps`).
+    fn stride_of(n: usize, m: usize, p: usize) -> usize {
+        m * n + m * m + (n + p) * n
     }
 
-    /// f_i = H_i⁻¹ h_i with h_i = DᵀQ r_i + β_i + Bᵀ p_{i+1}, p_i = Aᵀ p_{i+1} + CᵀQ r_i − K_iᵀ h_i
-    /// (N7, N8), backwards from p_N = 0; writes f into `f` (N·m). `r(k)`, `beta(k)` are the flat
-    /// entries of r (N·p) and β (N·m). Plants with n ≤ 4 and m, p ≤ 2 run the fixed-size kernel
-    /// ([`Self::backward_fixed`]), every other the dynamic one; both do the same arithmetic in
-    /// the same order (a unit test compares them bit for bit).
+    /// The step block of sample i (steps before `first_varying` repeat the first stored one),
+    /// split into (K_i, factor of H_i, A_cl,i, Q_i C_cl,i).
+    #[inline]
+    fn step(&self, i: usize) -> (&[f64], &[f64], &[f64], &[f64]) {
+        let (n, m) = (self.n, self.m);
+        let stride = Self::stride_of(n, m, self.p);
+        let t = i.saturating_sub(self.first_varying);
+        let block = &self.steps[t * stride..(t + 1) * stride];
+        let (k, rest) = block.split_at(m * n);
+        let (factor, rest) = rest.split_at(m * m);
+        let (a_cl, qc_cl) = rest.split_at(n * n);
+        (k, factor, a_cl, qc_cl)
+    }
+
+    /// Calls `step(i, f_i, block of step i)` for i = N−1 … 0 (`backward`) or 0 … N−1: the
+    /// blocks stored for i ≥ `first_varying` in turn, and the first one, loaded once, for the
+    /// steps that repeat it. One call site, so that `step` is inlined into the loop.
+    #[inline(always)]
+    fn for_each_step<const K: usize, const M: usize, const P: usize>(
+        &self,
+        f: &mut [f64],
+        backward: bool,
+        mut step: impl FnMut(usize, &mut [f64], &StepFixed<K, M, P>),
+    ) {
+        let first = self.first_varying;
+        let (head, tail) = f[..self.dim * M].split_at_mut(first * M);
+        let blocks = self.steps.chunks_exact(StepFixed::<K, M, P>::STRIDE);
+        let repeated = StepFixed::<K, M, P>::load(&self.steps);
+        let head = head.chunks_exact_mut(M).map(|fi| (fi, None));
+        let steps = head.chain(tail.chunks_exact_mut(M).zip(blocks).map(|(fi, block)| (fi, Some(block))));
+        let mut visit = |i: usize, (fi, block): (&mut [f64], Option<&[f64]>)| {
+            let g = block.map_or(repeated, StepFixed::load);
+            step(i, fi, &g);
+        };
+        if backward {
+            steps.rev().zip((0..self.dim).rev()).for_each(|(at, i)| visit(i, at));
+        } else {
+            steps.zip(0..self.dim).for_each(|(at, i)| visit(i, at));
+        }
+    }
+
+    /// f_i = H_i⁻¹ h_i with h_i = DᵀQ r_i + β_i + Bᵀ p_{i+1} (N7) and p_i of (N8) in its
+    /// closed-loop form (N10), backwards from p_N = 0; writes f into `f` (N·m). `r(k)`,
+    /// `beta(k)` are the flat entries of r (N·p) and β (N·m). Plants with n ≤ 4 and m, p ≤ 2
+    /// run the fixed-size kernel ([`Self::backward_fixed`]), every other the dynamic one; both
+    /// do the same arithmetic in the same order (a unit test compares them bit for bit).
     fn backward_sweep(&self, r: impl Fn(usize) -> f64, beta: impl Fn(usize) -> f64, f: &mut [f64]) {
         dispatch!(self.realization.dimensions(), self, backward_fixed, backward_dynamic(r, beta, f))
     }
 
-    /// Step i's gain K_i (m×n) and factor of H_i (m×m), as fixed-size arrays.
+    /// Q_i D_i (p×m) of sample i, as a fixed-size array.
     #[inline(always)]
-    fn gains_fixed<const K: usize, const M: usize>(&self, i: usize) -> ([[f64; K]; M], [[f64; M]; M]) {
-        let t = self.step_index(i);
-        (fixed_rows(&self.gains[t * M * K..]), fixed_rows(&self.factors[t * M * M..]))
-    }
-
-    /// Q_i C_i (p×n) and Q_i D_i (p×m) of sample i, as fixed-size arrays.
-    #[inline(always)]
-    fn weighted_fixed<const K: usize, const M: usize, const P: usize>(
-        &self,
-        i: usize,
-    ) -> ([[f64; K]; P], [[f64; M]; P]) {
+    fn weighted_fixed<const M: usize, const P: usize>(&self, i: usize) -> [[f64; M]; P] {
         let w = if self.weighted_varying { i } else { 0 };
-        (fixed_rows(&self.qc[w * P * K..]), fixed_rows(&self.qd[w * P * M..]))
+        fixed_rows(&self.qd[w * P * M..])
     }
 
     /// [`Self::backward_sweep`] with the costate, the coefficients and the gains in registers:
@@ -779,27 +875,28 @@ impl NormOptimalUpdate {
     ) {
         let invariant = self.realization.horizon().is_none();
         let first = Fixed::<K, M, P>::load(self.realization.at(0));
+        let qd_first = self.weighted_fixed::<M, P>(0);
         let mut costate = [0.0; K];
-        for (i, fi) in f[..self.dim * M].chunks_exact_mut(M).enumerate().rev() {
-            let (k, factor) = self.gains_fixed::<K, M>(i);
+        self.for_each_step::<K, M, P>(f, true, |i, fi, g| {
             let s = if invariant { first } else { Fixed::<K, M, P>::load(self.realization.at(i)) };
-            let (qc, qd) = self.weighted_fixed::<K, M, P>(i);
+            let qd = if self.weighted_varying { self.weighted_fixed::<M, P>(i) } else { qd_first };
             let ri: [f64; P] = std::array::from_fn(|c| r(i * P + c));
+            let bi: [f64; M] = std::array::from_fn(|a| beta(i * M + a));
             let mut h: [f64; M] = std::array::from_fn(|a| {
                 (0..P).map(|c| qd[c][a] * ri[c]).sum::<f64>()
-                    + beta(i * M + a)
+                    + bi[a]
                     + (0..K).map(|c| s.b[c][a] * costate[c]).sum::<f64>()
             });
             let mut next: [f64; K] = std::array::from_fn(|j| {
-                (0..P).map(|c| qc[c][j] * ri[c]).sum::<f64>() - (0..M).map(|c| k[c][j] * h[c]).sum::<f64>()
+                (0..P).map(|c| g.qc_cl[c][j] * ri[c]).sum::<f64>() - (0..M).map(|c| g.k[c][j] * bi[c]).sum::<f64>()
             });
-            solve_curvature(factor.as_flattened(), M, &mut h);
-            for (row, pr) in s.a.iter().zip(&costate) {
+            solve_curvature(g.factor.as_flattened(), M, &mut h);
+            for (row, pr) in g.a_cl.iter().zip(&costate) {
                 next.iter_mut().zip(row).for_each(|(x, a)| *x += a * pr);
             }
             fi.copy_from_slice(&h);
             costate = next.map(flush_tiny); // no subnormal costates
-        }
+        });
     }
 
     /// The backward sweep for any size (see [`Self::backward_sweep`]).
@@ -808,27 +905,27 @@ impl NormOptimalUpdate {
         let mut costate = vec![0.0; n];
         let mut next = vec![0.0; n];
         let mut ri = vec![0.0; p];
+        let mut bi = vec![0.0; m];
         for i in (0..self.dim).rev() {
-            let t = self.step_index(i);
-            let k = &self.gains[t * m * n..(t + 1) * m * n];
-            let factor = &self.factors[t * m * m..(t + 1) * m * m];
+            let (k, factor, a_cl, qc_cl) = self.step(i);
             let s = self.realization.at(i);
             let w = if self.weighted_varying { i } else { 0 };
-            let (qc, qd) = (&self.qc[w * p * n..(w + 1) * p * n], &self.qd[w * p * m..(w + 1) * p * m]);
+            let qd = &self.qd[w * p * m..(w + 1) * p * m];
             ri.iter_mut().enumerate().for_each(|(c, v)| *v = r(i * p + c));
+            bi.iter_mut().enumerate().for_each(|(a, v)| *v = beta(i * m + a));
             let h = &mut f[i * m..(i + 1) * m];
             for (a, ha) in h.iter_mut().enumerate() {
                 *ha = (0..p).map(|c| qd[c * m + a] * ri[c]).sum::<f64>()
-                    + beta(i * m + a)
+                    + bi[a]
                     + (0..n).map(|c| s.b[c * m + a] * costate[c]).sum::<f64>();
             }
             for (j, x) in next.iter_mut().enumerate() {
-                *x = (0..p).map(|c| qc[c * n + j] * ri[c]).sum::<f64>()
-                    - (0..m).map(|c| k[c * n + j] * h[c]).sum::<f64>();
+                *x = (0..p).map(|c| qc_cl[c * n + j] * ri[c]).sum::<f64>()
+                    - (0..m).map(|c| k[c * n + j] * bi[c]).sum::<f64>();
             }
             solve_curvature(factor, m, h);
             for (row, pr) in costate.iter().enumerate() {
-                let a_row = &s.a[row * n..(row + 1) * n];
+                let a_row = &a_cl[row * n..(row + 1) * n];
                 next.iter_mut().zip(a_row).for_each(|(x, a)| *x += a * pr);
             }
             next.iter_mut().for_each(|x| *x = flush_tiny(*x)); // no subnormal costates
@@ -836,9 +933,9 @@ impl NormOptimalUpdate {
         }
     }
 
-    /// Δ_i = f_i − K_i s(i), s(i+1) = A s(i) + B Δ_i from s(0) = 0 (N9); overwrites `f` with Δ
-    /// and hands each entry Δ_k (k = i·m + channel) to `out`. Fixed-size or dynamic kernel as
-    /// in [`Self::backward_sweep`].
+    /// Δ_i = f_i − K_i s(i) (N9), s(i+1) = A_cl,i s(i) + B f_i (N10) from s(0) = 0; overwrites
+    /// `f` with Δ and hands each entry Δ_k (k = i·m + channel) to `out`. Fixed-size or dynamic
+    /// kernel as in [`Self::backward_sweep`].
     fn forward_sweep(&self, f: &mut [f64], out: impl FnMut(usize, f64)) {
         dispatch!(self.realization.dimensions(), self, forward_fixed, forward_dynamic(f, out))
     }
@@ -853,16 +950,14 @@ impl NormOptimalUpdate {
         let invariant = self.realization.horizon().is_none();
         let first = Fixed::<K, M, P>::load(self.realization.at(0));
         let mut state = [0.0; K];
-        for (i, fi) in f[..self.dim * M].chunks_exact_mut(M).enumerate() {
-            let (k, _) = self.gains_fixed::<K, M>(i);
+        self.for_each_step::<K, M, P>(f, false, |i, fi, g| {
             let s = if invariant { first } else { Fixed::<K, M, P>::load(self.realization.at(i)) };
-            for (a, delta) in fi.iter_mut().enumerate() {
-                *delta -= dot(&k[a], &state);
-                out(i * M + a, *delta);
+            let delta = forward_step(g, &s, &mut state, std::array::from_fn(|j| fi[j]));
+            for (a, (fa, da)) in fi.iter_mut().zip(delta).enumerate() {
+                *fa = da;
+                out(i * M + a, da);
             }
-            let delta: [f64; M] = std::array::from_fn(|j| fi[j]);
-            state = std::array::from_fn(|row| flush_tiny(dot(&s.a[row], &state) + dot(&s.b[row], &delta)));
-        }
+        });
     }
 
     /// The forward sweep for any size (see [`Self::forward_sweep`]).
@@ -870,20 +965,99 @@ impl NormOptimalUpdate {
         let (n, m) = (self.n, self.m);
         let mut state = vec![0.0; n];
         let mut next = vec![0.0; n];
+        let mut feed = vec![0.0; m];
         for (i, fi) in f[..self.dim * m].chunks_exact_mut(m).enumerate() {
-            let t = self.step_index(i);
-            let k = &self.gains[t * m * n..(t + 1) * m * n];
+            let (k, _, a_cl, _) = self.step(i);
             let s = self.realization.at(i);
+            feed.copy_from_slice(fi);
             for (a, delta) in fi.iter_mut().enumerate() {
                 *delta -= dot(&k[a * n..(a + 1) * n], &state);
                 out(i * m + a, *delta);
             }
             for (row, nr) in next.iter_mut().enumerate() {
-                *nr = flush_tiny(dot(&s.a[row * n..(row + 1) * n], &state) + dot(&s.b[row * m..(row + 1) * m], fi));
+                *nr = flush_tiny(dot(&s.b[row * m..(row + 1) * m], &feed) + dot(&a_cl[row * n..(row + 1) * n], &state));
             }
             std::mem::swap(&mut state, &mut next);
         }
     }
+}
+
+/// One step of the forward sweep with fixed sizes: Δ_i = f_i − K_i s(i) (N9) returned, and
+/// s(i+1) = A_cl,i s(i) + B f_i (N10) left in `state` (flushed: no subnormal states).
+#[inline(always)]
+fn forward_step<const K: usize, const M: usize, const P: usize>(
+    g: &StepFixed<K, M, P>,
+    s: &Fixed<K, M, P>,
+    state: &mut [f64; K],
+    feed: [f64; M],
+) -> [f64; M] {
+    let delta = std::array::from_fn(|a| feed[a] - dot(&g.k[a], state));
+    *state = std::array::from_fn(|row| flush_tiny(dot(&s.b[row], &feed) + dot(&g.a_cl[row], state)));
+    delta
+}
+
+/// [`NormOptimalUpdate::forward_pulled`]'s arguments, dispatched on the model's dimensions.
+struct Pull<'a, C> {
+    update: &'a NormOptimalUpdate,
+    consumer: C,
+    u: &'a [f64],
+    f: &'a [f64],
+}
+
+impl<C: PulledInput> Pull<'_, C> {
+    /// A dynamic-size model: not pulled.
+    fn refuse(self) -> std::result::Result<C::Output, C> {
+        Err(self.consumer)
+    }
+
+    /// (n, m, p) = (K, M, P): the forward sweep's steps (the arithmetic of
+    /// `NormOptimalUpdate::forward_fixed`) computed as the consumer pulls ([`Pulled::input`]).
+    #[inline(always)]
+    fn fixed<const K: usize, const M: usize, const P: usize>(self) -> std::result::Result<C::Output, C> {
+        let Pull { update, consumer, u, f } = self;
+        let first = Fixed::<K, M, P>::load(update.realization.at(0));
+        Ok(consumer.run::<K, M, P>(Pulled { update, u, f, first, state: [0.0; K], delta: [0.0; M] }))
+    }
+}
+
+/// The state of a pulled forward sweep ([`Pull::fixed`]).
+struct Pulled<'a, const K: usize, const M: usize, const P: usize> {
+    update: &'a NormOptimalUpdate,
+    u: &'a [f64],
+    f: &'a [f64],
+    /// The plant's coefficients at sample 0 (every sample's when time-invariant).
+    first: Fixed<K, M, P>,
+    state: [f64; K],
+    delta: [f64; M],
+}
+
+impl<const K: usize, const M: usize, const P: usize> Input for Pulled<'_, K, M, P> {
+    /// Entry k of U_j + Δ: sample i = k / m's step is taken at its first entry. Forced inline,
+    /// so that it sits in the plant's loop, not behind a call.
+    #[inline(always)]
+    fn input(&mut self, k: usize) -> f64 {
+        let (i, channel) = (k / M, k % M);
+        if channel == 0 {
+            let update = self.update;
+            let t = i.saturating_sub(update.first_varying) * StepFixed::<K, M, P>::STRIDE;
+            let g = StepFixed::<K, M, P>::load(&update.steps[t..]);
+            let s = match update.realization.horizon() {
+                None => self.first,
+                Some(_) => Fixed::<K, M, P>::load(update.realization.at(i)),
+            };
+            let feed = std::array::from_fn(|j| self.f[i * M + j]);
+            self.delta = forward_step(&g, &s, &mut self.state, feed);
+        }
+        self.u[k] + self.delta[channel]
+    }
+}
+
+/// What runs with an input pulled entry by entry ([`NormOptimalUpdate::forward_pulled`]): the
+/// next trial's simulation, given the fixed-size dimensions of the recursion that pulls.
+pub(crate) trait PulledInput {
+    type Output;
+    /// Runs, calling `input.input(k)` once for each k = 0 … N·m − 1 in increasing order.
+    fn run<const K: usize, const M: usize, const P: usize>(self, input: impl Input) -> Self::Output;
 }
 
 fn ensure_solution_finite(x: &[f64]) -> Result<()> {
@@ -1382,10 +1556,11 @@ mod tests {
     }
 
     #[test]
-    fn siso_scalar_weights_are_bit_for_bit_the_siso_sweep() {
+    fn siso_scalar_weights_agree_with_the_siso_sweep() {
         // The general sweep with Q = 1, R = w against the SISO implementation it replaced
-        // (module `legacy`, verbatim): every order kernel, relative degree and weight, with and
-        // without the fixed-point storage, bit for bit.
+        // (module `legacy`, verbatim, which runs (N8), (N9) as printed rather than in the
+        // closed-loop form (N10)): every order kernel, relative degree and weight, with the same
+        // gains stored, within the bound that the residuals of both solutions give.
         let mut rng = StdRng::seed_from_u64(99);
         let mut cases: Vec<(StateSpace, usize)> = Vec::new();
         for order in 1..=6 {
@@ -1408,11 +1583,14 @@ mod tests {
                 let (mut a, mut b) = (u.clone(), u.clone());
                 new.update(&mut a, &e);
                 old.update(&mut b, &e);
-                let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-                assert_eq!(bits(&a), bits(&b), "order {} N={dim} w={w} rho={rho}", plant.order());
+                let case = format!("order {} N={dim} w={w} rho={rho}", plant.order());
+                let rhs = update_rhs(&new, &u, &e);
+                let bound = agreement_bound(&new, &a, &b, &rhs);
+                assert!(diff_norm(&a, &b) <= bound * norm(&b), "{case}: update {:.2e}", diff_norm(&a, &b) / norm(&b));
                 let x = new.solve_shifted_normal(&e).unwrap();
                 let y = old.solve_shifted_normal(&e).unwrap();
-                assert_eq!(bits(&x), bits(&y));
+                let bound = agreement_bound(&new, &x, &y, &e);
+                assert!(diff_norm(&x, &y) <= bound * norm(&y), "{case}: solve {:.2e}", diff_norm(&x, &y) / norm(&y));
             }
         }
     }

@@ -44,7 +44,8 @@ use crate::filters::AfterAdjoint;
 use crate::laws::{updated_input, InputUpdate, Law, LawRunner, Precomputed, Step, StepRecord, FILTERED_OVERFLOW};
 use crate::lifted::{LiftedOperator, LinearOperator};
 use crate::noise::{MeasurementNoise, TrialNoise};
-use crate::plant::{dot, LiftedRealization};
+use crate::norm_optimal::PulledInput;
+use crate::plant::{dot, AnySize, FixedSize, Input, Kernel, LiftedRealization};
 
 /// The run stops as "diverged" when ‖E_j‖ exceeds this factor times ‖E_0‖.
 pub const DIVERGENCE_FACTOR: f64 = 1e6;
@@ -393,6 +394,26 @@ pub fn run_trials_precomputed(
             (Some(realization), InputUpdate::Written) => {
                 sensor.measure_written(realization, j + 1, law.input_limit, u_next, y_next, e_next)
             }
+            // The norm-optimal forward sweep pulled into the next trial's simulation (one loop),
+            // or, when it cannot be, written by `apply` and then measured (the same bits).
+            (Some(realization), InputUpdate::NormOptimal) => {
+                let next = PulledTrial {
+                    sensor: &sensor,
+                    realization,
+                    trial: j + 1,
+                    limit: law.input_limit,
+                    u_next,
+                    y: y_next,
+                    e: e_next,
+                };
+                match runner.pull_norm_optimal(u_cur, realization.dimensions(), next) {
+                    Ok(norms) => norms,
+                    Err(PulledTrial { u_next, y, e, .. }) => {
+                        runner.apply(update, u_cur, e_cur, u_next);
+                        sensor.measure_written(realization, j + 1, law.input_limit, u_next, y, e)
+                    }
+                }
+            }
             _ => {
                 runner.apply(update, u_cur, e_cur, u_next);
                 measure(j + 1, u_next, y_next, e_next)
@@ -621,7 +642,7 @@ impl Sensor<'_> {
             u_next[i] = v;
             v
         };
-        self.measure_streamed(realization, trial, input, y, e)
+        self.measure_streamed(AnySize, realization, trial, input, y, e)
     }
 
     /// Trial `trial` measured with the input a law wrote into `u_next` ([`InputUpdate::Written`]),
@@ -641,7 +662,7 @@ impl Sensor<'_> {
             u_next[i] = v;
             v
         };
-        self.measure_streamed(realization, trial, input, y, e)
+        self.measure_streamed(AnySize, realization, trial, input, y, e)
     }
 
     /// The filter or inverse law's forward-only update ([`LawRunner::streamed_update`]) from
@@ -673,7 +694,7 @@ impl Sensor<'_> {
                 u_next[i] = v;
                 v
             };
-            norms = Some(self.measure_streamed(realization, trial, input, y, e));
+            norms = Some(self.measure_streamed(AnySize, realization, trial, input, y, e));
         });
         norms.filter(|_| finite)
     }
@@ -682,19 +703,20 @@ impl Sensor<'_> {
     /// once each, in increasing i), inside the plant's recursion. Returns the norms (T1).
     fn measure_streamed(
         &self,
+        kernel: impl Kernel,
         realization: &LiftedRealization,
         trial: usize,
-        mut input: impl FnMut(usize) -> f64,
+        input: impl Input,
         y: &mut [f64],
         e: &mut [f64],
     ) -> Norms {
         // Without noise the sample loop stays small enough to be inlined into the recursion.
         let mut buffer = self.noise_buffer.borrow_mut();
         match self.trial_noise(trial, y.len(), &mut buffer) {
-            TrialNoise::None => self.fused(realization, &mut input, y, e, |_, v| v),
+            TrialNoise::None => self.fused(kernel, realization, input, y, e, |_, v| v),
             // A Gaussian noise arrives here as a table (drawn a block at a time), as `add` would.
-            TrialNoise::Table(q) => self.fused(realization, &mut input, y, e, |i, v| v + q[i]),
-            q => self.fused(realization, &mut input, y, e, |i, v| q.add(i, v)),
+            TrialNoise::Table(q) => self.fused(kernel, realization, input, y, e, |i, v| v + q[i]),
+            q => self.fused(kernel, realization, input, y, e, |i, v| q.add(i, v)),
         }
     }
 
@@ -702,8 +724,9 @@ impl Sensor<'_> {
     #[inline(always)]
     fn fused(
         &self,
+        kernel: impl Kernel,
         realization: &LiftedRealization,
-        input: impl FnMut(usize) -> f64,
+        input: impl Input,
         y: &mut [f64],
         e: &mut [f64],
         add_noise: impl Fn(usize, f64) -> f64,
@@ -712,13 +735,55 @@ impl Sensor<'_> {
         assert!(e.len() == rows && self.reference.len() == rows && self.free_response.len() == rows);
         let mut state = vec![0.0; realization.order()];
         let (mut head, mut sum) = (0.0, 0.0);
-        realization.stream(&mut state, rows / realization.outputs(), input, |i, g| {
+        kernel.stream(realization, &mut state, rows / realization.outputs(), input, |i, g| {
             let (yi, ei) = self.sample(&add_noise, i, g);
             y[i] = yi;
             e[i] = ei;
             self.accumulate(i, ei, &mut head, &mut sum);
         });
         (head + sum, sum)
+    }
+}
+
+/// Trial `trial` of [`Sensor::measure_written`], run with the input a norm-optimal forward sweep
+/// pulls ([`LawRunner::pull_norm_optimal`]): the clamp, y = G U + d + Q, e = r − y and ‖e‖² in
+/// the loop of the sweep, on the plant's fixed-size kernel for the dimensions of the model.
+struct PulledTrial<'a, 's> {
+    sensor: &'a Sensor<'s>,
+    realization: &'a LiftedRealization,
+    trial: usize,
+    limit: Option<f64>,
+    u_next: &'a mut [f64],
+    y: &'a mut [f64],
+    e: &'a mut [f64],
+}
+
+impl PulledInput for PulledTrial<'_, '_> {
+    type Output = Norms;
+
+    #[inline(always)]
+    fn run<const K: usize, const M: usize, const P: usize>(self, input: impl Input) -> Norms {
+        let PulledTrial { sensor, realization, trial, limit, u_next, y, e } = self;
+        let clamped = Clamped { input, limit, u_next };
+        sensor.measure_streamed(FixedSize::<K, M, P>, realization, trial, clamped, y, e)
+    }
+}
+
+/// `input`'s entry k clamped to ±`limit` and kept in `u_next` (the clamp of
+/// [`Sensor::measure_written`], the same bits), as an [`Input`] forced inline.
+struct Clamped<'a, I> {
+    input: I,
+    limit: Option<f64>,
+    u_next: &'a mut [f64],
+}
+
+impl<I: Input> Input for Clamped<'_, I> {
+    #[inline(always)]
+    fn input(&mut self, k: usize) -> f64 {
+        let v = self.input.input(k);
+        let v = self.limit.map_or(v, |m| v.clamp(-m, m));
+        self.u_next[k] = v;
+        v
     }
 }
 

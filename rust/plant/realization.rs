@@ -139,6 +139,76 @@ macro_rules! dispatch {
 }
 pub(crate) use dispatch;
 
+/// Entry k of a streamed recursion's input ([`Kernel::stream`]), pulled once each in increasing
+/// k. Closures are inputs; so are structs whose `input` is marked `#[inline(always)]` (a closure
+/// cannot be), so that it lands in the recursion's loop however many loops instantiate it.
+pub trait Input {
+    fn input(&mut self, k: usize) -> f64;
+}
+
+impl<F: FnMut(usize) -> f64> Input for F {
+    #[inline(always)]
+    fn input(&mut self, k: usize) -> f64 {
+        self(k)
+    }
+}
+
+/// Which kernel runs [`LiftedRealization::stream`]: the one for the realisation's dimensions,
+/// chosen at run time ([`AnySize`]), or the fixed-size kernel of dimensions the caller already
+/// knows ([`FixedSize`]), so that a caller generic over (n, m, p) (a law's own fixed-size
+/// recursion pulled into the plant's) instantiates one plant kernel, not one for every size.
+pub(crate) trait Kernel: Copy {
+    fn stream(
+        self,
+        realization: &LiftedRealization,
+        state: &mut [f64],
+        len: usize,
+        input: impl Input,
+        output: impl FnMut(usize, f64),
+    );
+}
+
+/// The kernel for the realisation's dimensions, chosen at run time.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct AnySize;
+
+/// The fixed-size kernel for n = K states, m = M inputs, p = P outputs (the realisation must
+/// have them).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct FixedSize<const K: usize, const M: usize, const P: usize>;
+
+impl Kernel for AnySize {
+    #[inline(always)]
+    fn stream(
+        self,
+        realization: &LiftedRealization,
+        state: &mut [f64],
+        len: usize,
+        input: impl Input,
+        output: impl FnMut(usize, f64),
+    ) {
+        realization.check_stream(state, len);
+        dispatch!(realization.dims, realization, forward_fixed, forward_dynamic(state, len, input, output))
+    }
+}
+
+impl<const K: usize, const M: usize, const P: usize> Kernel for FixedSize<K, M, P> {
+    #[inline(always)]
+    fn stream(
+        self,
+        realization: &LiftedRealization,
+        state: &mut [f64],
+        len: usize,
+        input: impl Input,
+        output: impl FnMut(usize, f64),
+    ) {
+        let d = realization.dims;
+        assert_eq!((d.states, d.inputs, d.outputs), (K, M, P), "stream: the kernel's dimensions differ");
+        realization.check_stream(state, len);
+        realization.forward_fixed::<K, M, P>(state, len, input, output)
+    }
+}
+
 impl LiftedRealization {
     /// A time-invariant realisation; the coefficients are row-major and already checked.
     pub(crate) fn invariant(
@@ -319,18 +389,16 @@ impl LiftedRealization {
     /// measured error) runs in the shadow of the recursion's dependency chain instead of in
     /// separate passes over memory.
     #[inline]
-    pub fn stream(
-        &self,
-        state: &mut [f64],
-        len: usize,
-        input: impl FnMut(usize) -> f64,
-        output: impl FnMut(usize, f64),
-    ) {
+    pub fn stream(&self, state: &mut [f64], len: usize, input: impl Input, output: impl FnMut(usize, f64)) {
+        AnySize.stream(self, state, len, input, output)
+    }
+
+    /// The checks of [`Self::stream`] (the state's length, a time-varying horizon).
+    fn check_stream(&self, state: &[f64], len: usize) {
         assert_eq!(state.len(), self.dims.states, "stream: the state has the wrong length");
         if let Some(h) = self.horizon {
             assert!(len <= h, "stream: {len} samples exceed the time-varying horizon {h}");
         }
-        dispatch!(self.dims, self, forward_fixed, forward_dynamic(state, len, input, output))
     }
 
     /// `y = G u`.
@@ -352,7 +420,7 @@ impl LiftedRealization {
         &self,
         state: &mut [f64],
         len: usize,
-        input: impl FnMut(usize) -> f64,
+        input: impl Input,
         output: impl FnMut(usize, f64),
     ) {
         let mut s: [f64; K] = std::array::from_fn(|r| state[r]);
@@ -380,7 +448,7 @@ impl LiftedRealization {
         &self,
         state: &mut [f64],
         len: usize,
-        mut input: impl FnMut(usize) -> f64,
+        mut input: impl Input,
         mut output: impl FnMut(usize, f64),
     ) {
         let Dimensions { states: n, inputs: m, outputs: p } = self.dims;
@@ -389,7 +457,7 @@ impl LiftedRealization {
         let mut u = vec![0.0; m];
         for i in 0..len {
             let c = self.at(i);
-            u.iter_mut().enumerate().for_each(|(j, uj)| *uj = input(i * m + j));
+            u.iter_mut().enumerate().for_each(|(j, uj)| *uj = input.input(i * m + j));
             for r in 0..p {
                 output(i * p + r, dot(&c.d_l[r * m..(r + 1) * m], &u) + dot(&c.c_l[r * n..(r + 1) * n], &s));
             }
@@ -518,12 +586,17 @@ fn forward_run<const K: usize, const M: usize, const P: usize>(
     s: &mut [f64; K],
     len: usize,
     coefficients: impl Fn(usize) -> Fixed<K, M, P>,
-    mut input: impl FnMut(usize) -> f64,
+    mut input: impl Input,
     mut output: impl FnMut(usize, f64),
 ) {
     for i in 0..len {
         let f = coefficients(i);
-        let u: [f64; M] = std::array::from_fn(|j| input(i * M + j));
+        // A plain loop, not `array::from_fn`, whose closure would stand between the loop and an
+        // input forced inline.
+        let mut u = [0.0; M];
+        for (j, uj) in u.iter_mut().enumerate() {
+            *uj = input.input(i * M + j);
+        }
         for (r, (c, d)) in f.c.iter().zip(&f.d).enumerate() {
             output(i * P + r, dot(d, &u) + dot(c, s));
         }
