@@ -162,7 +162,9 @@ def rows_floor() -> list[dict[str, object]]:
         raise RuntimeError(f"{' '.join(command)} failed:\n{out.stderr[-2000:]}")
     rows: list[dict[str, object]] = []
     for line in out.stdout.splitlines():
-        match = re.match(r"test floor/(latency|throughput)/(\S+)/(\d+)\s+\.\.\. bench:\s+([\d,.]+) ns/iter", line)
+        match = re.match(
+            r"test floor/(latency|throughput|chunked)/(\S+)/(\d+)\s+\.\.\. bench:\s+([\d,.]+) ns/iter", line
+        )
         if not match:
             continue
         kind, name, samples = match[1], match[2], int(match[3])

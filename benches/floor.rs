@@ -2,7 +2,9 @@
 //! state-space recursion (`latency/…`, the floor of any single product G u) and
 //! [`common::floor::LANES`] independent chains of it (`throughput/…`, what batching runs or
 //! chunks could reach), for n = 2, 4, 8 (single input, single output) and a 2-input 2-output
-//! plant of order 4, at N = 5000. Criterion reports elements = samples (× chains), so its
+//! plant of order 4, at N = 5000, and the crate's own recursion on the same systems
+//! (`chunked/…`: `LiftedRealization::stream_chunked`, the chain broken into 16 chunks run side
+//! by side). Criterion reports elements = samples (× chains), so its
 //! throughput line reads as samples a second. Run: `cargo bench --bench floor`
 //! (`benches/compare.py --rows floor` runs it and prints ns a sample beside its own rows).
 
@@ -37,6 +39,23 @@ fn bench_system<const N: usize, const M: usize, const P: usize>(c: &mut Criterio
     group.throughput(Throughput::Elements(SAMPLES as u64));
     group.bench_function(BenchmarkId::new(name, SAMPLES), |bch| {
         bch.iter(|| system.latency(black_box(&u[..SAMPLES * M]), black_box(&mut y[..SAMPLES * P])))
+    });
+    group.finish();
+
+    // The crate's chunked recursion on the same system (`LiftedRealization::stream_chunked`: the
+    // chunks side by side, eq. C1–C3 of the crate's plant::chunked), to read against both floors.
+    let realization = system.state_space().lifted_realization().unwrap();
+    let mut state = vec![0.0; N];
+    let mut y_stream = vec![0.0; SAMPLES * P];
+    let mut group = c.benchmark_group("floor/chunked");
+    group.throughput(Throughput::Elements(SAMPLES as u64));
+    group.bench_function(BenchmarkId::new(name, SAMPLES), |bch| {
+        bch.iter(|| {
+            state.fill(0.0);
+            let u = black_box(&u_lane);
+            realization.stream_chunked(&mut state, SAMPLES, |k| u[k], |k, v| y_stream[k] = v);
+            black_box(&mut y_stream);
+        })
     });
     group.finish();
 

@@ -59,6 +59,14 @@ impl<const N: usize, const M: usize, const P: usize> System<N, M, P> {
         System { a, b, c, d }
     }
 
+    /// The same system as the crate's plant (relative degree 0 when D ≠ 0), for the rows that
+    /// time the crate's own recursion beside the floor.
+    pub fn state_space(&self) -> poilc_rs::plant::StateSpace {
+        let (a, b) = (self.a.concat(), self.b.concat());
+        let (c, d) = (self.c.concat(), self.d.concat());
+        poilc_rs::plant::StateSpace::new(&a, &b, &c, &d, M, None).unwrap()
+    }
+
     /// One recursion over `u` (time-major, M a sample) into `y` (P a sample).
     #[inline(never)]
     pub fn latency(&self, u: &[f64], y: &mut [f64]) {

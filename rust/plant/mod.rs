@@ -18,6 +18,7 @@
 //! then fail their own checks, while the gradient and norm-optimal laws still converge on the
 //! reachable part. A plant whose every Markov matrix is zero has no lifted model and is refused.
 
+mod chunked;
 mod realization;
 mod time_varying;
 

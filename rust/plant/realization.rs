@@ -19,7 +19,7 @@
 //! the state and the matrices in registers; one kernel serves every size, so a
 //! single-input single-output plant performs exactly the arithmetic it always did.
 
-use super::{ensure_output_finite, positive, Dimensions};
+use super::{chunked, ensure_output_finite, positive, Dimensions};
 use crate::error::{ensure_finite, try_with_capacity, try_zeros, Error, Result};
 
 /// State components below this magnitude are set to zero in the recursions. A decaying state
@@ -365,6 +365,42 @@ impl LiftedRealization {
         state.copy_from_slice(&s);
     }
 
+    /// [`Self::stream`] with the dependency chain broken (eq. C1–C3 of `plant::chunked`): for a
+    /// time-invariant plant with n ≤ 4 and m, p ≤ 2 the chunks run side by side in SIMD lanes,
+    /// within rounding of [`Self::stream`] (chunk 0 bit for bit); any other plant, or one whose
+    /// A^L overflows, runs [`Self::stream`]. The closures see the indices in increasing order.
+    /// Not yet the default of [`Self::stream`]: it does not measure faster at N = 5000 so far
+    /// (`benches/floor.rs`, `floor/chunked` against `floor/latency`).
+    pub fn stream_chunked(
+        &self,
+        state: &mut [f64],
+        len: usize,
+        input: impl FnMut(usize) -> f64,
+        output: impl FnMut(usize, f64),
+    ) {
+        assert_eq!(state.len(), self.dims.states, "stream_chunked: the state has the wrong length");
+        if self.horizon.is_some() || len == 0 {
+            return self.stream(state, len, input, output);
+        }
+        dispatch!(self.dims, self, chunked_fixed, forward_dynamic(state, len, input, output))
+    }
+
+    /// The chunked recursion with the coefficients in registers (time-invariant only).
+    fn chunked_fixed<const K: usize, const M: usize, const P: usize>(
+        &self,
+        state: &mut [f64],
+        len: usize,
+        mut input: impl FnMut(usize) -> f64,
+        mut output: impl FnMut(usize, f64),
+    ) {
+        let mut s: [f64; K] = std::array::from_fn(|r| state[r]);
+        let fixed = Fixed::<K, M, P>::load(self.at(0));
+        if chunked::forward(&fixed, &mut s, len, &mut input, &mut output).is_none() {
+            forward_run(&mut s, len, |_| fixed, input, output);
+        }
+        state.copy_from_slice(&s);
+    }
+
     /// The adjoint recursion with the state and the coefficients in registers.
     fn adjoint_fixed<const K: usize, const M: usize, const P: usize>(&self, v: &[f64], y: &mut [f64], len: usize) {
         if self.horizon.is_some() {
@@ -514,7 +550,7 @@ impl LiftedRealization {
 /// The forward recursion of the module docs over `len` samples with the coefficients of
 /// sample i from `coefficients(i)`.
 #[inline(always)]
-fn forward_run<const K: usize, const M: usize, const P: usize>(
+pub(super) fn forward_run<const K: usize, const M: usize, const P: usize>(
     s: &mut [f64; K],
     len: usize,
     coefficients: impl Fn(usize) -> Fixed<K, M, P>,

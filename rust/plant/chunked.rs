@@ -1,0 +1,502 @@
+//! The forward recursion of [`super::realization`] for a time-invariant plant, with its
+//! dependency chain broken (multi-chain recursion): a segment of S samples is cut into
+//! [`CHUNKS`] chunks of L = ⌈S / CHUNKS⌉ samples (the last ones padded with zero inputs), and
+//!
+//! ```text
+//! (C1)  z_c = Σ_(t < L) A^(L−1−t) B u_(cL+t)       chunk c's end state from the zero state
+//!                                                  (chunk 0 from the segment's start state s_0),
+//! (C2)  s_1 = z_0,   s_(c+1) = A^L s_c + z_c       the true start states, in sequence,
+//! (C3)  s(cL+t+1) = A s(cL+t) + B u_(cL+t),        every chunk rerun from s_c, with the outputs
+//!       Y_(cL+t) = D_l u_(cL+t) + C_l s(cL+t)      of eq. 12.
+//! ```
+//!
+//! (C1) and (C3) run the chunks side by side, one chunk a SIMD lane, so that a sample costs
+//! the machine's throughput instead of the latency of the dependent chain; (C2) is CHUNKS
+//! small matrix-vector products. Each lane performs the recursion's own arithmetic (separate
+//! multiply and add in the same order, [`flush_tiny`] on every state component, no fused
+//! multiply-add on any dispatch path), so chunk 0 is bit for bit the sequential recursion and
+//! the others differ from it by the rounding of A^L and of (C2): relative to Σ_k |g_(i−k)| |u_k|
+//! a few hundred ulps at most for a well-conditioned A (the tests' bound). The result depends on
+//! the horizon only (not on threads or the CPU). The closures see the inputs and the outputs in
+//! increasing index order, as in the sequential recursion: the inputs are read into a buffer
+//! first and the outputs handed over from one after (C3).
+//!
+//! Long horizons run as consecutive segments of at most `CHUNKS · CHUNK_MAX` samples (the
+//! buffers stay in cache), each started from the previous one's final state.
+//!
+//! Run by [`super::LiftedRealization::stream_chunked`]; not yet by `stream` (the products and
+//! the trial loop): at N = 5000 it does not yet measure faster than the sequential recursion
+//! (`benches/floor.rs`, `floor/chunked` against `floor/latency`).
+
+use super::realization::{dot, flush_tiny, Fixed};
+
+/// Chunks a segment runs side by side: two AVX-512 vectors of f64 (four AVX2 ones), so that
+/// two independent multiply-add chains hide each other's latency.
+pub(crate) const CHUNKS: usize = 16;
+
+/// The longest chunk of a segment (the input and output buffers then hold at most
+/// CHUNKS · CHUNK_MAX · (m + p) values: 64 KiB for one input and one output).
+const CHUNK_MAX: usize = 256;
+
+/// One value a lane.
+type Lanes = [f64; CHUNKS];
+
+/// A^e (K×K) by repeated squaring, the recursion's `dot` and [`flush_tiny`] on every entry.
+fn power<const K: usize>(a: &[[f64; K]; K], mut e: usize) -> [[f64; K]; K] {
+    let product = |x: &[[f64; K]; K], y: &[[f64; K]; K]| -> [[f64; K]; K] {
+        std::array::from_fn(|r| {
+            std::array::from_fn(|j| flush_tiny(dot(&x[r], &std::array::from_fn::<f64, K, _>(|k| y[k][j]))))
+        })
+    };
+    let mut result: [[f64; K]; K] = std::array::from_fn(|r| std::array::from_fn(|j| f64::from(u8::from(r == j))));
+    let mut base = *a;
+    while e > 0 {
+        if e & 1 == 1 {
+            result = product(&result, &base);
+        }
+        e >>= 1;
+        if e > 0 {
+            base = product(&base, &base);
+        }
+    }
+    result
+}
+
+/// Σ_j w_j v_j a lane, in the order of the recursion's [`dot`] (its sum starts at −0.0, which
+/// leaves the first product unchanged): written lane-innermost so that it compiles to SIMD.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // lane-innermost index loops are the SIMD kernel
+fn lane_dot<const J: usize>(w: &[f64; J], v: &[Lanes; J]) -> Lanes {
+    let mut acc = [0.0; CHUNKS];
+    for l in 0..CHUNKS {
+        acc[l] = w[0] * v[0][l];
+    }
+    for j in 1..J {
+        for l in 0..CHUNKS {
+            acc[l] += w[j] * v[j][l];
+        }
+    }
+    acc
+}
+
+/// One sample of every lane: the outputs into `y` (when given), then the state update, with
+/// the arithmetic of the sequential recursion lane by lane.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // lane-innermost index loops are the SIMD kernel
+fn lane_step<const K: usize, const M: usize, const P: usize>(
+    f: &Fixed<K, M, P>,
+    x: &mut [Lanes; K],
+    u: &[Lanes],
+    y: Option<&mut [Lanes]>,
+) {
+    let u: &[Lanes; M] = u.try_into().expect("M inputs a sample");
+    if let Some(y) = y {
+        for (r, yr) in y.iter_mut().enumerate() {
+            let (du, cx) = (lane_dot(&f.d[r], u), lane_dot(&f.c[r], x));
+            for l in 0..CHUNKS {
+                yr[l] = du[l] + cx[l];
+            }
+        }
+    }
+    let mut next = [[0.0; CHUNKS]; K];
+    for (r, nr) in next.iter_mut().enumerate() {
+        let (ax, bu) = (lane_dot(&f.a[r], x), lane_dot(&f.b[r], u));
+        for l in 0..CHUNKS {
+            nr[l] = flush_tiny(ax[l] + bu[l]);
+        }
+    }
+    *x = next;
+}
+
+/// (C1): the lanes' states after the samples of `u` (M rows of lanes a sample).
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512dq+avx512vl", "x86_64+avx2"))]
+fn end_states<const K: usize, const M: usize, const P: usize>(f: &Fixed<K, M, P>, x: &mut [Lanes; K], u: &[Lanes]) {
+    for ut in u.chunks_exact(M) {
+        lane_step(f, x, ut, None);
+    }
+}
+
+/// (C3): the lanes rerun over `u`, their outputs into `y` (P rows of lanes a sample).
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512dq+avx512vl", "x86_64+avx2"))]
+fn outputs<const K: usize, const M: usize, const P: usize>(
+    f: &Fixed<K, M, P>,
+    x: &mut [Lanes; K],
+    u: &[Lanes],
+    y: &mut [Lanes],
+) {
+    for (ut, yt) in u.chunks_exact(M).zip(y.chunks_exact_mut(P)) {
+        lane_step(f, x, ut, Some(yt));
+    }
+}
+
+/// The chunked forward recursion over `len` ≥ 1 samples from state `s` (left at the final
+/// state), same contract as [`super::LiftedRealization::stream`]. `None` when A^L overflows
+/// (a plant growing that fast runs sequentially: (C2) would turn 0 · ∞ into NaN).
+#[inline(always)]
+pub(crate) fn forward<const K: usize, const M: usize, const P: usize>(
+    f: &Fixed<K, M, P>,
+    s: &mut [f64; K],
+    len: usize,
+    mut input: impl FnMut(usize) -> f64,
+    mut output: impl FnMut(usize, f64),
+) -> Option<()> {
+    let segments = len.div_ceil(CHUNKS * CHUNK_MAX);
+    let longest = len.div_ceil(segments);
+    let chunk = |samples: usize| samples.div_ceil(CHUNKS);
+    // Segment sizes differ by at most one sample, so chunk lengths take at most two values.
+    let mut powers: Vec<(usize, [[f64; K]; K])> = Vec::with_capacity(2);
+    for samples in [longest, len / segments] {
+        let l = chunk(samples);
+        if samples > 0 && !powers.iter().any(|(e, _)| *e == l) {
+            let p = power(&f.a, l);
+            if !p.iter().flatten().all(|v| v.is_finite()) {
+                return None;
+            }
+            powers.push((l, p));
+        }
+    }
+    let capacity = chunk(longest);
+    let mut u: Vec<Lanes> = vec![[0.0; CHUNKS]; capacity * M];
+    let mut y: Vec<Lanes> = vec![[0.0; CHUNKS]; capacity * P];
+    let mut start = 0usize;
+    for segment in 0..segments {
+        // Sizes ⌈len/segments⌉ first, then ⌊len/segments⌋: they add up to len.
+        let samples = len / segments + usize::from(segment < len % segments);
+        let l = chunk(samples);
+        let a_l = &powers.iter().find(|(e, _)| *e == l).expect("computed above").1;
+        let (u, y) = (&mut u[..l * M], &mut y[..l * P]);
+        // The inputs in index order, into lane c = i / L, row t = i mod L.
+        for c in 0..CHUNKS {
+            for t in 0..l {
+                let i = c * l + t;
+                for j in 0..M {
+                    u[t * M + j][c] = if i < samples { input((start + i) * M + j) } else { 0.0 };
+                }
+            }
+        }
+        // (C1)
+        let mut x: [Lanes; K] = std::array::from_fn(|r| std::array::from_fn(|c| if c == 0 { s[r] } else { 0.0 }));
+        end_states(f, &mut x, u);
+        // (C2)
+        let mut starts = [[0.0; K]; CHUNKS];
+        starts[0] = *s;
+        for c in 1..CHUNKS {
+            let z: [f64; K] = std::array::from_fn(|r| x[r][c - 1]);
+            starts[c] =
+                if c == 1 { z } else { std::array::from_fn(|r| flush_tiny(dot(&a_l[r], &starts[c - 1]) + z[r])) };
+        }
+        // (C3), stopping where the segment's last sample is to keep its final state.
+        let mut x: [Lanes; K] = std::array::from_fn(|r| std::array::from_fn(|c| starts[c][r]));
+        let last = (samples - 1) / l;
+        let steps = samples - last * l;
+        outputs(f, &mut x, &u[..steps * M], &mut y[..steps * P]);
+        *s = std::array::from_fn(|r| x[r][last]);
+        outputs(f, &mut x, &u[steps * M..], &mut y[steps * P..]);
+        // The outputs in index order.
+        for c in 0..=last {
+            for t in 0..l.min(samples - c * l) {
+                for r in 0..P {
+                    output((start + c * l + t) * P + r, y[t * P + r][c]);
+                }
+            }
+        }
+        start += samples;
+    }
+    Some(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::realization::forward_run;
+    use super::super::{random_stable_mimo, StateSpace};
+    use super::*;
+
+    fn fixed<const K: usize, const M: usize, const P: usize>(plant: &StateSpace) -> Fixed<K, M, P> {
+        Fixed::load(plant.lifted_realization().unwrap().at(0))
+    }
+
+    /// The sequential recursion's outputs and final state.
+    fn sequential<const K: usize, const M: usize, const P: usize>(
+        f: &Fixed<K, M, P>,
+        s0: [f64; K],
+        u: &[f64],
+    ) -> (Vec<f64>, [f64; K]) {
+        let (mut s, mut y) = (s0, vec![0.0; u.len() / M * P]);
+        forward_run(&mut s, u.len() / M, |_| *f, |k| u[k], |k, v| y[k] = v);
+        (y, s)
+    }
+
+    /// The chunked recursion's outputs and final state, checking that the closures see the
+    /// indices in increasing order, each once.
+    fn chunked<const K: usize, const M: usize, const P: usize>(
+        f: &Fixed<K, M, P>,
+        s0: [f64; K],
+        u: &[f64],
+    ) -> Option<(Vec<f64>, [f64; K])> {
+        let (mut s, mut y) = (s0, Vec::new());
+        let mut next_input = 0;
+        forward(
+            f,
+            &mut s,
+            u.len() / M,
+            |k| {
+                assert_eq!(k, next_input, "inputs out of order");
+                next_input += 1;
+                u[k]
+            },
+            |k, v| {
+                assert_eq!(k, y.len(), "outputs out of order");
+                y.push(v);
+            },
+        )?;
+        assert_eq!((next_input, y.len()), (u.len(), u.len() / M * P));
+        Some((y, s))
+    }
+
+    /// |y|'s scale entry by entry: Σ_k |g_(i−k)| |u_k| + Σ_j |C_l A^i e_j| |s0_j| (the
+    /// magnitudes the rounding errors of any evaluation of y are relative to), and the final
+    /// state's: max_r (Σ_k |A^(N−1−k) B| |u_k| + |A^N| |s0|)_r.
+    fn scale<const K: usize, const M: usize, const P: usize>(
+        f: &Fixed<K, M, P>,
+        s0: [f64; K],
+        u: &[f64],
+    ) -> (Vec<f64>, f64) {
+        let n = u.len() / M;
+        let mut scale = vec![0.0; n * P];
+        for c in 0..M {
+            let mut impulse = vec![0.0; n * M];
+            impulse[c] = 1.0;
+            let (g, _) = sequential(f, [0.0; K], &impulse);
+            for k in 0..n {
+                for i in k..n {
+                    for r in 0..P {
+                        scale[i * P + r] += g[(i - k) * P + r].abs() * u[k * M + c].abs();
+                    }
+                }
+            }
+        }
+        for j in 0..K {
+            let mut e = [0.0; K];
+            e[j] = 1.0;
+            let (h, _) = sequential(f, e, &vec![0.0; n * M]);
+            scale.iter_mut().zip(&h).for_each(|(s, h)| *s += h.abs() * s0[j].abs());
+        }
+        // w = A^k [B | s0], k = 0 … N: the state's terms.
+        let mut w: Vec<[f64; K]> = (0..M).map(|c| std::array::from_fn(|r| f.b[r][c])).collect();
+        w.push(s0);
+        let mut state = [0.0; K];
+        for k in (0..n).rev() {
+            for (c, wc) in w[..M].iter().enumerate() {
+                state.iter_mut().zip(wc).for_each(|(s, v)| *s += v.abs() * u[k * M + c].abs());
+            }
+            w.iter_mut().for_each(|v| *v = std::array::from_fn(|r| dot(&f.a[r], v)));
+        }
+        state.iter_mut().zip(&w[M]).for_each(|(s, v)| *s += v.abs());
+        (scale, state.iter().fold(0.0, |a: f64, b| a.max(*b)))
+    }
+
+    /// Chunked against sequential: chunk 0 bit for bit, every entry within `ulps` · ε of its
+    /// scale, the final state likewise; returns the largest error in units of ε · scale.
+    fn compare<const K: usize, const M: usize, const P: usize>(
+        plant: &StateSpace,
+        s0: [f64; K],
+        samples: usize,
+        seed: u64,
+        ulps: f64,
+    ) -> f64 {
+        let f = fixed::<K, M, P>(plant);
+        let mut next = super::super::test_rng(seed);
+        let u: Vec<f64> = (0..samples * M).map(|_| next()).collect();
+        let (want, want_s) = sequential(&f, s0, &u);
+        let (got, got_s) = chunked(&f, s0, &u).expect("A^L is finite");
+        let (mut scale, mut state_scale) = scale(&f, s0, &u);
+        // The rounding each evaluation commits in the states, propagated by the free response
+        // h_j(t) = C_l A^t e_j: the sequential recursion's |A| |s(k)| + |B| |u_k| at every step
+        // k, and (C2)'s, whose A^L rounds each entry by ε relative to |A^⌈L/2⌉| |A^⌊L/2⌋| at
+        // each of its log₂ L squarings, at every chunk start s(cL) (taken from |s(cL − L)|).
+        let mut states = vec![s0];
+        for k in 0..samples {
+            let x = states[k];
+            let ut: [f64; M] = std::array::from_fn(|j| u[k * M + j]);
+            states.push(std::array::from_fn(|r| dot(&f.a[r], &x) + dot(&f.b[r], &ut)));
+        }
+        let free: Vec<Vec<f64>> = (0..K)
+            .map(|j| {
+                let mut e = [0.0; K];
+                e[j] = 1.0;
+                sequential(&f, e, &vec![0.0; samples * M]).0
+            })
+            .collect();
+        let propagate = |scale: &mut [f64], from: usize, w: [f64; K], end: usize| {
+            for i in from..end {
+                for r in 0..P {
+                    scale[i * P + r] += (0..K).map(|j| free[j][(i - from) * P + r].abs() * w[j]).sum::<f64>();
+                }
+            }
+        };
+        for k in 0..samples {
+            let w = std::array::from_fn(|r| {
+                (0..K).map(|j| f.a[r][j].abs() * states[k][j].abs()).sum::<f64>()
+                    + (0..M).map(|j| f.b[r][j].abs() * u[k * M + j].abs()).sum::<f64>()
+            });
+            propagate(&mut scale, k + 1, w, samples);
+        }
+        let abs = |x: [[f64; K]; K]| x.map(|row| row.map(f64::abs));
+        let segments = samples.div_ceil(CHUNKS * CHUNK_MAX);
+        let mut first = 0;
+        for segment in 0..segments {
+            let size = samples / segments + usize::from(segment < samples % segments);
+            let l = size.div_ceil(CHUNKS);
+            let (high, low) = (abs(power(&f.a, l.div_ceil(2))), abs(power(&f.a, l / 2)));
+            let squarings = (usize::BITS - l.leading_zeros()) as f64;
+            for c in 2..CHUNKS {
+                let start = first + c * l;
+                if start >= first + size {
+                    break;
+                }
+                let previous = states[start - l].map(f64::abs);
+                let q: [f64; K] = std::array::from_fn(|r| {
+                    squarings
+                        * (0..K).map(|j| high[r][j] * (0..K).map(|k| low[j][k] * previous[k]).sum::<f64>()).sum::<f64>()
+                });
+                propagate(&mut scale, start, q, first + size);
+                state_scale += q.iter().fold(0.0, |a: f64, b| a.max(*b));
+            }
+            first += size;
+        }
+        state_scale += states.iter().flatten().fold(0.0, |a: f64, b| a.max(b.abs()));
+        let first_chunk = samples.div_ceil(samples.div_ceil(CHUNKS * CHUNK_MAX)).div_ceil(CHUNKS);
+        assert_eq!(got[..first_chunk * P], want[..first_chunk * P], "chunk 0 is the sequential recursion");
+        let mut worst = 0.0f64;
+        for (i, ((g, w), s)) in got.iter().zip(&want).zip(&scale).enumerate() {
+            let err = (g - w).abs() / (f64::EPSILON * s.max(f64::MIN_POSITIVE));
+            assert!(err <= ulps, "N = {samples}, entry {i}: {g} vs {w}, {err:.1} ε of its scale {s:e}");
+            worst = worst.max(err);
+        }
+        for (g, w) in got_s.iter().zip(&want_s) {
+            let err = (g - w).abs() / (f64::EPSILON * state_scale);
+            assert!(err <= ulps, "N = {samples}, final state: {g} vs {w}, {err:.1} ε of {state_scale:e}");
+        }
+        worst
+    }
+
+    /// A lightly damped resonance sampled fast, as the HSSV model: poles 0.9995 e^(±0.02i)
+    /// (stable, g_k decays over ~2000 samples).
+    fn resonance() -> StateSpace {
+        let (r, w) = (0.9995f64, 0.02f64);
+        let a = [2.0 * r * w.cos(), -r * r, 1.0, 0.0];
+        StateSpace::siso(&a, &[1.0, 0.0], &[0.0, 1e-3], 0.0, None).unwrap()
+    }
+
+    /// Unstable but bounded over the horizons tested: poles 1.0003 e^(±0.05i) (|A^N| ≈ 20 at
+    /// N = 10⁴), and an undamped oscillator (|λ| = 1).
+    fn growing(radius: f64) -> StateSpace {
+        let w = 0.05f64;
+        let a = [2.0 * radius * w.cos(), -radius * radius, 1.0, 0.0];
+        StateSpace::siso(&a, &[1.0, 0.0], &[0.5, 0.25], 0.1, None).unwrap()
+    }
+
+    // The bound, in ε of the scale of `compare` (the magnitudes each evaluation's rounding
+    // errors are made of, propagated to the outputs): a K-term dot product rounds by K ε, and
+    // the two evaluations' errors add; 64 ε leaves room for the products' accumulation over
+    // chunks; the measured worst is printed (`--nocapture`).
+    const ULPS: f64 = 64.0;
+
+    #[test]
+    fn chunked_recursion_matches_the_sequential_one_within_rounding() {
+        let cases: [(&str, StateSpace); 4] = [
+            ("random n = 2", random_stable_mimo(2, 1, 1, 3, false)),
+            ("resonance", resonance()),
+            ("growing", growing(1.0003)),
+            ("oscillator", growing(1.0)),
+        ];
+        for (name, plant) in &cases {
+            // Not multiples of the chunk count, one and several segments (5000 > 16 · 256).
+            for (samples, seed) in [(1024, 1), (1037, 2), (4096, 3), (5000, 4), (10_007, 5)] {
+                let worst = compare::<2, 1, 1>(plant, [0.0; 2], samples, seed, ULPS);
+                let from_x0 = compare::<2, 1, 1>(plant, [0.3, -0.7], samples, seed, ULPS);
+                println!("{name}, N = {samples}: worst {worst:.2} ε, from x0 {from_x0:.2} ε");
+            }
+        }
+        for (k, plant) in [(1, random_stable_mimo(1, 1, 1, 7, true)), (3, random_stable_mimo(3, 1, 1, 8, false))] {
+            let worst = match k {
+                1 => compare::<1, 1, 1>(&plant, [0.5], 3001, 9, ULPS),
+                _ => compare::<3, 1, 1>(&plant, [0.5, 0.1, -0.2], 3001, 9, ULPS),
+            };
+            println!("n = {k}: worst {worst:.2} ε");
+        }
+        let worst = compare::<4, 1, 1>(&random_stable_mimo(4, 1, 1, 11, true), [0.0; 4], 4099, 12, ULPS);
+        println!("n = 4: worst {worst:.2} ε");
+        for (seed, samples) in [(13, 2048), (14, 5001)] {
+            let worst = compare::<2, 2, 2>(&random_stable_mimo(2, 2, 2, seed, true), [0.1, 0.2], samples, seed, ULPS);
+            let worst4 = compare::<4, 2, 2>(&random_stable_mimo(4, 2, 2, seed, false), [0.0; 4], samples, seed, ULPS);
+            println!("MIMO 2×2, N = {samples}: n = 2 worst {worst:.2} ε, n = 4 worst {worst4:.2} ε");
+        }
+    }
+
+    #[test]
+    fn short_horizons_pad_the_last_chunks() {
+        // Fewer samples than chunks, and lengths that leave whole chunks empty: the padding
+        // must neither reach the outputs nor the final state.
+        let plant = random_stable_mimo(2, 1, 1, 21, true);
+        for samples in [1, 2, 15, 16, 17, 31, 33, 100, 255] {
+            compare::<2, 1, 1>(&plant, [0.25, -0.5], samples, samples as u64, ULPS);
+        }
+    }
+
+    #[test]
+    fn a_plant_whose_power_overflows_runs_sequentially() {
+        // A^L overflows: (C2) would make NaN of 0 · ∞ (a zero state before the input starts).
+        let plant = StateSpace::siso(&[1e3], &[1.0], &[1.0], 0.0, None).unwrap();
+        let f = fixed::<1, 1, 1>(&plant);
+        let mut u = vec![0.0; 2000];
+        u[1990] = 1.0;
+        assert!(chunked(&f, [0.0], &u).is_none());
+        let r = plant.lifted_realization().unwrap();
+        let (mut y, mut s) = (vec![0.0; 2000], vec![0.0]);
+        r.stream_chunked(&mut s, 2000, |k| u[k], |k, v| y[k] = v);
+        assert_eq!(y, sequential(&f, [0.0], &u).0);
+        assert!(y[..1990].iter().all(|v| *v == 0.0) && y[1990] == 1.0 && y[1999].is_finite());
+    }
+
+    #[test]
+    fn stream_chunked_runs_the_chunked_recursion() {
+        let plant = resonance();
+        let (r, f) = (plant.lifted_realization().unwrap(), fixed::<2, 1, 1>(&plant));
+        let u: Vec<f64> = (0..5000).map(|i| (i as f64 * 0.01).sin()).collect();
+        let (mut y, mut s) = (vec![0.0; 5000], vec![0.0; 2]);
+        r.stream_chunked(&mut s, 5000, |k| u[k], |k, v| y[k] = v);
+        let want = chunked(&f, [0.0; 2], &u).unwrap();
+        assert_eq!((y, s), (want.0, want.1.to_vec()));
+        // The default stream stays the sequential recursion, bit for bit.
+        let mut y = vec![0.0; 5000];
+        r.apply(&u, &mut y);
+        assert_eq!(y, sequential(&f, [0.0; 2], &u).0);
+    }
+
+    #[test]
+    fn decaying_chunks_flush_to_zero() {
+        // g_k = 0.5^k: the start states of (C2) pass below STATE_FLUSH and must be zero, never
+        // subnormal, as in the sequential recursion.
+        let plant = StateSpace::siso(&[0.5], &[1.0], &[1.0], 0.0, None).unwrap();
+        let f = fixed::<1, 1, 1>(&plant);
+        let mut u = vec![0.0; 40_000];
+        u[0] = 1.0;
+        let (y, s) = chunked(&f, [0.0], &u).unwrap();
+        assert!(y.iter().all(|v| *v == 0.0 || v.is_normal()) && s == [0.0]);
+        assert_eq!(y[..1100], sequential(&f, [0.0], &u).0[..1100]);
+    }
+
+    #[test]
+    fn powers_are_repeated_products() {
+        let a = [[0.9, 0.1], [-0.2, 0.8]];
+        let mut want = [[1.0, 0.0], [0.0, 1.0]];
+        for e in 0..40 {
+            let got = power(&a, e);
+            for (g, w) in got.iter().flatten().zip(want.iter().flatten()) {
+                assert!((g - w).abs() <= 8.0 * f64::EPSILON, "A^{e}: {g} vs {w}");
+            }
+            want = std::array::from_fn(|r| std::array::from_fn(|j| a[r][0] * want[0][j] + a[r][1] * want[1][j]));
+        }
+    }
+}
