@@ -133,6 +133,7 @@ fn outputs<const K: usize, const M: usize, const P: usize>(
 /// state), same contract as [`super::LiftedRealization::stream`]. `None` when A^L overflows
 /// (a plant growing that fast runs sequentially: (C2) would turn 0 · ∞ into NaN).
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops over chunks and samples read as (C1)–(C3)
 pub(crate) fn forward<const K: usize, const M: usize, const P: usize>(
     f: &Fixed<K, M, P>,
     s: &mut [f64; K],
@@ -206,6 +207,7 @@ pub(crate) fn forward<const K: usize, const M: usize, const P: usize>(
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)] // index loops over samples and states read as the bounds
 mod tests {
     use super::super::realization::forward_run;
     use super::super::{random_stable_mimo, StateSpace};
