@@ -13,9 +13,11 @@ stop (``laws``) divide by the updates they ran.
 Rows:
 * ``floor``: the floors of ``benches/floor.rs`` (``cargo bench --bench floor``, run first, in
   this run): the plain dependent state-space recursion (latency floor) and 8 independent chains
-  of it (throughput floor, a sample a chain) for n = 2, 4, 8 and MIMO 2×2, in ns a sample.
-  After the table, every row that says how many samples it recurses (``samples``) is printed
-  in ns a sample and as a multiple of the n = 2 latency floor (the HSSV model has n = 2).
+  of it (throughput floor, a sample a chain) for n = 2, 4, 8 and MIMO 2×2, and the crate's
+  sequential (``stream``) and chunked recursions on the same systems and on the HSSV model, in
+  ns a sample. After the table, every row that says how many samples it recurses (``samples``)
+  is printed in ns a sample and as a multiple of the n = 2 latency floor at N = 5000 (the HSSV
+  model has n = 2).
 * ``operators``: G u (recursion) against the dense reference, ``lfilter`` and ``matmul_toeplitz``.
 * ``spectral``: the bounds (S², λ_min, λ_max of G + Gᵀ) against dense ``numpy.linalg`` and
   ARPACK ``eigsh`` on ``LinearOperator``s whose products are ``lfilter`` passes.
@@ -147,7 +149,7 @@ def scipy_adaptive_trials(
     return e
 
 
-FLOOR_SAMPLES = 5000  # N of benches/floor.rs
+FLOOR_SAMPLES = 5000  # the N of benches/floor.rs that every system runs at
 FLOOR_LANES = 8  # its independent chains (common::floor::LANES)
 
 
@@ -163,7 +165,7 @@ def rows_floor() -> list[dict[str, object]]:
     rows: list[dict[str, object]] = []
     for line in out.stdout.splitlines():
         match = re.match(
-            r"test floor/(latency|throughput|chunked)/(\S+)/(\d+)\s+\.\.\. bench:\s+([\d,.]+) ns/iter", line
+            r"test floor/(latency|throughput|stream|chunked)/(\S+)/(\d+)\s+\.\.\. bench:\s+([\d,.]+) ns/iter", line
         )
         if not match:
             continue
@@ -539,7 +541,7 @@ ROWS = (
 def print_per_sample(rows: list[dict[str, object]]) -> None:
     """poilc_rs's time of every row that says how many samples it recurses (``samples``: N per
     trial, simulation or product), in ns a sample and as a multiple of the n = 2 latency floor."""
-    floor = next((r["poilc_rs"] for r in rows if r["work"] == "floor: latency n2"), None)
+    floor = next((r["poilc_rs"] for r in rows if r["work"] == "floor: latency n2" and r["N"] == FLOOR_SAMPLES), None)
     print(f"\n{'work':<58}{'N':>9}{'ns/sample':>12}{'× floor n2':>12}")
     for r in rows:
         if "samples" not in r or r.get("poilc_rs") is None:
