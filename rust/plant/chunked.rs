@@ -22,11 +22,66 @@
 //! first and the outputs handed over from one after (C3).
 //!
 //! Long horizons run as consecutive segments of at most `CHUNKS · CHUNK_MAX` samples (the
-//! buffers stay in cache), each started from the previous one's final state.
+//! buffers stay in L1), each started from the previous one's final state.
+//!
+//! # Vectorisation
+//!
+//! The lane loops of (C1) and (C3) are compiled once a target by `multiversion` (AVX-512F,
+//! AVX2, baseline x86-64 or any other architecture), picked at run time, as in
+//! `crate::noise`. Each is written lane-outermost around the recursion's scalar body
+//! (`lane_step`): LLVM vectorises that loop into one packed multiply or add a term of the
+//! body, two zmm registers for the 16 lanes under AVX-512 (four ymm under AVX2), the state in
+//! registers across samples, the coefficients broadcast once. Written lane-innermost, one loop
+//! a term (the first version), the loops were unrolled first and SLP-vectorised across the
+//! state rows instead: xmm registers of two rows, each lane's state broadcast from memory and
+//! shuffles to transpose back, slower than the sequential recursion. No fused multiply-add:
+//! it would shorten each lane's chain from mul–add–add to mul–fma–fma but make chunk 0 differ
+//! from the sequential recursion and the result depend on the CPU (the AVX2 and baseline
+//! paths perform the same operations in the same order, so all three agree bit for bit).
+//! Chunks hold at most 64 samples so that the input and output buffers (16 KiB) stay in L1
+//! (32 KiB here): at 128 (32 KiB) `perf` put the transposition of the inputs into lanes, a
+//! strided store each, above (C1) and (C3) together; 64 against 128 is not measured in one
+//! run yet.
 //!
 //! Run by [`super::LiftedRealization::stream_chunked`]; not yet by `stream` (the products and
-//! the trial loop): at N = 5000 it does not yet measure faster than the sequential recursion
-//! (`benches/floor.rs`, `floor/chunked` against `floor/latency`).
+//! the trial loop, see "Measured").
+//!
+//! # Measured
+//!
+//! `cargo bench --profile release --bench floor` (one run, medians, ns a sample; the machine
+//! shared by other jobs, load 4.3–6.5 on 2 cores, so every row is 3–4× its idle time (the
+//! n = 2 latency floor measured 2.8–3.9 ns on an idle day) and single rows vary by up to
+//! ±50 %: read the ratios within a column of N). `stream` is the
+//! sequential recursion of the products, `throughput` the floor's 8 chains a sample a chain:
+//!
+//! ```text
+//!                    N = 300     1000     5000      10⁶
+//! n = 2   latency      13.0     12.7     13.0     12.6
+//!         stream       13.4     13.8     13.9     13.8
+//!         chunked      14.8      8.1     10.1      8.7
+//!         throughput    4.9      5.3      5.7      6.4
+//! n = 4   latency      18.8     20.9     19.1     18.3
+//!         stream       21.9     24.9     24.0     20.5
+//!         chunked      18.5     12.3     14.4     14.9
+//!         throughput   21.5     13.3     13.3     14.9
+//! HSSV    stream       13.9     14.1     14.0     13.8
+//! (n = 2) chunked      18.6     11.1      9.7      9.2
+//! n = 4, m = p = 2 at N = 5000: latency 23.9, stream 30.6, chunked 24.0.
+//! ```
+//!
+//! From N = 1000 on the chunked recursion is 1.3–2.0× faster than the sequential one and
+//! 1.2–1.7× faster than the latency floor (which has no [`flush_tiny`]); at N = 300 the fixed
+//! cost (A^L, the buffers, (C2)) makes it slower for n = 2. The first version (lane-innermost
+//! loops, chunks of 256) was 1.2–2.4× slower than the latency floor at N = 5000. The
+//! throughput floor's own loop (`benches/common/floor.rs`) is written lane-innermost as well,
+//! and is no faster than the chunked recursion at n = 4: it is not yet the machine's floor.
+//!
+//! Not yet in the products: the trial loop measures trial 0 with `apply` and every later
+//! trial in the fused per-sample loop (`stream`), documented as the same arithmetic bit for
+//! bit, so `apply` and the fused loop must switch together (above a crossover between N = 300
+//! and 1000), and the fused loop's closures (the update, the noise, the norms) then run in
+//! passes of their own instead of in the shadow of the dependent chain: that row is not
+//! measured yet.
 
 use super::realization::{dot, flush_tiny, Fixed};
 
@@ -35,8 +90,8 @@ use super::realization::{dot, flush_tiny, Fixed};
 pub(crate) const CHUNKS: usize = 16;
 
 /// The longest chunk of a segment (the input and output buffers then hold at most
-/// CHUNKS · CHUNK_MAX · (m + p) values: 64 KiB for one input and one output).
-const CHUNK_MAX: usize = 256;
+/// CHUNKS · CHUNK_MAX · (m + p) values: 16 KiB for one input and one output, which stay in L1).
+const CHUNK_MAX: usize = 64;
 
 /// One value a lane.
 type Lanes = [f64; CHUNKS];
@@ -62,71 +117,75 @@ fn power<const K: usize>(a: &[[f64; K]; K], mut e: usize) -> [[f64; K]; K] {
     result
 }
 
-/// Σ_j w_j v_j a lane, in the order of the recursion's [`dot`] (its sum starts at −0.0, which
-/// leaves the first product unchanged): written lane-innermost so that it compiles to SIMD.
-#[inline(always)]
-#[allow(clippy::needless_range_loop)] // lane-innermost index loops are the SIMD kernel
-fn lane_dot<const J: usize>(w: &[f64; J], v: &[Lanes; J]) -> Lanes {
-    let mut acc = [0.0; CHUNKS];
-    for l in 0..CHUNKS {
-        acc[l] = w[0] * v[0][l];
-    }
-    for j in 1..J {
-        for l in 0..CHUNKS {
-            acc[l] += w[j] * v[j][l];
-        }
-    }
-    acc
-}
-
 /// One sample of every lane: the outputs into `y` (when given), then the state update, with
-/// the arithmetic of the sequential recursion lane by lane.
+/// the arithmetic of the sequential recursion lane by lane. Written lane-outermost with the
+/// recursion's scalar body inside: LLVM's loop vectoriser then turns the lane loop into one
+/// packed operation a term (two zmm registers for 16 lanes under AVX-512, four ymm under
+/// AVX2) and keeps the state in registers across samples. Lane-innermost loops a term (one
+/// loop a product) were SLP-vectorised across the state rows instead, two lanes an xmm
+/// register plus shuffles.
 #[inline(always)]
-#[allow(clippy::needless_range_loop)] // lane-innermost index loops are the SIMD kernel
 fn lane_step<const K: usize, const M: usize, const P: usize>(
     f: &Fixed<K, M, P>,
     x: &mut [Lanes; K],
-    u: &[Lanes],
-    y: Option<&mut [Lanes]>,
+    u: &[Lanes; M],
+    y: Option<&mut [Lanes; P]>,
 ) {
-    let u: &[Lanes; M] = u.try_into().expect("M inputs a sample");
-    if let Some(y) = y {
-        for (r, yr) in y.iter_mut().enumerate() {
-            let (du, cx) = (lane_dot(&f.d[r], u), lane_dot(&f.c[r], x));
+    // Lane l's state and input, then its state update (the sequential recursion's own).
+    let load = |x: &[Lanes; K], l: usize| -> ([f64; K], [f64; M]) {
+        (std::array::from_fn(|r| x[r][l]), std::array::from_fn(|j| u[j][l]))
+    };
+    let update = |x: &mut [Lanes; K], l: usize, (xl, ul): ([f64; K], [f64; M])| {
+        for r in 0..K {
+            x[r][l] = flush_tiny(dot(&f.a[r], &xl) + dot(&f.b[r], &ul));
+        }
+    };
+    match y {
+        Some(y) => {
             for l in 0..CHUNKS {
-                yr[l] = du[l] + cx[l];
+                let (xl, ul) = load(x, l);
+                for r in 0..P {
+                    y[r][l] = dot(&f.d[r], &ul) + dot(&f.c[r], &xl);
+                }
+                update(x, l, (xl, ul));
+            }
+        }
+        None => {
+            for l in 0..CHUNKS {
+                let v = load(x, l);
+                update(x, l, v);
             }
         }
     }
-    let mut next = [[0.0; CHUNKS]; K];
-    for (r, nr) in next.iter_mut().enumerate() {
-        let (ax, bu) = (lane_dot(&f.a[r], x), lane_dot(&f.b[r], u));
-        for l in 0..CHUNKS {
-            nr[l] = flush_tiny(ax[l] + bu[l]);
-        }
-    }
-    *x = next;
 }
 
-/// (C1): the lanes' states after the samples of `u` (M rows of lanes a sample).
+/// (C1): the lanes' states after the samples of `u`.
 #[multiversion::multiversion(targets("x86_64+avx512f+avx512dq+avx512vl", "x86_64+avx2"))]
-fn end_states<const K: usize, const M: usize, const P: usize>(f: &Fixed<K, M, P>, x: &mut [Lanes; K], u: &[Lanes]) {
-    for ut in u.chunks_exact(M) {
-        lane_step(f, x, ut, None);
+fn end_states<const K: usize, const M: usize, const P: usize>(
+    f: &Fixed<K, M, P>,
+    x: &mut [Lanes; K],
+    u: &[[Lanes; M]],
+) {
+    let mut s = *x;
+    for ut in u {
+        lane_step(f, &mut s, ut, None);
     }
+    *x = s;
 }
 
-/// (C3): the lanes rerun over `u`, their outputs into `y` (P rows of lanes a sample).
+/// (C3): the lanes rerun over `u`, their outputs into `y`.
 #[multiversion::multiversion(targets("x86_64+avx512f+avx512dq+avx512vl", "x86_64+avx2"))]
 fn outputs<const K: usize, const M: usize, const P: usize>(
     f: &Fixed<K, M, P>,
     x: &mut [Lanes; K],
-    u: &[Lanes],
-    y: &mut [Lanes],
+    u: &[[Lanes; M]],
+    y: &mut [[Lanes; P]],
 ) {
-    for (ut, yt) in u.chunks_exact(M).zip(y.chunks_exact_mut(P)) {
-        lane_step(f, x, ut, Some(yt));
+    let mut s = *x;
+    for (ut, yt) in u.iter().zip(y) {
+        lane_step(f, &mut s, ut, Some(yt));
     }
+    *x = s;
 }
 
 /// The chunked forward recursion over `len` ≥ 1 samples from state `s` (left at the final
@@ -157,23 +216,26 @@ pub(crate) fn forward<const K: usize, const M: usize, const P: usize>(
         }
     }
     let capacity = chunk(longest);
-    let mut u: Vec<Lanes> = vec![[0.0; CHUNKS]; capacity * M];
-    let mut y: Vec<Lanes> = vec![[0.0; CHUNKS]; capacity * P];
+    let mut u: Vec<[Lanes; M]> = vec![[[0.0; CHUNKS]; M]; capacity];
+    let mut y: Vec<[Lanes; P]> = vec![[[0.0; CHUNKS]; P]; capacity];
     let mut start = 0usize;
     for segment in 0..segments {
         // Sizes ⌈len/segments⌉ first, then ⌊len/segments⌋: they add up to len.
         let samples = len / segments + usize::from(segment < len % segments);
         let l = chunk(samples);
         let a_l = &powers.iter().find(|(e, _)| *e == l).expect("computed above").1;
-        let (u, y) = (&mut u[..l * M], &mut y[..l * P]);
-        // The inputs in index order, into lane c = i / L, row t = i mod L.
+        let (u, y) = (&mut u[..l], &mut y[..l]);
+        // The inputs in index order, into lane c = i / L, row t = i mod L (zero past the end).
+        let mut k = start * M;
         for c in 0..CHUNKS {
-            for t in 0..l {
-                let i = c * l + t;
-                for j in 0..M {
-                    u[t * M + j][c] = if i < samples { input((start + i) * M + j) } else { 0.0 };
+            let (taken, padded) = u.split_at_mut(l.min(samples.saturating_sub(c * l)));
+            for ut in taken {
+                for uj in ut.iter_mut() {
+                    uj[c] = input(k);
+                    k += 1;
                 }
             }
+            padded.iter_mut().flatten().for_each(|uj| uj[c] = 0.0);
         }
         // (C1)
         let mut x: [Lanes; K] = std::array::from_fn(|r| std::array::from_fn(|c| if c == 0 { s[r] } else { 0.0 }));
@@ -190,14 +252,16 @@ pub(crate) fn forward<const K: usize, const M: usize, const P: usize>(
         let mut x: [Lanes; K] = std::array::from_fn(|r| std::array::from_fn(|c| starts[c][r]));
         let last = (samples - 1) / l;
         let steps = samples - last * l;
-        outputs(f, &mut x, &u[..steps * M], &mut y[..steps * P]);
+        outputs(f, &mut x, &u[..steps], &mut y[..steps]);
         *s = std::array::from_fn(|r| x[r][last]);
-        outputs(f, &mut x, &u[steps * M..], &mut y[steps * P..]);
+        outputs(f, &mut x, &u[steps..], &mut y[steps..]);
         // The outputs in index order.
+        let mut k = start * P;
         for c in 0..=last {
-            for t in 0..l.min(samples - c * l) {
-                for r in 0..P {
-                    output((start + c * l + t) * P + r, y[t * P + r][c]);
+            for yt in &y[..l.min(samples - c * l)] {
+                for yr in yt {
+                    output(k, yr[c]);
+                    k += 1;
                 }
             }
         }
@@ -413,7 +477,7 @@ mod tests {
             ("oscillator", growing(1.0)),
         ];
         for (name, plant) in &cases {
-            // Not multiples of the chunk count, one and several segments (5000 > 16 · 256).
+            // Not multiples of the chunk count, one segment (1024 = 16 · 64) and several.
             for (samples, seed) in [(1024, 1), (1037, 2), (4096, 3), (5000, 4), (10_007, 5)] {
                 let worst = compare::<2, 1, 1>(plant, [0.0; 2], samples, seed, ULPS);
                 let from_x0 = compare::<2, 1, 1>(plant, [0.3, -0.7], samples, seed, ULPS);
@@ -448,8 +512,9 @@ mod tests {
 
     #[test]
     fn a_plant_whose_power_overflows_runs_sequentially() {
-        // A^L overflows: (C2) would make NaN of 0 · ∞ (a zero state before the input starts).
-        let plant = StateSpace::siso(&[1e3], &[1.0], &[1.0], 0.0, None).unwrap();
+        // A^L overflows (L = 63 here, two segments of 1000 samples; 1e6^63 > f64::MAX): (C2)
+        // would make NaN of 0 · ∞ (a zero state before the input starts).
+        let plant = StateSpace::siso(&[1e6], &[1.0], &[1.0], 0.0, None).unwrap();
         let f = fixed::<1, 1, 1>(&plant);
         let mut u = vec![0.0; 2000];
         u[1990] = 1.0;

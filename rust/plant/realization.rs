@@ -369,8 +369,9 @@ impl LiftedRealization {
     /// time-invariant plant with n ≤ 4 and m, p ≤ 2 the chunks run side by side in SIMD lanes,
     /// within rounding of [`Self::stream`] (chunk 0 bit for bit); any other plant, or one whose
     /// A^L overflows, runs [`Self::stream`]. The closures see the indices in increasing order.
-    /// Not yet the default of [`Self::stream`]: it does not measure faster at N = 5000 so far
-    /// (`benches/floor.rs`, `floor/chunked` against `floor/latency`).
+    /// Not yet the default of [`Self::stream`] nor of the products: the measurements and what
+    /// is left are in the module docs of `plant::chunked` (`benches/floor.rs`, `floor/chunked`
+    /// against `floor/stream` and the floors).
     pub fn stream_chunked(
         &self,
         state: &mut [f64],
