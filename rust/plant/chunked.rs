@@ -125,6 +125,7 @@ fn power<const K: usize>(a: &[[f64; K]; K], mut e: usize) -> [[f64; K]; K] {
 /// loop a product) were SLP-vectorised across the state rows instead, two lanes an xmm
 /// register plus shuffles.
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // the lane and row index loops are the vectorised body
 fn lane_step<const K: usize, const M: usize, const P: usize>(
     f: &Fixed<K, M, P>,
     x: &mut [Lanes; K],
