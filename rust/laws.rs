@@ -776,46 +776,18 @@ impl LawRunner {
                 (StepRecord { beta: Some(beta), ..Default::default() }, InputUpdate::Axpy { beta, along_error: false })
             }
             LawKind::Adaptive { w, psi, f_sign, constants, .. } => {
-                let f = self.f_current;
-                if f == 0.0 {
-                    return Err(Step::FZero);
-                }
-                let phi = e_norm2 * f; // eq. 30
-                let psi_value = match psi {
+                let scratch = &mut self.scratch;
+                let (record, f_next) = adaptive_step(w, f_sign, constants, self.f_current, e_norm2, || match psi {
                     Psi::Norm => e_norm2 * constants.s2, // eq. 30
                     Psi::Model => {
-                        let ge = &mut self.scratch[..e.len()];
+                        let ge = &mut scratch[..e.len()];
                         model.apply(e, ge);
                         dot(ge, ge) // eq. 48
                     }
-                };
-                let beta = -phi / (2.0 * (w + psi_value)); // eq. 29
-                let rho_squared = 1.0 + constants.s2 * beta * beta + f * beta; // eq. 27
-                let cost = rho_squared * e_norm2 + w * beta * beta; // eq. 26
-                if !(phi.is_finite()
-                    && psi_value.is_finite()
-                    && beta.is_finite()
-                    && rho_squared.is_finite()
-                    && cost.is_finite())
-                {
-                    return Err(Step::NonFinite(
-                        "Φ_j, Ψ_j, β_{j+1}, ρ²_{j+1} or J of eqs. 26–30 is not finite (overflow, or w + Ψ_j = 0 in eq. 29)",
-                    ));
-                }
-                let s = match f_sign {
-                    FSign::Printed => -phi.signum(),
-                    FSign::Flipped => phi.signum(),
-                };
-                self.f_current = eq28(constants.lambda_max, constants.lambda_min, s); // eq. 28
-                let record = StepRecord {
-                    beta: Some(beta),
-                    rho_squared: Some(rho_squared),
-                    cost: Some(cost),
-                    f: Some(f),
-                    psi: Some(psi_value),
-                    phi: Some(phi),
-                };
-                (record, along_error(beta)) // eq. 8
+                })?;
+                self.f_current = f_next;
+                (record, along_error(record.beta.expect("the adaptive law records β")))
+                // eq. 8
             }
             LawKind::NormOptimal { .. } | LawKind::NormOptimalWeighted { .. } => {
                 let noilc = self.noilc.as_ref().expect("LawRunner::new builds the solver");
@@ -872,6 +844,67 @@ impl LawRunner {
             }
         };
         Ok(planned)
+    }
+}
+
+/// One update of the adaptive law (eqs. 26–30 of the module documentation) from F_j = `f`,
+/// ‖E_j‖² = `e_norm2` and Ψ_j = `psi()` (evaluated after the F_j ≠ 0 check): the record and
+/// F_{j+1} of eq. 28. The one place these equations are evaluated ([`LawRunner::plan`] and
+/// [`LawRunner::plan_from_norm`]).
+fn adaptive_step(
+    w: f64,
+    f_sign: FSign,
+    constants: PlantConstants,
+    f: f64,
+    e_norm2: f64,
+    psi: impl FnOnce() -> f64,
+) -> std::result::Result<(StepRecord, f64), Step> {
+    if f == 0.0 {
+        return Err(Step::FZero);
+    }
+    let phi = e_norm2 * f; // eq. 30
+    let psi_value = psi();
+    let beta = -phi / (2.0 * (w + psi_value)); // eq. 29
+    let rho_squared = 1.0 + constants.s2 * beta * beta + f * beta; // eq. 27
+    let cost = rho_squared * e_norm2 + w * beta * beta; // eq. 26
+    if !(phi.is_finite() && psi_value.is_finite() && beta.is_finite() && rho_squared.is_finite() && cost.is_finite()) {
+        return Err(Step::NonFinite(
+            "Φ_j, Ψ_j, β_{j+1}, ρ²_{j+1} or J of eqs. 26–30 is not finite (overflow, or w + Ψ_j = 0 in eq. 29)",
+        ));
+    }
+    let s = match f_sign {
+        FSign::Printed => -phi.signum(),
+        FSign::Flipped => phi.signum(),
+    };
+    let f_next = eq28(constants.lambda_max, constants.lambda_min, s); // eq. 28
+    let record = StepRecord {
+        beta: Some(beta),
+        rho_squared: Some(rho_squared),
+        cost: Some(cost),
+        f: Some(f),
+        psi: Some(psi_value),
+        phi: Some(phi),
+    };
+    Ok((record, f_next))
+}
+
+impl LawRunner {
+    /// True when the law's update needs nothing of E_j but ‖E_j‖², so that
+    /// [`Self::plan_from_norm`] plans it: the adaptive law with Ψ_j of eq. 30 (and no weights).
+    pub(crate) fn plans_from_norm(law: &Law) -> bool {
+        matches!(law.kind, LawKind::Adaptive { psi: Psi::Norm, .. }) && law.weights.is_identity()
+    }
+
+    /// [`Self::plan`] for a law of [`Self::plans_from_norm`], from ‖E_j‖² = `e_norm2` alone: the
+    /// same record, the same F_{j+1} and U_{j+1} = clamp(U_j + β_{j+1} E_j) (eq. 8), bit for bit,
+    /// without the signals (the batched sweep of [`crate::batch`] runs the axpy in its lanes).
+    pub(crate) fn plan_from_norm(&mut self, e_norm2: f64) -> std::result::Result<(StepRecord, f64), Step> {
+        let LawKind::Adaptive { w, psi: Psi::Norm, f_sign, constants, .. } = self.law.kind else {
+            panic!("plan_from_norm: {} does not plan from ‖E_j‖² alone", self.law.kind.name());
+        };
+        let (record, f_next) = adaptive_step(w, f_sign, constants, self.f_current, e_norm2, || e_norm2 * constants.s2)?; // eq. 30
+        self.f_current = f_next;
+        Ok((record, record.beta.expect("the adaptive law records β")))
     }
 }
 

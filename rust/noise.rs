@@ -223,8 +223,9 @@ impl<'a> TrialNoise<'a> {
     pub fn tabulated(self, dim: usize, buffer: &'a mut Vec<f64>) -> TrialNoise<'a> {
         match self {
             TrialNoise::Gaussian { sigma, key } => {
-                draw_into(buffer, dim, key);
-                buffer.iter_mut().for_each(|v| *v *= sigma);
+                buffer.clear();
+                buffer.resize(dim, 0.0);
+                gaussian_block(sigma, key, 0, buffer);
                 TrialNoise::Table(buffer)
             }
             TrialNoise::GaussianChannels { variances, key } => {
@@ -237,6 +238,14 @@ impl<'a> TrialNoise<'a> {
             other => other,
         }
     }
+}
+
+/// `out[i]` = σ·g(first + i), entries `first …` of the table [`TrialNoise::tabulated`] makes of
+/// a [`TrialNoise::Gaussian`] with σ = `sigma` and key `key` (so that a table made a block at a
+/// time, as the batched sweep of [`crate::batch`] does, is the same numbers).
+pub(crate) fn gaussian_block(sigma: f64, key: u64, first: usize, out: &mut [f64]) {
+    fill_standard_normal(key, first as u64, out);
+    out.iter_mut().for_each(|v| *v *= sigma);
 }
 
 /// Measurement noise of §4.2.

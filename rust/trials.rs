@@ -236,72 +236,27 @@ pub fn run_trials_precomputed(
     let k = options.trials;
     let w = law.cost_weight().unwrap_or(0.0);
     let cost_after = law.cost_after_next_trial();
-    let has_rho = law.has_rho();
-    let has_beta = law.has_beta();
-    let has_cost = law.records_cost();
-    // The whole history is reserved up front, fallibly: an absurd `trials` is an error here,
-    // not an abort halfway through the run.
-    let history = |defined: bool| try_with_capacity::<f64>("trials", if defined { k } else { 0 });
-    let mut rec = Recorder {
-        error_norm: try_with_capacity("trials", k.saturating_add(1))?,
-        beta: history(has_beta)?,
-        rho_squared: history(has_rho)?,
-        cost: history(has_cost)?,
-        f: history(has_rho)?,
-        psi: history(has_rho)?,
-        phi: history(has_rho)?,
-        ratio: history(true)?,
-        lemma: try_with_capacity("trials", if has_rho { k } else { 0 })?,
-        theorem: try_with_capacity("trials", k)?,
-    };
+    let mut book = TrialBook::new(law, options)?;
     let mut experiments: Vec<u32> = try_with_capacity("trials", if model_free { k } else { 0 })?;
     // An experiment's Gaussian noise, drawn a block at a time (model-free laws).
     let mut experiment_noise = Vec::new();
 
-    let sensor =
-        Sensor { free_response: plant.free_response, noise, reference, skip, noise_buffer: RefCell::default() };
+    let sensor = Sensor::new(plant.free_response, noise, reference, skip);
     // Measures trial j with input u into y, e; returns (‖E_j‖², ‖E_j‖²_cmd) (non-finite on
     // overflow).
-    let measure = |j: usize, u: &[f64], y: &mut [f64], e: &mut [f64]| -> Norms {
-        plant.operator.apply(u, y);
-        sensor.finish(j, y, e)
-    };
+    let measure =
+        |j: usize, u: &[f64], y: &mut [f64], e: &mut [f64]| -> Norms { sensor.measure(plant.operator, j, u, y, e) };
 
     let mut cur = 0usize;
-    let (mut e2_law, mut e2) = measure(0, &u[0], &mut y[0], &mut e[0]);
-    if !e2_law.is_finite() {
-        return Err(Error::Numerical(
-            "the first trial's ‖r − y‖² is not finite: the reference, the noise or the plant's \
-             output (from x0 and u0) is too large for double precision; rescale the problem"
-                .into(),
-        ));
-    }
-    rec.error_norm.push(e2.sqrt());
+    book.start(measure(0, &u[0], &mut y[0], &mut e[0]))?;
     if let Some(o) = outputs.as_mut() {
         o.extend_from_slice(&y[0]);
     }
-    let limit = DIVERGENCE_FACTOR * e2.sqrt();
-    let stop;
-    let mut message = None;
-    let mut j = 0usize;
-    loop {
-        let norm = e2.sqrt();
-        if norm == 0.0 {
-            stop = StopReason::ZeroError;
-            break;
+    let stop = loop {
+        if let Some(stop) = book.stop_before_update() {
+            break stop;
         }
-        if options.tol.is_some_and(|tol| norm <= tol) {
-            stop = StopReason::Tolerance;
-            break;
-        }
-        if j > 0 && norm > limit {
-            stop = StopReason::Diverged;
-            break;
-        }
-        if j == options.trials {
-            stop = StopReason::Trials;
-            break;
-        }
+        let j = book.updates();
         let nxt = 1 - cur;
         let (u_cur, u_next) = split_pair(&mut u, cur);
         // A filter or inverse law whose update runs forward in time only is not planned: it
@@ -331,33 +286,11 @@ pub fn run_trials_precomputed(
                 (record, InputUpdate::Written)
             })
         } else {
-            runner.plan(model, u_cur, &y[cur], &e[cur], e2_law, u_next)
+            runner.plan(model, u_cur, &y[cur], &e[cur], book.e2_law, u_next)
         };
-        let (record, update) = match planned {
+        let (record, update) = match book.planned(planned, &runner)? {
             Ok(planned) => planned,
-            Err(Step::FZero) => {
-                stop = StopReason::FZero;
-                break;
-            }
-            // U_j met every limit; it stays the final input, and nothing is clipped.
-            Err(Step::Infeasible) => {
-                stop = StopReason::Infeasible;
-                message = runner.message().map(str::to_string);
-                break;
-            }
-            Err(Step::Failed) => {
-                return Err(Error::Numerical(format!(
-                    "update {j}: {}",
-                    runner.message().unwrap_or("the constrained law's solver failed")
-                )))
-            }
-            // An overflow in the first update is a scale problem of the input, not a run that
-            // diverged; later it ends the run like a non-finite output.
-            Err(Step::NonFinite(what)) if j == 0 => return Err(first_update_not_finite(what, e2)),
-            Err(_) => {
-                stop = StopReason::Diverged;
-                break;
-            }
+            Err(stop) => break stop,
         };
         let (e_cur, e_next) = split_pair(&mut e, cur);
         let y_next = &mut y[nxt];
@@ -376,11 +309,8 @@ pub fn run_trials_precomputed(
                     e_next,
                 ) {
                     Some(norms) => norms,
-                    None if j == 0 => return Err(first_update_not_finite(FILTERED_OVERFLOW, e2)),
-                    None => {
-                        stop = StopReason::Diverged;
-                        break;
-                    }
+                    None if j == 0 => return Err(first_update_not_finite(FILTERED_OVERFLOW, book.e2)),
+                    None => break StopReason::Diverged,
                 }
             }
             // The update and the simulation of the next trial in one pass (same arithmetic).
@@ -398,46 +328,189 @@ pub fn run_trials_precomputed(
                 measure(j + 1, u_next, y_next, e_next)
             }
         };
-        let next_norm = e2_next.sqrt();
-        let ratio = next_norm / norm;
-        let cost = match record.cost {
-            Some(c) => Some(c),
-            // eq. 10 (w = 0 contributes nothing, even when β² overflows)
-            None if cost_after => Some(
+        // eq. 10 (w = 0 contributes nothing, even when β² overflows)
+        let cost = record.cost.or_else(|| {
+            cost_after.then(|| {
                 runner.error_norm2(e_next, e2_law_next)
-                    + if w == 0.0 { 0.0 } else { w * record.beta.unwrap_or(0.0).powi(2) },
-            ),
-            None => None,
+                    + if w == 0.0 { 0.0 } else { w * record.beta.unwrap_or(0.0).powi(2) }
+            })
+        });
+        if let Some(stop) = book.record(&record, cost, (e2_law_next, e2_next))? {
+            break stop;
+        }
+        if let Some(o) = outputs.as_mut() {
+            o.extend_from_slice(&y[nxt]);
+        }
+        cur = nxt;
+    };
+
+    let [u_a, u_b] = u;
+    let [y_a, y_b] = y;
+    let [e_a, e_b] = e;
+    let (final_input, final_output, final_error) = if cur == 0 { (u_a, y_a, e_a) } else { (u_b, y_b, e_b) };
+    let updates = book.updates();
+    let mut history = book.into_history(stop, final_input, final_output, final_error);
+    history.outputs = outputs;
+    history.experiments = model_free.then(|| {
+        experiments.truncate(updates); // an update whose trial diverged is not recorded
+        experiments
+    });
+    Ok(history)
+}
+
+/// The bookkeeping of one run of the trial loop, the same for [`run_trials`] and for a lane of
+/// the batched sweep ([`crate::batch`]): the history so far, ‖E_j‖² of the current trial, the
+/// stopping rules of the module documentation and the certificate (eqs. 31, 37).
+pub(crate) struct TrialBook {
+    rec: Recorder,
+    has_beta: bool,
+    has_rho: bool,
+    has_cost: bool,
+    tol: Option<f64>,
+    trials: usize,
+    /// [`DIVERGENCE_FACTOR`]·‖E_0‖.
+    limit: f64,
+    /// ‖E_j‖² over the whole horizon (what the law sees) of the current trial j.
+    pub(crate) e2_law: f64,
+    /// ‖E_j‖²_cmd of (T1) of the current trial j.
+    pub(crate) e2: f64,
+    /// j, the updates made.
+    j: usize,
+    /// Why the run stopped, in words ("infeasible").
+    message: Option<String>,
+}
+
+impl TrialBook {
+    /// An empty book for `law` and `options`; the whole history is reserved up front, fallibly:
+    /// an absurd `trials` is an error here, not an abort halfway through the run.
+    pub(crate) fn new(law: &Law, options: &TrialOptions) -> Result<Self> {
+        let k = options.trials;
+        let (has_rho, has_beta, has_cost) = (law.has_rho(), law.has_beta(), law.records_cost());
+        let history = |defined: bool| try_with_capacity::<f64>("trials", if defined { k } else { 0 });
+        let rec = Recorder {
+            error_norm: try_with_capacity("trials", k.saturating_add(1))?,
+            beta: history(has_beta)?,
+            rho_squared: history(has_rho)?,
+            cost: history(has_cost)?,
+            f: history(has_rho)?,
+            psi: history(has_rho)?,
+            phi: history(has_rho)?,
+            ratio: history(true)?,
+            lemma: try_with_capacity("trials", if has_rho { k } else { 0 })?,
+            theorem: try_with_capacity("trials", k)?,
         };
+        Ok(TrialBook {
+            rec,
+            has_beta,
+            has_rho,
+            has_cost,
+            tol: options.tol,
+            trials: k,
+            limit: 0.0,
+            e2_law: 0.0,
+            e2: 0.0,
+            j: 0,
+            message: None,
+        })
+    }
+
+    /// Records trial 0 with its norms; an error when they are not finite.
+    pub(crate) fn start(&mut self, (e2_law, e2): Norms) -> Result<()> {
+        if !e2_law.is_finite() {
+            return Err(Error::Numerical(
+                "the first trial's ‖r − y‖² is not finite: the reference, the noise or the plant's \
+                 output (from x0 and u0) is too large for double precision; rescale the problem"
+                    .into(),
+            ));
+        }
+        self.rec.error_norm.push(e2.sqrt());
+        self.limit = DIVERGENCE_FACTOR * e2.sqrt();
+        (self.e2_law, self.e2) = (e2_law, e2);
+        Ok(())
+    }
+
+    /// j, the number of updates made so far (the current trial's index).
+    pub(crate) fn updates(&self) -> usize {
+        self.j
+    }
+
+    /// The reason to stop before updating from the current trial, if any (zero error, tol,
+    /// divergence, the last trial).
+    pub(crate) fn stop_before_update(&self) -> Option<StopReason> {
+        let norm = self.e2.sqrt();
+        if norm == 0.0 {
+            Some(StopReason::ZeroError)
+        } else if self.tol.is_some_and(|tol| norm <= tol) {
+            Some(StopReason::Tolerance)
+        } else if self.j > 0 && norm > self.limit {
+            Some(StopReason::Diverged)
+        } else if self.j == self.trials {
+            Some(StopReason::Trials)
+        } else {
+            None
+        }
+    }
+
+    /// What the law's plan means for the run: `Ok(Ok(..))` the update to make, `Ok(Err(stop))`
+    /// the run stops, `Err` the run fails (an overflow in the first update, a solver failure).
+    #[allow(clippy::type_complexity)]
+    pub(crate) fn planned<T>(
+        &mut self,
+        planned: std::result::Result<T, Step>,
+        runner: &LawRunner,
+    ) -> Result<std::result::Result<T, StopReason>> {
+        match planned {
+            Ok(planned) => Ok(Ok(planned)),
+            Err(Step::FZero) => Ok(Err(StopReason::FZero)),
+            // U_j met every limit; it stays the final input, and nothing is clipped.
+            Err(Step::Infeasible) => {
+                self.message = runner.message().map(str::to_string);
+                Ok(Err(StopReason::Infeasible))
+            }
+            Err(Step::Failed) => Err(Error::Numerical(format!(
+                "update {}: {}",
+                self.j,
+                runner.message().unwrap_or("the constrained law's solver failed")
+            ))),
+            // An overflow in the first update is a scale problem of the input, not a run that
+            // diverged; later it ends the run like a non-finite output.
+            Err(Step::NonFinite(what)) if self.j == 0 => Err(first_update_not_finite(what, self.e2)),
+            Err(_) => Ok(Err(StopReason::Diverged)),
+        }
+    }
+
+    /// Records the update `record` (with the cost J, when the law has one) and the next trial's
+    /// norms, and moves on to it; `Some(stop)` (diverged: nothing recorded) when they are not
+    /// finite, an error when J overflows in the first update.
+    pub(crate) fn record(&mut self, record: &StepRecord, cost: Option<f64>, next: Norms) -> Result<Option<StopReason>> {
+        let (e2_law_next, e2_next) = next;
+        let (norm, next_norm) = (self.e2.sqrt(), e2_next.sqrt());
+        let ratio = next_norm / norm;
         // An error that grew beyond double precision (‖E_{j+1}‖², or ‖E_{j+1}‖/‖E_j‖ — found
         // by fuzzing) ends the run as diverged, unrecorded: the history stays finite.
         if !(e2_law_next.is_finite() && ratio.is_finite()) {
-            stop = StopReason::Diverged;
-            break;
+            return Ok(Some(StopReason::Diverged));
         }
         // J of eq. 10 overflowing through w β² (found by fuzzing: β ≈ 1e200 on a plant with
         // g ≈ 1e-200) is a scale problem like an overflowing update.
         if cost.is_some_and(|c| !c.is_finite()) {
-            if j == 0 {
+            if self.j == 0 {
                 return Err(Error::Numerical(format!(
                     "J = ‖E_1‖² + w β_1² of eq. 10 overflows (β_1 = {:e}): the reference or the \
                      plant's gain is too large or too small for double precision; rescale the problem",
                     record.beta.unwrap_or(0.0)
                 )));
             }
-            stop = StopReason::Diverged;
-            break;
+            return Ok(Some(StopReason::Diverged));
         }
+        let rec = &mut self.rec;
         rec.error_norm.push(next_norm);
-        if let Some(o) = outputs.as_mut() {
-            o.extend_from_slice(&y[nxt]);
-        }
         if let Some(b) = record.beta {
             rec.beta.push(b);
         }
         if let Some(r2) = record.rho_squared {
             rec.rho_squared.push(r2);
-            rec.lemma.push(e2_law_next <= r2 * e2_law * (1.0 + CERTIFICATE_RTOL));
+            rec.lemma.push(e2_law_next <= r2 * self.e2_law * (1.0 + CERTIFICATE_RTOL));
             // eq. 31
         }
         if let Some(c) = cost {
@@ -454,40 +527,42 @@ pub fn run_trials_precomputed(
         }
         rec.ratio.push(ratio);
         rec.theorem.push(next_norm < norm); // eq. 37
-        e2 = e2_next;
-        e2_law = e2_law_next;
-        cur = nxt;
-        j += 1;
+        (self.e2_law, self.e2) = next;
+        self.j += 1;
+        Ok(None)
     }
 
-    let some = |v: Vec<f64>, defined: bool| defined.then_some(v);
-    let is_adaptive = has_rho;
-    let [u_a, u_b] = u;
-    let [y_a, y_b] = y;
-    let [e_a, e_b] = e;
-    let (final_input, final_output, final_error) = if cur == 0 { (u_a, y_a, e_a) } else { (u_b, y_b, e_b) };
-    Ok(TrialHistory {
-        error_norm: rec.error_norm,
-        beta: some(rec.beta, has_beta),
-        rho_squared: some(rec.rho_squared, has_rho),
-        cost: some(rec.cost, has_cost),
-        f: some(rec.f, is_adaptive),
-        psi: some(rec.psi, is_adaptive),
-        phi: some(rec.phi, is_adaptive),
-        ratio: rec.ratio,
-        lemma_held: has_rho.then_some(rec.lemma),
-        theorem_held: rec.theorem,
-        stop,
-        final_input,
-        final_output,
-        final_error,
-        outputs,
-        experiments: model_free.then(|| {
-            experiments.truncate(j); // an update whose trial diverged is not recorded
-            experiments
-        }),
-        message,
-    })
+    /// The history of the run that stopped for `stop`, with its final signals (no recorded
+    /// outputs or experiment counts: the caller adds them).
+    pub(crate) fn into_history(
+        self,
+        stop: StopReason,
+        final_input: Vec<f64>,
+        final_output: Vec<f64>,
+        final_error: Vec<f64>,
+    ) -> TrialHistory {
+        let some = |v: Vec<f64>, defined: bool| defined.then_some(v);
+        let (rec, has_rho) = (self.rec, self.has_rho);
+        TrialHistory {
+            error_norm: rec.error_norm,
+            beta: some(rec.beta, self.has_beta),
+            rho_squared: some(rec.rho_squared, has_rho),
+            cost: some(rec.cost, self.has_cost),
+            f: some(rec.f, has_rho),
+            psi: some(rec.psi, has_rho),
+            phi: some(rec.phi, has_rho),
+            ratio: rec.ratio,
+            lemma_held: has_rho.then_some(rec.lemma),
+            theorem_held: rec.theorem,
+            stop,
+            final_input,
+            final_output,
+            final_error,
+            outputs: None,
+            experiments: None,
+            message: self.message,
+        }
+    }
 }
 
 /// The error of a first update that is not finite (`what` overflowed; ‖E_0‖² = `e2`): a scale
@@ -527,11 +602,11 @@ fn check_model_free(plant: &Plant<'_>, noise: &MeasurementNoise) -> Result<()> {
 }
 
 /// (‖E‖² over the whole horizon, ‖E‖²_cmd of (T1)): equal, bit for bit, without a run-in.
-type Norms = (f64, f64);
+pub(crate) type Norms = (f64, f64);
 
 /// What turns the plant's G U into the measured error: d, the noise and the reference; the
 /// first `skip` entries (the run-in) are left out of the reported norm (T1).
-struct Sensor<'a> {
+pub(crate) struct Sensor<'a> {
     free_response: &'a [f64],
     noise: &'a MeasurementNoise,
     reference: &'a [f64],
@@ -553,6 +628,33 @@ struct NoiseTable {
 /// `q.add(i, y) − trial.add(i, 0)` whatever their kind (tables where Gaussian: the same values).
 fn add_experiment_noise(out: &mut [f64], q: TrialNoise<'_>, trial: TrialNoise<'_>) {
     out.iter_mut().enumerate().for_each(|(i, v)| *v = q.add(i, *v) - trial.add(i, 0.0));
+}
+
+impl<'a> Sensor<'a> {
+    /// The sensor of a run: d = `free_response`, the noise, r = `reference` and the run-in's
+    /// `skip` entries.
+    pub(crate) fn new(
+        free_response: &'a [f64],
+        noise: &'a MeasurementNoise,
+        reference: &'a [f64],
+        skip: usize,
+    ) -> Self {
+        Sensor { free_response, noise, reference, skip, noise_buffer: RefCell::default() }
+    }
+
+    /// Trial `trial` with input `u` on the plant `operator`: y = G u + d + Q, e = r − y; returns
+    /// the norms (non-finite on overflow).
+    pub(crate) fn measure(
+        &self,
+        operator: &dyn LinearOperator,
+        trial: usize,
+        u: &[f64],
+        y: &mut [f64],
+        e: &mut [f64],
+    ) -> Norms {
+        operator.apply(u, y);
+        self.finish(trial, y, e)
+    }
 }
 
 impl Sensor<'_> {
