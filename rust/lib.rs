@@ -20,10 +20,12 @@
 //!   output limits) solved by the Clarabel interior-point method;
 //! * [`noise`]: the measurement noise of §4.2 (situations 1–3), counter-based and seeded;
 //! * [`trials`]: the trial loop with its per-trial certificate (eqs. 31, 37) and the learner;
-//! * [`sweep`]: batches of runs over perturbed plants (eq. 65), laws and noise seeds, on all cores.
+//! * [`sweep`]: batches of runs over perturbed plants (eq. 65), laws and noise seeds, on all cores;
+//! * [`batch`]: several runs of a sweep in the SIMD lanes of one core (struct of arrays over runs).
 //!
 //! The Python binding lives in `python/` and is compiled only with the `python` feature.
 
+pub mod batch;
 pub mod constrained;
 pub mod convergence;
 pub mod error;

@@ -34,21 +34,34 @@
 //! numerically (an output that overflows in the first trial) does not stop the sweep: its row has
 //! stop code [`STOP_ERROR`], NaN summaries, and the message is kept in [`SweepTable::errors`].
 //!
+//! # Batched runs
+//!
+//! The runs of a law that allows it (the adaptive law with Ψ of eq. 30 on a time-invariant
+//! single-input single-output plant, no noise or Gaussian noise; see [`crate::batch`], which
+//! states the lane layout and the maths) are made [`batch::LANES`] at a time in the SIMD lanes
+//! of one core, in batches of up to `BATCH_RUNS` rows of one law (a lane whose run stops takes
+//! the next); each row is still bit for bit its [`run_trials`](crate::trials::run_trials), and
+//! the batching depends on the requested rows only, never on the thread count. Every other law
+//! runs one row at a time.
+//!
 //! Memory: the table (about 100 bytes a row) plus, per worker thread, the buffers of one
-//! [`run_trials`](crate::trials::run_trials) (a few N-vectors); no N-vector is kept per run.
+//! [`run_trials`](crate::trials::run_trials) (a few N-vectors) or of one batch (three N×L arrays
+//! and L run histories, see [`crate::batch`]); no N-vector is kept per finished run.
 
+use std::borrow::Cow;
 use std::ops::Range;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
+use crate::batch::{self, RunInput};
 use crate::error::{ensure_finite, ensure_len, Error, Result};
 use crate::laws::{Law, LawRunner, Precomputed};
 use crate::lifted::LiftedOperator;
 use crate::noise::MeasurementNoise;
 use crate::plant::StateSpace;
 use crate::spectral::SpectralOptions;
-use crate::trials::{run_trials_precomputed, Plant, StopReason, TrialOptions};
+use crate::trials::{run_trials_precomputed, Plant, StopReason, TrialHistory, TrialOptions};
 #[cfg(test)]
 use crate::uncertainty::{box_vertices, random_box};
 use crate::uncertainty::{
@@ -183,6 +196,16 @@ pub struct SweepTable {
     pub mu_evaluations: usize,
 }
 
+/// Rows of one law a batch runs in the lanes of one core ([`crate::batch`]): a few runs per
+/// lane, so that lanes whose runs stop early take the next.
+const BATCH_RUNS: usize = 4 * batch::LANES;
+
+/// A piece of a sweep's work for one worker.
+enum Work {
+    One(usize),
+    Batch(Vec<usize>),
+}
+
 /// The summary of one run (one row minus the columns known from its key).
 #[derive(Debug, Clone, PartialEq)]
 struct RunSummary {
@@ -225,6 +248,8 @@ pub struct Sweep {
     relative_degree: usize,
     /// Each law's model-only precomputation, made once for every run of the law.
     precomputed: Vec<Precomputed>,
+    /// Run the laws that allow it in lanes ([`crate::batch`]); off only to compare.
+    batching: bool,
 }
 
 fn perturbation_error(index: usize, p: &Perturbation, error: Error) -> Error {
@@ -312,7 +337,7 @@ impl Sweep {
         if spec.perturbations.iter().any(|p| matches!(p.domain, PerturbationDomain::Continuous { .. })) {
             check_continuous(&spec)?;
         }
-        let sweep = Sweep { spec, model_operator, x0, relative_degree, precomputed };
+        let sweep = Sweep { spec, model_operator, x0, relative_degree, precomputed, batching: true };
         // Every perturbed plant, before any run (cheap: a small matrix exponential at most).
         sweep
             .spec
@@ -372,36 +397,67 @@ impl Sweep {
         }
     }
 
-    fn run_one(&self, p: &Perturbation, law: &Law, precomputed: &Precomputed, seed: u64) -> RunSummary {
+    /// The trial options of every run.
+    fn options(&self) -> TrialOptions {
+        TrialOptions { trials: self.spec.trials, tol: self.spec.tol, record_outputs: false, run_in: self.spec.run_in }
+    }
+
+    /// Run (p, s)'s own inputs: the perturbed plant's G, d (its free response from x0 plus the
+    /// disturbance) and the noise with seed `seeds[s]`.
+    fn run_input(&self, p: usize, s: usize) -> Result<RunInput<'_>> {
         let n = self.spec.reference.len();
-        let seeded;
         let noise = match self.spec.noise.seed() {
-            Some(_) => {
-                seeded = self.spec.noise.with_seed(seed);
-                &seeded
-            }
-            None => &self.spec.noise,
+            Some(_) => Cow::Owned(self.spec.noise.with_seed(self.spec.seeds[s])),
+            None => Cow::Borrowed(&self.spec.noise),
         };
-        let options = TrialOptions {
-            trials: self.spec.trials,
-            tol: self.spec.tol,
-            record_outputs: false,
-            run_in: self.spec.run_in,
-        };
-        let history = self.perturbed_plant(p).and_then(|plant| {
-            let operator = LiftedOperator::from_plant(&plant, n)?;
-            let mut free_response = plant.free_response(&self.x0, n)?;
-            if let Some(d) = &self.spec.disturbance {
-                free_response.iter_mut().zip(d).for_each(|(f, d)| *f += d);
-            }
-            let plant = Plant { operator: &operator, free_response: &free_response };
+        let plant = self.perturbed_plant(&self.spec.perturbations[p])?;
+        let operator = LiftedOperator::from_plant(&plant, n)?;
+        let mut free_response = plant.free_response(&self.x0, n)?;
+        if let Some(d) = &self.spec.disturbance {
+            free_response.iter_mut().zip(d).for_each(|(f, d)| *f += d);
+        }
+        Ok(RunInput { operator, free_response, noise })
+    }
+
+    /// Row `row` on the single-run path ([`run_trials_precomputed`]).
+    fn run_one(&self, row: usize) -> RunSummary {
+        let (p, l, s) = self.key(row);
+        let (law, precomputed) = (&self.spec.laws[l], &self.precomputed[l]);
+        let history = self.run_input(p, s).and_then(|input| {
+            let plant = Plant { operator: &input.operator, free_response: &input.free_response };
             let (model, reference) = (&self.model_operator, &self.spec.reference);
-            run_trials_precomputed(model, &plant, reference, law, precomputed, None, noise, &options)
+            run_trials_precomputed(model, &plant, reference, law, precomputed, None, &input.noise, &self.options())
         });
-        let h = match history {
-            Ok(h) => h,
-            Err(e) => return RunSummary::failed(e.to_string()),
+        match history {
+            Ok(h) => self.summary(&h),
+            Err(e) => RunSummary::failed(e.to_string()),
+        }
+    }
+
+    /// Rows `rows` (all of one law that [`batch::batches`]) in the lanes of one core
+    /// ([`crate::batch`]); a run the lanes hand back is made on the single-run path.
+    fn run_batched(&self, rows: &[usize]) -> Vec<(usize, RunSummary)> {
+        let l = self.key(rows[0]).1;
+        let options = self.options();
+        let shared = batch::Shared {
+            model: &self.model_operator,
+            reference: &self.spec.reference,
+            law: &self.spec.laws[l],
+            precomputed: &self.precomputed[l],
+            options: &options,
         };
+        let histories = batch::run_batch(&shared, rows.len(), |k| {
+            let (p, _, s) = self.key(rows[k]);
+            self.run_input(p, s)
+        });
+        let summary = |(&row, h): (&usize, Option<TrialHistory>)| {
+            (row, h.map_or_else(|| self.run_one(row), |h| self.summary(&h)))
+        };
+        rows.iter().zip(histories).map(summary).collect()
+    }
+
+    /// A run's row from its history.
+    fn summary(&self, h: &TrialHistory) -> RunSummary {
         let e0 = h.error_norm[0];
         let ek = *h.error_norm.last().unwrap_or(&e0);
         let trials_to_tol =
@@ -420,6 +476,13 @@ impl Sweep {
             stop: stop_code(h.stop),
             error: None,
         }
+    }
+
+    /// Turns the batched path ([`crate::batch`]) off (`false`) or on (the default), for the
+    /// benchmark that compares them; the table is the same either way.
+    #[doc(hidden)]
+    pub fn set_batching(&mut self, on: bool) {
+        self.batching = on;
     }
 
     /// Runs rows `rows` (a sub-range of `0..self.rows()`), on `threads` threads (`None`: rayon's
@@ -464,14 +527,38 @@ impl Sweep {
                 .collect(),
             None => vec![(f64::NAN, MU_NOT_REQUESTED); last - first + 1],
         };
-        let summaries: Vec<RunSummary> = rows
-            .clone()
+        // The work: single rows, and batches of up to BATCH_RUNS rows of one batched law.
+        let batched: Vec<bool> = spec
+            .laws
+            .iter()
+            .map(|law| self.batching && batch::batches(law, &spec.noise, &self.model_operator))
+            .collect();
+        let mut work: Vec<Work> = Vec::new();
+        let mut pending: Vec<Vec<usize>> = vec![Vec::new(); spec.laws.len()];
+        for row in rows.clone() {
+            let l = self.key(row).1;
+            if !batched[l] {
+                work.push(Work::One(row));
+                continue;
+            }
+            pending[l].push(row);
+            if pending[l].len() == BATCH_RUNS {
+                work.push(Work::Batch(std::mem::take(&mut pending[l])));
+            }
+        }
+        work.extend(pending.into_iter().filter(|p| !p.is_empty()).map(Work::Batch));
+        let done: Vec<Vec<(usize, RunSummary)>> = work
             .into_par_iter()
-            .map(|row| {
-                let (p, l, s) = self.key(row);
-                self.run_one(&spec.perturbations[p], &spec.laws[l], &self.precomputed[l], spec.seeds[s])
+            .map(|item| match item {
+                Work::One(row) => vec![(row, self.run_one(row))],
+                Work::Batch(rows) => self.run_batched(&rows),
             })
             .collect();
+        let mut summaries: Vec<Option<RunSummary>> = vec![None; rows.len()];
+        for (row, summary) in done.into_iter().flatten() {
+            summaries[row - rows.start] = Some(summary);
+        }
+        let summaries = summaries.into_iter().map(|s| s.expect("every row is run once"));
 
         let count = rows.len();
         let t = &mut table;
@@ -730,6 +817,87 @@ mod tests {
         assert_eq!(glued.stop, one.stop);
         assert!(glued.mu.iter().zip(&one.mu).all(|(a, b)| a == b));
         assert!(sweep.run(3..3, None).unwrap().row.is_empty());
+    }
+
+    /// The table's columns with every f64 as its bits (NaN rows compare too).
+    fn bits(t: &SweepTable) -> (Vec<Vec<u64>>, SweepTable) {
+        let floats = [&t.mu, &t.initial_error, &t.final_error, &t.final_relative_error, &t.max_abs_input];
+        let bits = floats.iter().map(|c| c.iter().map(|v| v.to_bits()).collect()).collect();
+        let rest = SweepTable {
+            mu: vec![],
+            initial_error: vec![],
+            final_error: vec![],
+            final_relative_error: vec![],
+            max_abs_input: vec![],
+            ..t.clone()
+        };
+        (bits, rest)
+    }
+
+    #[test]
+    fn batched_rows_equal_the_single_run_rows_bit_for_bit() {
+        // 7 perturbations × 3 seeds = 21 adaptive runs (lanes of 8, refilled: not a multiple of
+        // the batch), stopping at different trials (tol), one diverging (C flipped), one whose
+        // second trial overflows (A unstable, x0 = 0: handed back to the single-run path), one
+        // that cannot start (its Markov parameters overflow), on a plant where the law converges
+        // (so that tol stops runs); with Gaussian noise, without
+        // noise, with a run-in and an input box.
+        let n = 1200;
+        let discrete = |delta_a, delta_b, delta_c| Perturbation {
+            delta: RelativePerturbation { delta_a, delta_b, delta_c },
+            domain: PerturbationDomain::Discrete,
+        };
+        let mut perturbations: Vec<Perturbation> = random_box([0.2, 0.1, 0.1], 4, 3)
+            .unwrap()
+            .into_iter()
+            .map(|delta| Perturbation { delta, domain: PerturbationDomain::Discrete })
+            .collect();
+        perturbations.extend([discrete(0.0, 0.0, -1.5), discrete(1.9, 0.0, 0.0), discrete(3.5, 0.0, 0.0)]);
+        // A positive-real plant (G + Gᵀ > 0), on which the adaptive law converges.
+        let positive = StateSpace::siso(&[0.5, 0.0, 0.0, 0.3], &[1.0, 1.0], &[0.5, 0.5], 0.0, Some(DT)).unwrap();
+        let quiet = MeasurementNoise::None;
+        let gaussian = MeasurementNoise::Gaussian { variance: 1e-3, seed: 0, same_every_trial: false };
+        for (noise, seeds, run_in, limit) in [(gaussian, vec![5, 6, 7], 0, None), (quiet, vec![0], 7, Some(0.5))] {
+            let make = |tol| {
+                let mut s = spec(n, perturbations.clone(), seeds.clone());
+                let own = laws(&positive, n);
+                let limited = Law::new(own[1].kind.clone(), limit).unwrap();
+                (s.model, s.continuous, s.laws) = (positive.clone(), None, vec![own[0].clone(), limited]);
+                (s.noise, s.x0, s.mu, s.tol, s.run_in, s.trials) = (noise.clone(), None, None, tol, run_in, 40);
+                Sweep::new(s).unwrap()
+            };
+            // tol: the median over the adaptive runs of their least ‖E_j‖ (j ≥ 1) without tol,
+            // so that about half of them stop at it, each at its own trial.
+            let untilled = make(None);
+            let mut least: Vec<f64> = (0..untilled.rows())
+                .filter(|&row| untilled.key(row).1 == 1)
+                .filter_map(|row| {
+                    let (p, l, s) = untilled.key(row);
+                    let input = untilled.run_input(p, s).ok()?;
+                    let plant = Plant { operator: &input.operator, free_response: &input.free_response };
+                    let (model, law) = (&untilled.model_operator, &untilled.spec.laws[l]);
+                    let (r, pre, options) = (&untilled.spec.reference, &untilled.precomputed[l], untilled.options());
+                    let h = run_trials_precomputed(model, &plant, r, law, pre, None, &input.noise, &options).ok()?;
+                    h.error_norm[1..].iter().copied().reduce(f64::min)
+                })
+                .collect();
+            least.sort_by(f64::total_cmp);
+            let mut sweep = make(Some(least[least.len() / 2]));
+            assert!(batch::batches(&sweep.spec.laws[1], &sweep.spec.noise, &sweep.model_operator));
+            let rows = sweep.rows();
+            let batched = sweep.run(0..rows, Some(2)).unwrap();
+            sweep.set_batching(false);
+            let single = sweep.run(0..rows, Some(1)).unwrap();
+            assert_eq!(bits(&batched), bits(&single));
+            // The cases named above are there (adaptive rows).
+            let adaptive_rows: Vec<usize> = (0..rows).filter(|&k| batched.law[k] == 1).collect();
+            let stops: std::collections::BTreeSet<u8> = adaptive_rows.iter().map(|&k| batched.stop[k]).collect();
+            let updates: std::collections::BTreeSet<u32> = adaptive_rows.iter().map(|&k| batched.updates[k]).collect();
+            assert!(stops.contains(&stop_code(StopReason::Tolerance)), "{stops:?} {updates:?}");
+            assert!(stops.contains(&stop_code(StopReason::Diverged)), "{stops:?} {updates:?}");
+            assert!(stops.contains(&STOP_ERROR), "{stops:?} {updates:?}");
+            assert!(updates.len() >= 4, "{updates:?}");
+        }
     }
 
     #[test]
