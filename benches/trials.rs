@@ -44,16 +44,7 @@ fn trials(c: &mut Criterion) {
         let d = plant.free_response(&[0.0, 0.1], n).unwrap();
         let physical_model = LiftedOperator::from_plant(&physical, n).unwrap();
         let physical_d = physical.free_response(&[0.0, 0.1], n).unwrap();
-        let reference: Vec<f64> = (0..n)
-            .map(|i| {
-                let t = (i + 1) as f64 * 1e-3;
-                if t <= 5.0 {
-                    0.2 * (1.0 + (std::f64::consts::TAU * t / 5.0 - std::f64::consts::FRAC_PI_2).sin())
-                } else {
-                    0.0
-                }
-            })
-            .collect();
+        let reference = common::pitch_rate_command(n);
         let constants_paper = constants(&model);
         let constants_physical = constants(&physical_model);
         let adaptive_model = |constants| LawKind::Adaptive {

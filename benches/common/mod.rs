@@ -12,6 +12,12 @@ pub mod floor;
 /// properties the paper states: NMP, indefinite G + Gᵀ): A = [0.84546 1.00776; −195.340
 /// −1.79393], B = [1.69092; 603.777].
 pub fn hssv(paper_consistent: bool) -> StateSpace {
+    let (a, b) = hssv_continuous(paper_consistent);
+    StateSpace::siso_from_continuous(&a, &b, &[0.0, 1.0], 0.0, 1e-3).unwrap()
+}
+
+/// The continuous-time (A, B) of [`hssv`] (C = [0, 1], D = 0), A row-major.
+pub fn hssv_continuous(paper_consistent: bool) -> ([f64; 4], [f64; 2]) {
     let (rho, u, rn, cx0, sigma) = (998.2, 77.0, 0.0191, 0.82, 0.03);
     let (m, iyy, l) = (22.0, 5.1847, 1.8);
     let (xc, xf) = (17.0 / 28.0 * l, 11.0 / 28.0 * l);
@@ -20,5 +26,21 @@ pub fn hssv(paper_consistent: bool) -> StateSpace {
     let s = if paper_consistent { -1.0 } else { 1.0 };
     let a = [-s * kf / (m * u), 1.0 - s * kf * xf / (m * u * u), -xf * kf / iyy, -xf * xf * kf / (iyy * u)];
     let b = [-s * kc / (m * u), xc * kc / iyy];
-    StateSpace::siso_from_continuous(&a, &b, &[0.0, 1.0], 0.0, 1e-3).unwrap()
+    (a, b)
+}
+
+/// r of eq. 63 on the grid t = (i + 1)·1 ms, i = 0 … n−1 (relative degree 1): the pitch-rate
+/// command 0.2 (1 + sin(2π t/5 − π/2)) for t ≤ 5 s, then 0.
+#[allow(dead_code)] // not every bench that includes this module uses it
+pub fn pitch_rate_command(n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| {
+            let t = (i + 1) as f64 * 1e-3;
+            if t <= 5.0 {
+                0.2 * (1.0 + (std::f64::consts::TAU * t / 5.0 - std::f64::consts::FRAC_PI_2).sin())
+            } else {
+                0.0
+            }
+        })
+        .collect()
 }

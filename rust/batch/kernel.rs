@@ -181,6 +181,17 @@ fn lanes(mut f: impl FnMut(usize) -> f64) -> Lanes {
     out
 }
 
+/// `[f(0), …, f(K−1)]` by a loop, inlined (`std::array::from_fn` may leave its closure out
+/// of line, where it is compiled without the kernel's SIMD features).
+#[inline(always)]
+fn array<const K: usize>(mut f: impl FnMut(usize) -> f64) -> [f64; K] {
+    let mut out = [0.0; K];
+    for (k, o) in out.iter_mut().enumerate() {
+        *o = f(k);
+    }
+    out
+}
+
 /// (B1)–(B5) of [`super`] over one block, lane by lane: exactly the single-run fused trial
 /// (`measure_updated` of [`crate::trials`] through `forward_run` of
 /// [`crate::plant::LiftedRealization`]). The input box and the noise are matched here, so that
@@ -227,8 +238,8 @@ fn samples<const K: usize>(
         u[t] = ui;
         // (B2) G-part of the output, D_l u + C_l s.
         let g = lanes(|l| {
-            let s: [f64; K] = std::array::from_fn(|k| state[k][l]);
-            let cl: [f64; K] = std::array::from_fn(|k| c.c[k][l]);
+            let s: [f64; K] = array(|k| state[k][l]);
+            let cl: [f64; K] = array(|k| c.c[k][l]);
             dot(&[c.d[l]], &[ui[l]]) + dot(&cl, &s)
         });
         // (B3) y = G u + d (+ Q), e = r − y, in place.
@@ -249,13 +260,15 @@ fn samples<const K: usize>(
             sum = lanes(|l| sum[l] + ei[l] * ei[l]);
         }
         // (B5) s(i+1) = flush(A s + B u).
-        state = std::array::from_fn(|row| {
-            lanes(|l| {
-                let s: [f64; K] = std::array::from_fn(|k| state[k][l]);
-                let a: [f64; K] = std::array::from_fn(|k| c.a[row][k][l]);
+        let mut next = [[0.0; LANES]; K];
+        for (row, next) in next.iter_mut().enumerate() {
+            *next = lanes(|l| {
+                let s: [f64; K] = array(|k| state[k][l]);
+                let a: [f64; K] = array(|k| c.a[row][k][l]);
                 flush_tiny(dot(&a, &s) + dot(&[c.b[row][l]], &[ui[l]]))
-            })
-        });
+            });
+        }
+        state = next;
     }
     *carry = Carry { state, head, sum };
 }
