@@ -8,7 +8,7 @@
 
 use super::LANES;
 use crate::laws::updated_input;
-use crate::plant::{dot, flush_tiny};
+use crate::plant::{dot, flush_tiny, SisoMatrices};
 
 /// One f64 per lane.
 pub(super) type Lanes = [f64; LANES];
@@ -31,7 +31,7 @@ impl<const K: usize> Default for Coefficients<K> {
 
 impl<const K: usize> Coefficients<K> {
     /// Lane `lane` set to A (row-major K×K), B (K), C_l (K) and D_l; zeros for an idle lane.
-    pub(super) fn set(&mut self, lane: usize, matrices: Option<(&[f64], &[f64], &[f64], f64)>) {
+    pub(super) fn set(&mut self, lane: usize, matrices: Option<SisoMatrices<'_>>) {
         let (a, b, c, d) = matrices.unwrap_or((&[0.0; 16][..K * K], &[0.0; 4][..K], &[0.0; 4][..K], 0.0));
         for r in 0..K {
             for k in 0..K {
@@ -98,7 +98,9 @@ pub(super) fn block_dyn<'s>(
     }
 }
 
-/// [`Coefficients`] of the orders the kernel is built for.
+/// [`Coefficients`] of the orders the kernel is built for. One lives in each batch (never in a
+/// collection), so its variants' sizes differ without cost.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy)]
 pub(super) enum CoefficientsAny {
     K1(Coefficients<1>),
@@ -141,7 +143,7 @@ impl CoefficientsAny {
     }
 
     /// [`Coefficients::set`].
-    pub(super) fn set(&mut self, lane: usize, matrices: Option<(&[f64], &[f64], &[f64], f64)>) {
+    pub(super) fn set(&mut self, lane: usize, matrices: Option<SisoMatrices<'_>>) {
         with_order!(self, c => c.set(lane, matrices))
     }
 
