@@ -26,12 +26,30 @@ impl Error {
 /// Result alias of the core library.
 pub type Result<T> = std::result::Result<T, Error>;
 
-/// Checks that every entry is finite, naming `argument` otherwise.
-pub fn ensure_finite(argument: &str, values: &[f64]) -> Result<()> {
-    match values.iter().position(|v| !v.is_finite()) {
-        None => Ok(()),
-        Some(i) => Err(Error::argument(argument, format!("entry {i} is {}; every entry must be finite", values[i]))),
+/// True when every entry is finite: one pass without an early exit, in 8 independent sums that
+/// vectorise (v − v is 0 for a finite v and NaN for ±∞ or NaN, and a NaN survives a sum), where
+/// `iter().all(is_finite)` is a branch an entry. The check of every whole-signal result.
+pub fn all_finite(values: &[f64]) -> bool {
+    const LANES: usize = 8;
+    let mut sums = [0.0f64; LANES];
+    let chunks = values.chunks_exact(LANES);
+    let tail = chunks.remainder();
+    for chunk in chunks {
+        for (s, v) in sums.iter_mut().zip(chunk) {
+            *s += v - v;
+        }
     }
+    let tail = tail.iter().fold(0.0, |s, v| s + (v - v));
+    (sums.iter().sum::<f64>() + tail).is_finite()
+}
+
+/// Checks that every entry is finite, naming `argument` and the first entry that is not.
+pub fn ensure_finite(argument: &str, values: &[f64]) -> Result<()> {
+    if all_finite(values) {
+        return Ok(());
+    }
+    let i = values.iter().position(|v| !v.is_finite()).expect("a non-finite entry");
+    Err(Error::argument(argument, format!("entry {i} is {}; every entry must be finite", values[i])))
 }
 
 /// Checks that a vector has the length the operator needs.
@@ -84,5 +102,23 @@ mod tests {
         assert!(ensure_allocatable("symbol_grid", usize::MAX, 24).is_err());
         assert_eq!(try_zeros("n", 3).unwrap(), vec![0.0; 3]);
         assert!(ensure_allocatable("n", 1000, 8).is_ok());
+    }
+
+    #[test]
+    fn all_finite_is_the_entrywise_check_at_every_length_and_position() {
+        for len in 0..40 {
+            let clean: Vec<f64> = (0..len).map(|i| if i % 3 == 0 { f64::MAX } else { -(i as f64) * 1e300 }).collect();
+            assert!(all_finite(&clean), "len {len}");
+            assert!(ensure_finite("x", &clean).is_ok());
+            for at in 0..len {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let mut values = clean.clone();
+                    values[at] = bad;
+                    assert!(!all_finite(&values), "len {len}, entry {at} = {bad}");
+                    let message = ensure_finite("x", &values).unwrap_err().to_string();
+                    assert_eq!(message, format!("x: entry {at} is {bad}; every entry must be finite"));
+                }
+            }
+        }
     }
 }

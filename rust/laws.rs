@@ -51,7 +51,7 @@
 //! Lemma (eq. 31) and Theorem 1 (eq. 37) held.
 
 use crate::constrained::{ConstrainedSpec, ConstrainedUpdate, Outcome};
-use crate::error::{ensure_finite, Error, Result};
+use crate::error::{all_finite, ensure_finite, Error, Result};
 use crate::filters::weights::{CHANGE_WEIGHT, ERROR_WEIGHT};
 use crate::filters::{
     q_operator, Filter, FilterMode, FilterOperator, FilteredUpdate, ModelFreeMethod, ModelFreeState, SampleWeights,
@@ -826,7 +826,7 @@ impl LawRunner {
                     Some(q) => {
                         u_next.iter_mut().zip(u).zip(gte.iter()).for_each(|((o, ui), di)| *o = ui + step * di);
                         q.apply_in_place(u_next);
-                        if !u_next.iter().all(|v| v.is_finite()) {
+                        if !all_finite(u_next) {
                             return Err(Step::NonFinite("the learning update Q (U_j + β Gᵀ E_j) overflowed"));
                         }
                         (record, InputUpdate::Written)

@@ -18,7 +18,7 @@ use faer::Mat;
 use realfft::num_complex::Complex;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 
-use crate::error::{ensure_finite, ensure_len, Error, Result};
+use crate::error::{all_finite, ensure_finite, ensure_len, Error, Result};
 use crate::plant::{positive, LiftedRealization, StateSpace, TimeVaryingStateSpace};
 
 /// Largest number of rows or columns for which a dense matrix is formed (8·N² bytes: 800 MB
@@ -454,18 +454,34 @@ impl LiftedOperator {
         self.checked(x, true)
     }
 
+    /// [`Self::matvec`] into the caller's `y` (N·p entries, overwritten): no allocation.
+    pub fn matvec_into(&self, x: &[f64], y: &mut [f64]) -> Result<()> {
+        self.checked_into(x, y, false)
+    }
+
+    /// [`Self::rmatvec`] into the caller's `y` (N·m entries, overwritten): no allocation.
+    pub fn rmatvec_into(&self, x: &[f64], y: &mut [f64]) -> Result<()> {
+        self.checked_into(x, y, true)
+    }
+
     fn checked(&self, x: &[f64], transpose: bool) -> Result<Vec<f64>> {
+        let mut y = vec![0.0; if transpose { self.cols() } else { self.rows() }];
+        self.checked_into(x, &mut y, transpose)?;
+        Ok(y)
+    }
+
+    fn checked_into(&self, x: &[f64], y: &mut [f64], transpose: bool) -> Result<()> {
         let (from, to) = if transpose { (self.rows(), self.cols()) } else { (self.cols(), self.rows()) };
         ensure_len("x", x, from)?;
+        ensure_len("y", y, to)?;
         ensure_finite("x", x)?;
-        let mut y = vec![0.0; to];
         if transpose {
-            self.apply_transpose(x, &mut y);
+            self.apply_transpose(x, y);
         } else {
-            self.apply(x, &mut y);
+            self.apply(x, y);
         }
-        if y.iter().all(|v| v.is_finite()) {
-            Ok(y)
+        if all_finite(y) {
+            Ok(())
         } else {
             Err(Error::Numerical("the product overflowed to a non-finite value".into()))
         }
@@ -536,9 +552,16 @@ mod tests {
             let dense = LiftedOperator::from_markov(rec.markov_blocks().unwrap(), Method::Dense).unwrap();
             let x: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
             for transpose in [false, true] {
-                let a = rec.checked(&x, transpose).unwrap();
-                let b = fft.checked(&x, transpose).unwrap();
-                let c = dense.checked(&x, transpose).unwrap();
+                let product = |g: &LiftedOperator| if transpose { g.rmatvec(&x) } else { g.matvec(&x) }.unwrap();
+                let (a, b, c) = (product(&rec), product(&fft), product(&dense));
+                // the caller's buffer: the same bits, and its length checked
+                let mut into = vec![f64::NAN; n];
+                let written = if transpose { rec.rmatvec_into(&x, &mut into) } else { rec.matvec_into(&x, &mut into) };
+                assert!(written.is_ok() && into == a);
+                let mut short = vec![0.0; n + 1];
+                let refused =
+                    if transpose { rec.rmatvec_into(&x, &mut short) } else { rec.matvec_into(&x, &mut short) };
+                assert!(matches!(refused, Err(Error::Argument { argument, .. }) if argument == "y"));
                 let scale = c.iter().fold(1.0f64, |m, v| m.max(v.abs()));
                 for i in 0..n {
                     assert!((a[i] - c[i]).abs() <= 1e-12 * scale, "rec n={n} i={i}");

@@ -106,7 +106,7 @@
 //! grows like cond(G)², without bound in N for non-minimum-phase plants (G⁻¹ is the unstable
 //! inverse system run over N samples); the result would not be trustworthy. Use a small w > 0.
 
-use crate::error::{ensure_finite, ensure_len, Error, Result};
+use crate::error::{all_finite, ensure_finite, ensure_len, Error, Result};
 use crate::plant::{dispatch, dot, fixed_rows, flush_tiny, positive, Dimensions, Fixed, Input, LiftedRealization};
 
 /// A weight of the cost (N1): Q (k = p, the outputs) or R (k = m, the inputs), at every sample
@@ -693,9 +693,8 @@ impl NormOptimalUpdate {
     /// `u_next` ← u_{j+1} from u_j = `u`: [`NormOptimalUpdate::update_with_scratch`] without
     /// the copy of u_j, u_{j+1,k} = u_{j,k} + Δ_k (the same bits). Lengths as there.
     pub fn update_into(&self, u: &[f64], e: &[f64], u_next: &mut [f64], scratch: &mut Vec<f64>) {
-        assert_eq!(u_next.len(), self.dim * self.m, "norm-optimal update: u_next has the wrong length");
         self.backward_into(u, e, scratch);
-        self.forward_sweep(scratch, |k, delta| u_next[k] = u[k] + delta);
+        self.forward_into(u, scratch, u_next);
     }
 
     /// The first half of [`Self::update_into`]: f of the backward sweep (N7, N10) for u_j = `u`
@@ -1061,7 +1060,7 @@ pub(crate) trait PulledInput {
 }
 
 fn ensure_solution_finite(x: &[f64]) -> Result<()> {
-    if x.iter().all(|v| v.is_finite()) {
+    if all_finite(x) {
         Ok(())
     } else {
         Err(Error::Numerical("the norm-optimal solve produced a non-finite value".into()))

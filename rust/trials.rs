@@ -39,7 +39,7 @@
 
 use std::cell::RefCell;
 
-use crate::error::{ensure_finite, ensure_len, try_with_capacity, Error, Result};
+use crate::error::{all_finite, ensure_finite, ensure_len, try_with_capacity, Error, Result};
 use crate::filters::AfterAdjoint;
 use crate::laws::{updated_input, InputUpdate, Law, LawRunner, Precomputed, Step, StepRecord, FILTERED_OVERFLOW};
 use crate::lifted::{LiftedOperator, LinearOperator};
@@ -339,8 +339,8 @@ pub fn run_trials_precomputed(
                 match runner.pull_norm_optimal(u_cur, realization.dimensions(), next) {
                     Ok(norms) => norms,
                     Err(PulledTrial { u_next, y, e, .. }) => {
-                        runner.apply(update, u_cur, e_cur, u_next);
-                        sensor.measure_written(realization, j + 1, law.input_limit, u_next, y, e)
+                        runner.apply(update, u_cur, e_cur, u_next); // with its clamp
+                        sensor.measure_written(realization, j + 1, None, u_next, y, e)
                     }
                 }
             }
@@ -1166,7 +1166,7 @@ impl Learner {
             )));
         }
         if let Step::Updated(_) = step {
-            if !self.next.iter().all(|v| v.is_finite()) {
+            if !all_finite(&self.next) {
                 // Never hand a non-finite input to hardware.
                 return Err(overflowed_input(e2));
             }
@@ -1247,7 +1247,7 @@ impl Learner {
                 };
                 state.finish(input, step, next);
                 runner.apply(InputUpdate::Written, input, error, next); // the clamp to ±u_max
-                if !next.iter().all(|v| v.is_finite()) {
+                if !all_finite(next) {
                     return Err(overflowed_input(e2));
                 }
                 let count = runner.model_free().expect("model-free").experiments();

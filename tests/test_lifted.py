@@ -89,3 +89,26 @@ def test_long_products_release_the_gil():
             G.T @ u
 
     assert ticks_while_running(work) > 10_000
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_a_non_finite_operand_entry_is_named_by_its_index_in_the_operands_shape(bad):
+    """The Rust-backed operator leaves the finiteness check of an operand to its core's single
+    vectorised pass; the error must still name the entry as the NumPy reference does, in the
+    operand's own shape ((row, column) of a signal), for G @ and G.T @."""
+    rng = np.random.default_rng(7)
+    A, B, C = np.diag([0.5, -0.3, 0.2]), rng.standard_normal((3, 2)), rng.standard_normal((2, 3))
+    n = 6
+    ops = [
+        poilc_rs.LiftedOperator.from_plant(poilc_rs.StateSpace(A, B, C, np.zeros((2, 2))), n),
+        reference.LiftedOperator.from_plant(reference.StateSpace(A, B, C, np.zeros((2, 2))), n),
+    ]
+    signal = rng.standard_normal((n, 2))
+    signal[4, 1] = bad
+    stacked = signal.ravel()
+    for G in ops:
+        for product in (lambda x: G @ x, lambda x: G.T @ x):
+            with pytest.raises(ValueError, match=rf"^v: entry \(4, 1\) is {bad}; every entry must be finite$"):
+                product(signal)
+            with pytest.raises(ValueError, match=rf"^v: entry 9 is {bad}; every entry must be finite$"):
+                product(stacked)

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import FloatArray, as_float_array
+from ._validation import FloatArray, as_float_array, ensure_finite_array
 
 
 class LiftedOperatorBase:
@@ -58,11 +58,23 @@ class LiftedOperatorBase:
 
     dtype = np.dtype(np.float64)
 
+    #: True when ``_apply`` refuses a non-finite entry itself (the Rust core's vectorised check),
+    #: so that :meth:`_product` need not check the operand in NumPy first.
+    _apply_checks_finite = False
+
     def _product(self, other: Any, transpose: bool) -> FloatArray:
+        array = as_float_array(other, "v", finite=not self._apply_checks_finite)
+        try:
+            return self._product_of(array, transpose)
+        except ValueError:
+            if self._apply_checks_finite:
+                ensure_finite_array(array, "v")  # the entry by its index in the operand's shape
+            raise
+
+    def _product_of(self, array: FloatArray, transpose: bool) -> FloatArray:
         name = "v"
         n = self.horizon
         into, out = (self.outputs, self.inputs) if transpose else (self.inputs, self.outputs)
-        array = as_float_array(other, name)
         if array.ndim == 1:
             if array.shape[0] != n * into:
                 what = f"{n}" if into == 1 else f"N·{into} = {n * into} (a stacked signal; or pass ({n}, {into}))"

@@ -21,11 +21,14 @@ from numpy.typing import NDArray
 FloatArray = NDArray[np.float64]
 
 
-def as_float_array(value: Any, name: str, ndim: int | None = None) -> FloatArray:
+def as_float_array(value: Any, name: str, ndim: int | None = None, finite: bool = True) -> FloatArray:
     """``value`` as a C-contiguous float64 array with every entry finite.
 
     Raises ``TypeError`` for complex, boolean, object or string data and ``ValueError`` for a
-    wrong number of dimensions, an empty array or a non-finite entry.
+    wrong number of dimensions, an empty array or a non-finite entry. ``finite=False`` leaves
+    the entries to a caller whose Rust core checks them anyway (in one vectorised pass, where
+    NumPy's ``min`` and ``max`` take two), and who calls :func:`ensure_finite_array` for the
+    message when the core refuses.
     """
     if isinstance(value, (str, bytes)):
         raise TypeError(f"{name}: expected an array of real numbers, got a string")
@@ -43,6 +46,14 @@ def as_float_array(value: Any, name: str, ndim: int | None = None) -> FloatArray
     if array.size == 0:
         raise ValueError(f"{name}: is empty")
     array = np.ascontiguousarray(array, dtype=np.float64)
+    if finite:
+        ensure_finite_array(array, name)
+    return array
+
+
+def ensure_finite_array(array: FloatArray, name: str) -> None:
+    """``ValueError`` naming ``name`` and the first entry of ``array`` (by its index in
+    ``array``'s shape) that is not finite."""
     # min and max propagate NaN and reach ±inf: two allocation-free reductions decide
     # finiteness exactly (np.isfinite would allocate an N-element mask on every call).
     if not (np.isfinite(array.min()) and np.isfinite(array.max())):
@@ -50,7 +61,6 @@ def as_float_array(value: Any, name: str, ndim: int | None = None) -> FloatArray
         index = tuple(int(i) for i in np.unravel_index(bad, array.shape))
         where = str(index[0]) if len(index) == 1 else str(index)
         raise ValueError(f"{name}: entry {where} is {array.ravel()[bad]}; every entry must be finite")
-    return array
 
 
 def as_vector(value: Any, name: str, length: int | None = None) -> FloatArray:
@@ -197,5 +207,6 @@ __all__ = [
     "check_storable",
     "check_tol",
     "check_trials",
+    "ensure_finite_array",
     "signal_out",
 ]

@@ -56,6 +56,7 @@ class LiftedOperator(LiftedOperatorBase):
     """
 
     __slots__ = ("_core",)
+    _apply_checks_finite = True
 
     def __init__(self, core: Any):
         if not isinstance(core, _core.LiftedOperator):

@@ -30,7 +30,7 @@
 //! Int. J. Control 75(14), 2002). Without Q the error obeys E_{j+1} = (I − G L) E_j exactly
 //! ([`ErrorMap`]).
 
-use crate::error::{ensure_len, Error, Result};
+use crate::error::{all_finite, ensure_len, Error, Result};
 use crate::lifted::{LiftedOperator, LinearOperator};
 use crate::plant::LiftedRealization;
 
@@ -293,7 +293,7 @@ impl FilteredUpdate {
                 if let Some(q) = &self.q {
                     q.apply_in_place(next);
                 }
-                next.iter().all(|v| v.is_finite())
+                all_finite(next)
             }
         };
         if finite {

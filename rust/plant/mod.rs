@@ -28,7 +28,7 @@ pub use time_varying::TimeVaryingStateSpace;
 
 use nalgebra::DMatrix;
 
-use crate::error::{ensure_finite, Error, Result};
+use crate::error::{all_finite, ensure_finite, Error, Result};
 
 /// A Markov matrix `C A^(s-1) B` counts as zero in [`StateSpace::relative_degree`] when
 /// `‖C A^(s-1) B‖_F <= RELATIVE_DEGREE_RTOL * ‖C‖_F ‖A^(s-1) B‖_F` (for one input and one
@@ -292,7 +292,7 @@ pub(crate) fn positive(argument: &str, value: usize) -> Result<()> {
 }
 
 pub(crate) fn ensure_output_finite(y: &[f64]) -> Result<()> {
-    if y.iter().all(|v| v.is_finite()) {
+    if all_finite(y) {
         Ok(())
     } else {
         Err(Error::Numerical("the simulation overflowed: the plant is unstable over this horizon".into()))

@@ -20,7 +20,7 @@
 //! single-input single-output plant performs exactly the arithmetic it always did.
 
 use super::{chunked, ensure_output_finite, positive, Dimensions};
-use crate::error::{ensure_finite, try_with_capacity, try_zeros, Error, Result};
+use crate::error::{all_finite, ensure_finite, try_with_capacity, try_zeros, Error, Result};
 
 /// State components below this magnitude are set to zero in the recursions. A decaying state
 /// (a free response, or a zero input after the command ends) would otherwise pass through the
@@ -559,7 +559,7 @@ impl LiftedRealization {
             }
             impulse[c] = 0.0;
         }
-        if g.iter().all(|v| v.is_finite()) {
+        if all_finite(&g) {
             Ok(g)
         } else {
             Err(Error::Numerical(format!(

@@ -5,8 +5,8 @@ use pyo3::prelude::*;
 
 use super::convert::{MarkovMethod, OperatorMethod, Wrap};
 use super::plant::{PyPlant, PyTimeVaryingPlant};
-use super::{mat_to_py, to_py, to_py_err, to_vec};
-use crate::lifted::{LiftedOperator, Method};
+use super::{as_slice, mat_to_py, new_py_with, to_py, to_py_err, to_vec};
+use crate::lifted::{LiftedOperator, LinearOperator, Method};
 
 /// The lifted operator G of eq. 14 held by the core. Built by `poilc_rs.LiftedOperator`.
 #[pyclass(module = "poilc_rs._core", name = "LiftedOperator", frozen)]
@@ -82,16 +82,14 @@ impl PyLiftedOperator {
 
     /// G x (x flat, N·m entries).
     fn matvec<'py>(&self, py: Python<'py>, x: PyReadonlyArray1<'_, f64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let x = to_vec(&x, "x")?;
-        let y = py.detach(|| self.inner.matvec(&x)).map_err(to_py_err)?;
-        Ok(to_py(py, y))
+        let x = as_slice(&x, "x")?;
+        new_py_with(py, self.inner.rows(), |y| self.inner.matvec_into(x, y))
     }
 
     /// Gᵀ x (x flat, N·p entries).
     fn rmatvec<'py>(&self, py: Python<'py>, x: PyReadonlyArray1<'_, f64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let x = to_vec(&x, "x")?;
-        let y = py.detach(|| self.inner.rmatvec(&x)).map_err(to_py_err)?;
-        Ok(to_py(py, y))
+        let x = as_slice(&x, "x")?;
+        new_py_with(py, self.inner.cols(), |y| self.inner.rmatvec_into(x, y))
     }
 
     fn to_dense<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
