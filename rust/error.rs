@@ -29,6 +29,7 @@ pub type Result<T> = std::result::Result<T, Error>;
 /// True when every entry is finite: one pass without an early exit, in 8 independent sums that
 /// vectorise (v − v is 0 for a finite v and NaN for ±∞ or NaN, and a NaN survives a sum), where
 /// `iter().all(is_finite)` is a branch an entry. The check of every whole-signal result.
+#[allow(clippy::eq_op)] // v − v is the point: 0 or NaN
 pub fn all_finite(values: &[f64]) -> bool {
     const LANES: usize = 8;
     let mut sums = [0.0f64; LANES];

@@ -78,13 +78,7 @@ pub fn splitmix64(x: u64) -> u64 {
 /// The standard normal sample (seed, trial, sample) of the module documentation.
 #[inline(always)]
 fn gaussian(key: u64, sample: u64) -> f64 {
-    const SCALE: f64 = 1.0 / (1u64 << 53) as f64;
-    let a = splitmix64(key ^ sample.wrapping_mul(2));
-    let b = splitmix64(key ^ sample.wrapping_mul(2).wrapping_add(1));
-    // (a >> 11) < 2⁵³: the conversion through i64 is exact (and vectorises).
-    let u1 = (((a >> 11) + 1) as i64) as f64 * SCALE;
-    let u2 = ((b >> 11) as i64) as f64 * SCALE;
-    (-2.0 * ln(u1)).sqrt() * cos(std::f64::consts::TAU * u2)
+    gaussians::<1>(key, sample)[0]
 }
 
 /// [`gaussian`] out of line: a sample loop that adds one draw at a time stays small.
@@ -93,9 +87,50 @@ fn one_gaussian(key: u64, sample: u64) -> f64 {
     gaussian(key, sample)
 }
 
-/// ln x for a positive normal x (module documentation; no branches).
+/// How many draws [`fill_standard_normal`] computes side by side. One draw's ln and cos are
+/// chains of about 30 dependent multiply-adds; every stage below runs over all `L` draws before
+/// the next, so `L`/8 AVX-512 vectors (4 here) are in flight in each chain and the loop is bound
+/// by throughput, not latency. Per draw the operations, and so the bits, are those of `L` = 1.
+const SIDE_BY_SIDE: usize = 32;
+
+/// The standard normal draws of samples `first … first + L − 1` for trial key `key` (module
+/// documentation), stage by stage over the `L` draws.
 #[inline(always)]
-fn ln(x: f64) -> f64 {
+fn gaussians<const L: usize>(key: u64, first: u64) -> [f64; L] {
+    const SCALE: f64 = 1.0 / (1u64 << 53) as f64;
+    let (mut u1, mut x) = ([0.0; L], [0.0; L]);
+    for (j, (u1, x)) in u1.iter_mut().zip(x.iter_mut()).enumerate() {
+        let sample = first + j as u64;
+        let a = splitmix64(key ^ sample.wrapping_mul(2));
+        let b = splitmix64(key ^ sample.wrapping_mul(2).wrapping_add(1));
+        // (a >> 11) < 2⁵³: the conversion through i64 is exact (and vectorises).
+        *u1 = (((a >> 11) + 1) as i64) as f64 * SCALE;
+        *x = std::f64::consts::TAU * (((b >> 11) as i64) as f64 * SCALE);
+    }
+    let (ln_u1, cos_x) = (ln(u1), cos(x));
+    let mut out = [0.0; L];
+    for (o, (l, c)) in out.iter_mut().zip(ln_u1.iter().zip(&cos_x)) {
+        *o = (-2.0 * l).sqrt() * c;
+    }
+    out
+}
+
+/// `acc` ← the polynomial with coefficients `coefficients` (highest degree first) at each `z`,
+/// by Horner's rule from 0 (no fused multiply-add), all `L` values a step at a time.
+#[inline(always)]
+fn horner<const L: usize>(coefficients: &[f64], z: &[f64; L]) -> [f64; L] {
+    let mut acc = [0.0; L];
+    for c in coefficients {
+        for (a, z) in acc.iter_mut().zip(z) {
+            *a = *a * z + c;
+        }
+    }
+    acc
+}
+
+/// ln x for positive normal x, each entry (module documentation; no branches).
+#[inline(always)]
+fn ln<const L: usize>(x: [f64; L]) -> [f64; L] {
     const LN2_HI: f64 = 0.693_147_180_485_539_1; // ln 2 to 33 bits (0x3FE62E42FEF00000): k LN2_HI is exact
     const LN2_LO: f64 = 7.440_617_110_012_397e-11; // ln 2 − LN2_HI, rounded
     const T: [f64; 10] = [
@@ -110,27 +145,35 @@ fn ln(x: f64) -> f64 {
         2.0 / 5.0,
         2.0 / 3.0,
     ];
-    let bits = x.to_bits();
-    let mut k = ((bits >> 52) as i64 - 1023) as f64;
-    let mut m = f64::from_bits((bits & 0x000F_FFFF_FFFF_FFFF) | 0x3FF0_0000_0000_0000);
-    let big = m > std::f64::consts::SQRT_2;
-    m = if big { m * 0.5 } else { m };
-    k += if big { 1.0 } else { 0.0 };
-    let f = m - 1.0;
-    let s = f / (2.0 + f);
-    let z = s * s;
-    let t = T.iter().fold(0.0, |acc, c| acc * z + c) * z;
-    k * LN2_HI + ((f - s * f + s * t) + k * LN2_LO)
+    let (mut k, mut f, mut s, mut z) = ([0.0; L], [0.0; L], [0.0; L], [0.0; L]);
+    for j in 0..L {
+        let bits = x[j].to_bits();
+        let mut kj = ((bits >> 52) as i64 - 1023) as f64;
+        let mut m = f64::from_bits((bits & 0x000F_FFFF_FFFF_FFFF) | 0x3FF0_0000_0000_0000);
+        let big = m > std::f64::consts::SQRT_2;
+        m = if big { m * 0.5 } else { m };
+        kj += if big { 1.0 } else { 0.0 };
+        k[j] = kj;
+        f[j] = m - 1.0;
+        s[j] = f[j] / (2.0 + f[j]);
+        z[j] = s[j] * s[j];
+    }
+    let t = horner(&T, &z);
+    std::array::from_fn(|j| {
+        let t = t[j] * z[j];
+        k[j] * LN2_HI + ((f[j] - s[j] * f[j] + s[j] * t) + k[j] * LN2_LO)
+    })
 }
 
-/// cos x for 0 ≤ x < 2π (module documentation; no branches).
+/// cos x for 0 ≤ x < 2π, each entry (module documentation; no branches).
 #[inline(always)]
-fn cos(x: f64) -> f64 {
+fn cos<const L: usize>(x: [f64; L]) -> [f64; L] {
     const P1: f64 = 1.570_796_326_734_125_6; // π/2 to 33 bits (0x3FF921FB54400000)
     const P2: f64 = 6.077_100_506_303_966e-11; // the next 33 bits (0x3DD0B4611A600000)
     const P3: f64 = 2.022_266_248_795_950_6e-21; // the rest, rounded (0x3BA3198A2E037073)
-                                                 // (−1)^i/(2i+1)! for i = 8 … 1 (sin) and (−1)^i/(2i)! for i = 9 … 1 (cos): the factorials
-                                                 // are exact in f64, so each coefficient is rounded once.
+
+    // (−1)^i/(2i+1)! for i = 8 … 1 (sin) and (−1)^i/(2i)! for i = 9 … 1 (cos): the factorials
+    // are exact in f64, so each coefficient is rounded once.
     const SIN: [f64; 8] = [
         1.0 / 355_687_428_096_000.0,
         -1.0 / 1_307_674_368_000.0,
@@ -152,27 +195,40 @@ fn cos(x: f64) -> f64 {
         1.0 / 24.0,
         -1.0 / 2.0,
     ];
-    let k = (x * std::f64::consts::FRAC_2_PI + 0.5) as i64;
-    let kf = k as f64;
-    let r = ((x - kf * P1) - kf * P2) - kf * P3;
-    let z = r * r;
-    let sin = r + r * z * SIN.iter().fold(0.0, |acc, c| acc * z + c);
-    let cos = 1.0 + z * COS.iter().fold(0.0, |acc, c| acc * z + c);
-    let value = if k & 1 == 0 { cos } else { sin };
-    if (k + 1) & 2 == 0 {
-        value
-    } else {
-        -value
+    let (mut k, mut r, mut z) = ([0i64; L], [0.0; L], [0.0; L]);
+    for j in 0..L {
+        k[j] = (x[j] * std::f64::consts::FRAC_2_PI + 0.5) as i64;
+        let kf = k[j] as f64;
+        r[j] = ((x[j] - kf * P1) - kf * P2) - kf * P3;
+        z[j] = r[j] * r[j];
     }
+    let (sin_t, cos_t) = (horner(&SIN, &z), horner(&COS, &z));
+    std::array::from_fn(|j| {
+        let sin = r[j] + r[j] * z[j] * sin_t[j];
+        let cos = 1.0 + z[j] * cos_t[j];
+        let value = if k[j] & 1 == 0 { cos } else { sin };
+        if (k[j] + 1) & 2 == 0 {
+            value
+        } else {
+            -value
+        }
+    })
 }
 
 /// `out[i]` = the standard normal draw of sample `first + i` for trial key `key` (the module
-/// documentation's formula without σ), a block at a time: the loop runs in SIMD lanes where the
-/// machine has AVX-512 or AVX2 (dispatched at run time), with the same values as [`gaussian`].
+/// documentation's formula without σ), [`SIDE_BY_SIDE`] at a time: the loop runs in SIMD lanes
+/// where the machine has AVX-512 or AVX2 (dispatched at run time), with the same values as
+/// [`gaussian`].
 #[multiversion::multiversion(targets("x86_64+avx512f+avx512dq+avx512vl", "x86_64+avx2"))]
 pub fn fill_standard_normal(key: u64, first: u64, out: &mut [f64]) {
-    for (i, o) in out.iter_mut().enumerate() {
-        *o = gaussian(key, first + i as u64);
+    let mut blocks = out.chunks_exact_mut(SIDE_BY_SIDE);
+    let mut sample = first;
+    for block in &mut blocks {
+        block.copy_from_slice(&gaussians::<SIDE_BY_SIDE>(key, sample));
+        sample += SIDE_BY_SIDE as u64;
+    }
+    for (i, o) in blocks.into_remainder().iter_mut().enumerate() {
+        *o = gaussian(key, sample + i as u64);
     }
 }
 
@@ -518,17 +574,17 @@ mod tests {
             // A 53-bit fraction in (0, 1] moved into a random binade down to 2⁻¹⁰⁶ (still normal).
             let u1 = (((next() >> 11) + 1) as f64) * 2f64.powi(-53) * 2f64.powi(-((next() % 54) as i32));
             if u1 != 1.0 {
-                assert!(ulps(ln(u1), u1.ln()) <= 2.0, "ln {u1:e}: {} vs {}", ln(u1), u1.ln());
+                assert!(ulps(ln([u1])[0], u1.ln()) <= 2.0, "ln {u1:e}: {} vs {}", ln([u1])[0], u1.ln());
             }
             let x = std::f64::consts::TAU * ((next() >> 11) as f64) * 2f64.powi(-53);
-            assert!(ulps(cos(x), x.cos()) <= 2.0, "cos {x:e}: {} vs {}", cos(x), x.cos());
+            assert!(ulps(cos([x])[0], x.cos()) <= 2.0, "cos {x:e}: {} vs {}", cos([x])[0], x.cos());
         }
-        assert_eq!(ln(1.0), 0.0);
+        assert_eq!(ln([1.0])[0], 0.0);
         for k in 1..4 {
             // The doubles nearest k π/2: cos there is about 6e−17 and must keep its digits.
             let x = k as f64 * std::f64::consts::FRAC_PI_2;
             for y in [f64::from_bits(x.to_bits() - 1), x, f64::from_bits(x.to_bits() + 1)] {
-                assert!(ulps(cos(y), y.cos()) <= 2.0, "cos {y:e}: {} vs {}", cos(y), y.cos());
+                assert!(ulps(cos([y])[0], y.cos()) <= 2.0, "cos {y:e}: {} vs {}", cos([y])[0], y.cos());
             }
         }
     }
@@ -568,6 +624,25 @@ mod tests {
         for i in 0..1002 {
             assert_eq!(table.add(i, 0.25).to_bits(), direct.add(i, 0.25).to_bits(), "entry {i}");
         }
+    }
+
+    /// A digest of the bits of 3 × 10 007 draws (keys of seeds 0, 7 and 2⁶³, trial 3, from
+    /// sample 11), recorded with the one-draw-at-a-time implementation of session 11: a change of
+    /// how the draws are computed must keep every bit.
+    const DRAWS_DIGEST: u64 = 0xe1d1_9c01_859d_67cb;
+
+    #[test]
+    fn the_draws_are_the_recorded_bits() {
+        let mut digest = 0u64;
+        for seed in [0u64, 7, 1 << 63] {
+            let key = splitmix64(splitmix64(seed) ^ 3);
+            let mut block = vec![0.0; 10_007];
+            fill_standard_normal(key, 11, &mut block);
+            for v in block {
+                digest = splitmix64(digest ^ v.to_bits());
+            }
+        }
+        assert_eq!(digest, DRAWS_DIGEST, "digest {digest:#x}");
     }
 
     #[test]

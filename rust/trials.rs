@@ -45,7 +45,7 @@ use crate::laws::{updated_input, InputUpdate, Law, LawRunner, Precomputed, Step,
 use crate::lifted::{LiftedOperator, LinearOperator};
 use crate::noise::{MeasurementNoise, TrialNoise};
 use crate::norm_optimal::PulledInput;
-use crate::plant::{dot, AnySize, FixedSize, Input, Kernel, LiftedRealization};
+use crate::plant::{dot, AnySize, FixedSize, Input, Kernel, LiftedRealization, Output};
 
 /// The run stops as "diverged" when ‖E_j‖ exceeds this factor times ‖E_0‖.
 pub const DIVERGENCE_FACTOR: f64 = 1e6;
@@ -693,10 +693,10 @@ impl Sensor<'_> {
     }
 
     /// Sample i of a trial whose G U there is `g`: (y_i, e_i) with y_i = g + d_i + Q(i) and
-    /// e_i = r_i − y_i, the noise as `add_noise(i, ·)`. Both measurement paths use it.
+    /// e_i = r_i − y_i, the noise as `noise.add(i, ·)`. Both measurement paths use it.
     #[inline(always)]
-    fn sample(&self, add_noise: &impl Fn(usize, f64) -> f64, i: usize, g: f64) -> (f64, f64) {
-        let yi = add_noise(i, g + self.free_response[i]);
+    fn sample(&self, noise: impl AddNoise, i: usize, g: f64) -> (f64, f64) {
+        let yi = noise.add(i, g + self.free_response[i]);
         (yi, self.reference[i] - yi)
     }
 
@@ -704,10 +704,9 @@ impl Sensor<'_> {
     fn finish(&self, trial: usize, y: &mut [f64], e: &mut [f64]) -> Norms {
         let mut buffer = self.noise_buffer.borrow_mut();
         let q = self.trial_noise(trial, y.len(), &mut buffer);
-        let add_noise = |i, v| q.add(i, v);
         let (mut head, mut sum) = (0.0, 0.0);
         for (i, (yi, ei)) in y.iter_mut().zip(e.iter_mut()).enumerate() {
-            (*yi, *ei) = self.sample(&add_noise, i, *yi);
+            (*yi, *ei) = self.sample(q, i, *yi);
             self.accumulate(i, *ei, &mut head, &mut sum);
         }
         (head + sum, sum)
@@ -812,17 +811,17 @@ impl Sensor<'_> {
         y: &mut [f64],
         e: &mut [f64],
     ) -> Norms {
-        // Without noise the sample loop stays small enough to be inlined into the recursion.
+        // Without noise, and with a Gaussian (a table drawn a block at a time, the values `add`
+        // would add), the sample step is forced inline into the recursion ([`Measured`]).
         let mut buffer = self.noise_buffer.borrow_mut();
         match self.trial_noise(trial, y.len(), &mut buffer) {
-            TrialNoise::None => self.fused(kernel, realization, input, y, e, |_, v| v),
-            // A Gaussian noise arrives here as a table (drawn a block at a time), as `add` would.
-            TrialNoise::Table(q) => self.fused(kernel, realization, input, y, e, |i, v| v + q[i]),
-            q => self.fused(kernel, realization, input, y, e, |i, v| q.add(i, v)),
+            TrialNoise::None => self.fused(kernel, realization, input, y, e, NoNoise),
+            TrialNoise::Table(q) => self.fused(kernel, realization, input, y, e, Tabled(q)),
+            q => self.fused(kernel, realization, input, y, e, q),
         }
     }
 
-    /// [`Self::measure_streamed`] with the noise of the trial as `add_noise(i, y_i)`.
+    /// [`Self::measure_streamed`] with the noise of the trial as `noise.add(i, y_i)`.
     #[inline(always)]
     fn fused(
         &self,
@@ -831,19 +830,70 @@ impl Sensor<'_> {
         input: impl Input,
         y: &mut [f64],
         e: &mut [f64],
-        add_noise: impl Fn(usize, f64) -> f64,
+        noise: impl AddNoise,
     ) -> Norms {
         let rows = y.len();
         assert!(e.len() == rows && self.reference.len() == rows && self.free_response.len() == rows);
         let mut state = vec![0.0; realization.order()];
-        let (mut head, mut sum) = (0.0, 0.0);
-        kernel.stream(realization, &mut state, rows / realization.outputs(), input, |i, g| {
-            let (yi, ei) = self.sample(&add_noise, i, g);
-            y[i] = yi;
-            e[i] = ei;
-            self.accumulate(i, ei, &mut head, &mut sum);
-        });
-        (head + sum, sum)
+        let mut measured = Measured { sensor: self, noise, y, e, head: 0.0, sum: 0.0 };
+        kernel.stream(realization, &mut state, rows / realization.outputs(), input, &mut measured);
+        (measured.head + measured.sum, measured.sum)
+    }
+}
+
+/// Q_trial(i) added to y ([`Sensor::sample`]), as a method forced inline: a closure cannot be,
+/// and one the fused loop's two dozen fixed-size kernels each call was left out of line.
+trait AddNoise: Copy {
+    fn add(self, i: usize, y: f64) -> f64;
+}
+
+/// No noise: y itself.
+#[derive(Clone, Copy)]
+struct NoNoise;
+
+impl AddNoise for NoNoise {
+    #[inline(always)]
+    fn add(self, _: usize, y: f64) -> f64 {
+        y
+    }
+}
+
+/// A table of the trial's noise ([`TrialNoise::Table`]): y + q_i.
+#[derive(Clone, Copy)]
+struct Tabled<'a>(&'a [f64]);
+
+impl AddNoise for Tabled<'_> {
+    #[inline(always)]
+    fn add(self, i: usize, y: f64) -> f64 {
+        y + self.0[i]
+    }
+}
+
+impl AddNoise for TrialNoise<'_> {
+    #[inline(always)]
+    fn add(self, i: usize, y: f64) -> f64 {
+        TrialNoise::add(&self, i, y)
+    }
+}
+
+/// The fused measurement's output step: y_i, e_i and the sums of (T1) for G-part `g` of sample
+/// i ([`Sensor::sample`], [`Sensor::accumulate`]).
+struct Measured<'a, 's, N> {
+    sensor: &'a Sensor<'s>,
+    noise: N,
+    y: &'a mut [f64],
+    e: &'a mut [f64],
+    head: f64,
+    sum: f64,
+}
+
+impl<N: AddNoise> Output for &mut Measured<'_, '_, N> {
+    #[inline(always)]
+    fn output(&mut self, i: usize, g: f64) {
+        let (yi, ei) = self.sensor.sample(self.noise, i, g);
+        self.y[i] = yi;
+        self.e[i] = ei;
+        self.sensor.accumulate(i, ei, &mut self.head, &mut self.sum);
     }
 }
 

@@ -83,7 +83,7 @@
 //! passes of their own instead of in the shadow of the dependent chain: that row is not
 //! measured yet.
 
-use super::realization::{dot, flush_tiny, Fixed};
+use super::realization::{dot, flush_tiny, Fixed, Output};
 
 /// Chunks a segment runs side by side: two AVX-512 vectors of f64 (four AVX2 ones), so that
 /// two independent multiply-add chains hide each other's latency.
@@ -199,7 +199,7 @@ pub(crate) fn forward<const K: usize, const M: usize, const P: usize>(
     s: &mut [f64; K],
     len: usize,
     mut input: impl FnMut(usize) -> f64,
-    mut output: impl FnMut(usize, f64),
+    mut output: impl Output,
 ) -> Option<()> {
     let segments = len.div_ceil(CHUNKS * CHUNK_MAX);
     let longest = len.div_ceil(segments);
@@ -261,7 +261,7 @@ pub(crate) fn forward<const K: usize, const M: usize, const P: usize>(
         for c in 0..=last {
             for yt in &y[..l.min(samples - c * l)] {
                 for yr in yt {
-                    output(k, yr[c]);
+                    output.output(k, yr[c]);
                     k += 1;
                 }
             }

@@ -23,7 +23,7 @@ mod realization;
 mod time_varying;
 
 pub(crate) use realization::{dispatch, dot, fixed_rows, flush_tiny, AnySize, Fixed, FixedSize, Kernel};
-pub use realization::{Input, LiftedRealization, Sample, SisoMatrices, STATE_FLUSH};
+pub use realization::{Input, LiftedRealization, Output, Sample, SisoMatrices, STATE_FLUSH};
 pub use time_varying::TimeVaryingStateSpace;
 
 use nalgebra::DMatrix;

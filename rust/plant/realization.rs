@@ -153,6 +153,20 @@ impl<F: FnMut(usize) -> f64> Input for F {
     }
 }
 
+/// Where a streamed recursion's G-part goes ([`Kernel::stream`]): `output(k, Y_k)` once each, in
+/// increasing k. Closures are outputs; so are structs whose `output` is marked
+/// `#[inline(always)]`, as for [`Input`].
+pub trait Output {
+    fn output(&mut self, k: usize, value: f64);
+}
+
+impl<F: FnMut(usize, f64)> Output for F {
+    #[inline(always)]
+    fn output(&mut self, k: usize, value: f64) {
+        self(k, value)
+    }
+}
+
 /// Which kernel runs [`LiftedRealization::stream`]: the one for the realisation's dimensions,
 /// chosen at run time ([`AnySize`]), or the fixed-size kernel of dimensions the caller already
 /// knows ([`FixedSize`]), so that a caller generic over (n, m, p) (a law's own fixed-size
@@ -164,7 +178,7 @@ pub(crate) trait Kernel: Copy {
         state: &mut [f64],
         len: usize,
         input: impl Input,
-        output: impl FnMut(usize, f64),
+        output: impl Output,
     );
 }
 
@@ -185,7 +199,7 @@ impl Kernel for AnySize {
         state: &mut [f64],
         len: usize,
         input: impl Input,
-        output: impl FnMut(usize, f64),
+        output: impl Output,
     ) {
         realization.check_stream(state, len);
         dispatch!(realization.dims, realization, forward_fixed, forward_dynamic(state, len, input, output))
@@ -200,7 +214,7 @@ impl<const K: usize, const M: usize, const P: usize> Kernel for FixedSize<K, M, 
         state: &mut [f64],
         len: usize,
         input: impl Input,
-        output: impl FnMut(usize, f64),
+        output: impl Output,
     ) {
         let d = realization.dims;
         assert_eq!((d.states, d.inputs, d.outputs), (K, M, P), "stream: the kernel's dimensions differ");
@@ -389,7 +403,7 @@ impl LiftedRealization {
     /// measured error) runs in the shadow of the recursion's dependency chain instead of in
     /// separate passes over memory.
     #[inline]
-    pub fn stream(&self, state: &mut [f64], len: usize, input: impl Input, output: impl FnMut(usize, f64)) {
+    pub fn stream(&self, state: &mut [f64], len: usize, input: impl Input, output: impl Output) {
         AnySize.stream(self, state, len, input, output)
     }
 
@@ -421,7 +435,7 @@ impl LiftedRealization {
         state: &mut [f64],
         len: usize,
         input: impl Input,
-        output: impl FnMut(usize, f64),
+        output: impl Output,
     ) {
         let mut s: [f64; K] = std::array::from_fn(|r| state[r]);
         if self.horizon.is_some() {
@@ -440,13 +454,7 @@ impl LiftedRealization {
     /// Not yet the default of [`Self::stream`] nor of the products: the measurements and what
     /// is left are in the module docs of `plant::chunked` (`benches/floor.rs`, `floor/chunked`
     /// against `floor/stream` and the floors).
-    pub fn stream_chunked(
-        &self,
-        state: &mut [f64],
-        len: usize,
-        input: impl FnMut(usize) -> f64,
-        output: impl FnMut(usize, f64),
-    ) {
+    pub fn stream_chunked(&self, state: &mut [f64], len: usize, input: impl FnMut(usize) -> f64, output: impl Output) {
         assert_eq!(state.len(), self.dims.states, "stream_chunked: the state has the wrong length");
         if self.horizon.is_some() || len == 0 {
             return self.stream(state, len, input, output);
@@ -460,11 +468,11 @@ impl LiftedRealization {
         state: &mut [f64],
         len: usize,
         mut input: impl FnMut(usize) -> f64,
-        mut output: impl FnMut(usize, f64),
+        mut output: impl Output,
     ) {
         let mut s: [f64; K] = std::array::from_fn(|r| state[r]);
         let fixed = Fixed::<K, M, P>::load(self.at(0));
-        if chunked::forward(&fixed, &mut s, len, &mut input, &mut output).is_none() {
+        if chunked::forward(&fixed, &mut s, len, &mut input, |k, v| output.output(k, v)).is_none() {
             forward_run(&mut s, len, |_| fixed, input, output);
         }
         state.copy_from_slice(&s);
@@ -481,13 +489,7 @@ impl LiftedRealization {
     }
 
     /// The forward recursion for any size; same arithmetic as the fixed kernel.
-    fn forward_dynamic(
-        &self,
-        state: &mut [f64],
-        len: usize,
-        mut input: impl Input,
-        mut output: impl FnMut(usize, f64),
-    ) {
+    fn forward_dynamic(&self, state: &mut [f64], len: usize, mut input: impl Input, mut output: impl Output) {
         let Dimensions { states: n, inputs: m, outputs: p } = self.dims;
         let mut s = state.to_vec();
         let mut next = vec![0.0; n];
@@ -496,7 +498,7 @@ impl LiftedRealization {
             let c = self.at(i);
             u.iter_mut().enumerate().for_each(|(j, uj)| *uj = input.input(i * m + j));
             for r in 0..p {
-                output(i * p + r, dot(&c.d_l[r * m..(r + 1) * m], &u) + dot(&c.c_l[r * n..(r + 1) * n], &s));
+                output.output(i * p + r, dot(&c.d_l[r * m..(r + 1) * m], &u) + dot(&c.c_l[r * n..(r + 1) * n], &s));
             }
             for (r, nr) in next.iter_mut().enumerate() {
                 *nr = flush_tiny(dot(&c.a[r * n..(r + 1) * n], &s) + dot(&c.b[r * m..(r + 1) * m], &u));
@@ -624,7 +626,7 @@ pub(super) fn forward_run<const K: usize, const M: usize, const P: usize>(
     len: usize,
     coefficients: impl Fn(usize) -> Fixed<K, M, P>,
     mut input: impl Input,
-    mut output: impl FnMut(usize, f64),
+    mut output: impl Output,
 ) {
     for i in 0..len {
         let f = coefficients(i);
@@ -635,7 +637,7 @@ pub(super) fn forward_run<const K: usize, const M: usize, const P: usize>(
             *uj = input.input(i * M + j);
         }
         for (r, (c, d)) in f.c.iter().zip(&f.d).enumerate() {
-            output(i * P + r, dot(d, &u) + dot(c, s));
+            output.output(i * P + r, dot(d, &u) + dot(c, s));
         }
         *s = std::array::from_fn(|r| flush_tiny(dot(&f.a[r], s) + dot(&f.b[r], &u)));
     }
