@@ -89,8 +89,9 @@ fn one_gaussian(key: u64, sample: u64) -> f64 {
 
 /// How many draws [`fill_standard_normal`] computes side by side. One draw's ln and cos are
 /// chains of about 30 dependent multiply-adds; every stage below runs over all `L` draws before
-/// the next, so `L`/8 AVX-512 vectors (4 here) are in flight in each chain and the loop is bound
-/// by throughput, not latency. Per draw the operations, and so the bits, are those of `L` = 1.
+/// the next, so `L`/8 AVX-512 vectors (4 here) are in flight in each chain. That took about 20 %
+/// off a draw (session 12): the division, the square root and the conversions, not the chains'
+/// latency, are most of its cost. Per draw the operations, and so the bits, are those of `L` = 1.
 const SIDE_BY_SIDE: usize = 32;
 
 /// The standard normal draws of samples `first … first + L − 1` for trial key `key` (module
@@ -115,8 +116,8 @@ fn gaussians<const L: usize>(key: u64, first: u64) -> [f64; L] {
     out
 }
 
-/// `acc` ← the polynomial with coefficients `coefficients` (highest degree first) at each `z`,
-/// by Horner's rule from 0 (no fused multiply-add), all `L` values a step at a time.
+/// The polynomial with coefficients `coefficients` (highest degree first) at each `z`, by
+/// Horner's rule from 0 (no fused multiply-add), all `L` values a step at a time.
 #[inline(always)]
 fn horner<const L: usize>(coefficients: &[f64], z: &[f64; L]) -> [f64; L] {
     let mut acc = [0.0; L];
