@@ -917,6 +917,20 @@ impl LawRunner {
         matches!(law.kind, LawKind::Adaptive { psi: Psi::Norm, .. }) && law.weights.is_identity()
     }
 
+    /// True for norm-optimal ILC (scalar or weighted Q, R; no error weights of the law), whose
+    /// update the batched sweep of [`crate::batch`] runs in its lanes from the shared gains
+    /// ([`Self::norm_optimal`]): its plan needs nothing of the trial (the record is empty).
+    pub(crate) fn is_norm_optimal(law: &Law) -> bool {
+        matches!(law.kind, LawKind::NormOptimal { .. } | LawKind::NormOptimalWeighted { .. })
+            && law.weights.is_identity()
+    }
+
+    /// The norm-optimal solver (its Riccati gains (N4)–(N6)) of a runner of
+    /// [`Self::is_norm_optimal`]'s laws, else `None`.
+    pub(crate) fn norm_optimal(&self) -> Option<&NormOptimalUpdate> {
+        self.noilc.as_deref()
+    }
+
     /// [`Self::plan`] for a law of [`Self::plans_from_norm`], from ‖E_j‖² = `e_norm2` alone: the
     /// same record, the same F_{j+1} and U_{j+1} = clamp(U_j + β_{j+1} E_j) (eq. 8), bit for bit,
     /// without the signals (the batched sweep of [`crate::batch`] runs the axpy in its lanes).

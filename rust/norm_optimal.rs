@@ -107,7 +107,9 @@
 //! inverse system run over N samples); the result would not be trustworthy. Use a small w > 0.
 
 use crate::error::{all_finite, ensure_finite, ensure_len, Error, Result};
-use crate::plant::{dispatch, dot, fixed_rows, flush_tiny, positive, Dimensions, Fixed, Input, LiftedRealization};
+use crate::plant::{
+    array, dispatch, dot, fixed_rows, flush_tiny, positive, Dimensions, Fixed, Input, LiftedRealization,
+};
 
 /// A weight of the cost (N1): Q (k = p, the outputs) or R (k = m, the inputs), at every sample
 /// or one per sample. Matrices are row-major and symmetric.
@@ -346,8 +348,9 @@ impl Blocks {
     }
 }
 
-/// x ← H⁻¹ x for the factor of [`factor_curvature`] (m = 1: x · (1/H)).
-#[inline]
+/// x ← H⁻¹ x for the factor of [`factor_curvature`] (m = 1: x · (1/H)). Forced inline: it runs
+/// in the batched kernel's SIMD lanes too.
+#[inline(always)]
 fn solve_curvature(factor: &[f64], m: usize, x: &mut [f64]) {
     if m == 1 {
         x[0] *= factor[0];
@@ -422,7 +425,7 @@ pub struct NormOptimalUpdate {
 
 /// The stored block of one step as fixed-size arrays (the layout of `NormOptimalUpdate::steps`).
 #[derive(Clone, Copy)]
-struct StepFixed<const K: usize, const M: usize, const P: usize> {
+pub(crate) struct StepFixed<const K: usize, const M: usize, const P: usize> {
     k: [[f64; K]; M],
     factor: [[f64; M]; M],
     a_cl: [[f64; K]; K],
@@ -881,20 +884,7 @@ impl NormOptimalUpdate {
             let qd = if self.weighted_varying { self.weighted_fixed::<M, P>(i) } else { qd_first };
             let ri: [f64; P] = std::array::from_fn(|c| r(i * P + c));
             let bi: [f64; M] = std::array::from_fn(|a| beta(i * M + a));
-            let mut h: [f64; M] = std::array::from_fn(|a| {
-                (0..P).map(|c| qd[c][a] * ri[c]).sum::<f64>()
-                    + bi[a]
-                    + (0..K).map(|c| s.b[c][a] * costate[c]).sum::<f64>()
-            });
-            let mut next: [f64; K] = std::array::from_fn(|j| {
-                (0..P).map(|c| g.qc_cl[c][j] * ri[c]).sum::<f64>() - (0..M).map(|c| g.k[c][j] * bi[c]).sum::<f64>()
-            });
-            solve_curvature(g.factor.as_flattened(), M, &mut h);
-            for (row, pr) in g.a_cl.iter().zip(&costate) {
-                next.iter_mut().zip(row).for_each(|(x, a)| *x += a * pr);
-            }
-            fi.copy_from_slice(&h);
-            costate = next.map(flush_tiny); // no subnormal costates
+            fi.copy_from_slice(&backward_step(g, &s, &qd, &mut costate, ri, bi));
         });
     }
 
@@ -981,6 +971,84 @@ impl NormOptimalUpdate {
     }
 }
 
+/// One step of the backward sweep with fixed sizes: f_i = H_i⁻¹ h_i (N7) returned, with
+/// h_i = (Q_i D_i)ᵀ r_i + β_i + Bᵀ p_{i+1}, and p_i of (N10) left in `costate` (which holds
+/// p_{i+1} on entry; flushed: no subnormal costates). `qd` is Q_i D_i.
+#[inline(always)]
+fn backward_step<const K: usize, const M: usize, const P: usize>(
+    g: &StepFixed<K, M, P>,
+    s: &Fixed<K, M, P>,
+    qd: &[[f64; M]; P],
+    costate: &mut [f64; K],
+    ri: [f64; P],
+    bi: [f64; M],
+) -> [f64; M] {
+    // `array`, not `std::array::from_fn`: this runs in the batched kernel's SIMD lanes too.
+    let mut h: [f64; M] = array(|a| {
+        (0..P).map(|c| qd[c][a] * ri[c]).sum::<f64>() + bi[a] + (0..K).map(|c| s.b[c][a] * costate[c]).sum::<f64>()
+    });
+    let mut next: [f64; K] =
+        array(|j| (0..P).map(|c| g.qc_cl[c][j] * ri[c]).sum::<f64>() - (0..M).map(|c| g.k[c][j] * bi[c]).sum::<f64>());
+    solve_curvature(g.factor.as_flattened(), M, &mut h);
+    for (row, pr) in g.a_cl.iter().zip(&*costate) {
+        next.iter_mut().zip(row).for_each(|(x, a)| *x += a * pr);
+    }
+    *costate = array(|k| flush_tiny(next[k]));
+    h
+}
+
+/// The two sweeps of a time-invariant single-input single-output model of order K one sample
+/// at a time, for the lanes of a batched sweep ([`crate::batch`]): [`Self::step`] loads the
+/// gains of sample i (shared by the lanes), [`Self::backward`] and [`Self::forward`] are the
+/// steps of [`NormOptimalUpdate::backward_into`] and of the pulled forward sweep, the same
+/// functions, so a lane's update is the single run's bit for bit.
+#[derive(Clone, Copy)]
+pub(crate) struct SisoSweeps<'a, const K: usize> {
+    update: &'a NormOptimalUpdate,
+    model: Fixed<K, 1, 1>,
+    qd: [[f64; 1]; 1],
+}
+
+/// The gains of one sample of [`SisoSweeps`] (K_i, 1/H_i, A_cl,i, Q_i C_cl,i).
+pub(crate) type SisoStep<const K: usize> = StepFixed<K, 1, 1>;
+
+impl<'a, const K: usize> SisoSweeps<'a, K> {
+    /// `update`'s sweeps when its model is time-invariant, single-input single-output, of order
+    /// K; `None` otherwise.
+    pub(crate) fn new(update: &'a NormOptimalUpdate) -> Option<Self> {
+        let realization = &update.realization;
+        let siso = Dimensions { states: K, inputs: 1, outputs: 1 };
+        (realization.is_siso_invariant() && realization.dimensions() == siso).then(|| SisoSweeps {
+            update,
+            model: Fixed::load(realization.at(0)),
+            qd: update.weighted_fixed::<1, 1>(0),
+        })
+    }
+
+    /// The gains of sample i.
+    #[inline(always)]
+    pub(crate) fn step(&self, i: usize) -> SisoStep<K> {
+        let t = i.saturating_sub(self.update.first_varying) * SisoStep::<K>::STRIDE;
+        SisoStep::<K>::load(&self.update.steps[t..])
+    }
+
+    /// Sample i of the backward sweep (gains `g` of sample i) for r_i = e_i and β_i = −ρ u_i
+    /// ([`NormOptimalUpdate::backward_into`]): f_i returned, p_i left in `costate`.
+    #[inline(always)]
+    pub(crate) fn backward(&self, g: &SisoStep<K>, i: usize, costate: &mut [f64; K], e: f64, u: f64) -> f64 {
+        let qd = if self.update.weighted_varying { self.update.weighted_fixed::<1, 1>(i) } else { self.qd };
+        let rho = self.update.weights.input_weight;
+        backward_step(g, &self.model, &qd, costate, [e], [-rho * u])[0]
+    }
+
+    /// A sample of the forward sweep (gains `g`) from its f: Δ_i returned, s(i+1) left in
+    /// `state`.
+    #[inline(always)]
+    pub(crate) fn forward(&self, g: &SisoStep<K>, state: &mut [f64; K], f: f64) -> f64 {
+        forward_step(g, &self.model, state, [f])[0]
+    }
+}
+
 /// One step of the forward sweep with fixed sizes: Δ_i = f_i − K_i s(i) (N9) returned, and
 /// s(i+1) = A_cl,i s(i) + B f_i (N10) left in `state` (flushed: no subnormal states).
 #[inline(always)]
@@ -990,8 +1058,8 @@ fn forward_step<const K: usize, const M: usize, const P: usize>(
     state: &mut [f64; K],
     feed: [f64; M],
 ) -> [f64; M] {
-    let delta = std::array::from_fn(|a| feed[a] - dot(&g.k[a], state));
-    *state = std::array::from_fn(|row| flush_tiny(dot(&s.b[row], &feed) + dot(&g.a_cl[row], state)));
+    let delta = array(|a| feed[a] - dot(&g.k[a], state));
+    *state = array(|row| flush_tiny(dot(&s.b[row], &feed) + dot(&g.a_cl[row], state)));
     delta
 }
 

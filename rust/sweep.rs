@@ -836,6 +836,8 @@ mod tests {
 
     #[test]
     fn batched_rows_equal_the_single_run_rows_bit_for_bit() {
+        // Both batched laws, the adaptive one and norm-optimal ILC (two weightings, ρ = 0 and
+        // ρ > 0, with the input box when there is one).
         // 7 perturbations × 3 seeds = 21 adaptive runs (lanes of 8, refilled: not a multiple of
         // the batch), stopping at different trials (tol), one diverging (C flipped), one whose
         // second trial overflows (A unstable, x0 = 0: handed back to the single-run path), one
@@ -862,15 +864,18 @@ mod tests {
                 let mut s = spec(n, perturbations.clone(), seeds.clone());
                 let own = laws(&positive, n);
                 let limited = Law::new(own[1].kind.clone(), limit).unwrap();
-                (s.model, s.continuous, s.laws) = (positive.clone(), None, vec![own[0].clone(), limited]);
+                let noilc = Law::new(LawKind::NormOptimal { w: 1.0, input_weight: 0.0 }, limit).unwrap();
+                let weighted = Law::new(LawKind::NormOptimal { w: 0.5, input_weight: 0.1 }, limit).unwrap();
+                (s.model, s.continuous, s.laws) =
+                    (positive.clone(), None, vec![own[0].clone(), limited, noilc, weighted]);
                 (s.noise, s.x0, s.mu, s.tol, s.run_in, s.trials) = (noise.clone(), None, None, tol, run_in, 40);
                 Sweep::new(s).unwrap()
             };
-            // tol: the median over the adaptive runs of their least ‖E_j‖ (j ≥ 1) without tol,
+            // tol: the median over the batched runs of their least ‖E_j‖ (j ≥ 1) without tol,
             // so that about half of them stop at it, each at its own trial.
             let untilled = make(None);
             let mut least: Vec<f64> = (0..untilled.rows())
-                .filter(|&row| untilled.key(row).1 == 1)
+                .filter(|&row| untilled.key(row).1 >= 1)
                 .filter_map(|row| {
                     let (p, l, s) = untilled.key(row);
                     let input = untilled.run_input(p, s).ok()?;
@@ -883,7 +888,9 @@ mod tests {
                 .collect();
             least.sort_by(f64::total_cmp);
             let mut sweep = make(Some(least[least.len() / 2]));
-            assert!(batch::batches(&sweep.spec.laws[1], &sweep.spec.noise, &sweep.model_operator));
+            for l in 1..4 {
+                assert!(batch::batches(&sweep.spec.laws[l], &sweep.spec.noise, &sweep.model_operator));
+            }
             let rows = sweep.rows();
             let batched = sweep.run(0..rows, Some(2)).unwrap();
             sweep.set_batching(false);
@@ -895,6 +902,16 @@ mod tests {
             let updates: std::collections::BTreeSet<u32> = adaptive_rows.iter().map(|&k| batched.updates[k]).collect();
             assert!(stops.contains(&stop_code(StopReason::Tolerance)), "{stops:?} {updates:?}");
             assert!(stops.contains(&stop_code(StopReason::Diverged)), "{stops:?} {updates:?}");
+            assert!(stops.contains(&STOP_ERROR), "{stops:?} {updates:?}");
+            assert!(updates.len() >= 4, "{updates:?}");
+            // The norm-optimal rows (ρ > 0 has a higher error floor than tol: it runs every
+            // trial) stop at tol at different trials, diverge, or cannot start.
+            let noilc_rows: Vec<usize> = (0..rows).filter(|&k| batched.law[k] >= 2).collect();
+            let stops: std::collections::BTreeSet<u8> = noilc_rows.iter().map(|&k| batched.stop[k]).collect();
+            let updates: std::collections::BTreeSet<u32> = noilc_rows.iter().map(|&k| batched.updates[k]).collect();
+            for stop in [StopReason::Tolerance, StopReason::Trials, StopReason::Diverged] {
+                assert!(stops.contains(&stop_code(stop)), "{stops:?} {updates:?}");
+            }
             assert!(stops.contains(&STOP_ERROR), "{stops:?} {updates:?}");
             assert!(updates.len() >= 4, "{updates:?}");
         }

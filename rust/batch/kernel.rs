@@ -8,7 +8,8 @@
 
 use super::LANES;
 use crate::laws::updated_input;
-use crate::plant::{dot, flush_tiny, SisoMatrices};
+use crate::norm_optimal::{SisoStep, SisoSweeps};
+use crate::plant::{array, dot, flush_tiny, SisoMatrices};
 
 /// One f64 per lane.
 pub(super) type Lanes = [f64; LANES];
@@ -53,18 +54,20 @@ pub(super) struct TrialConstants {
     pub(super) skip: usize,
 }
 
-/// The carried state of a trial between blocks: the plants' states s(i) and the sums of e²
-/// over the run-in and over the command samples.
+/// The carried state of a trial between blocks: the plants' states s(i), the norm-optimal
+/// forward sweep's states (zero for the adaptive law) and the sums of e² over the run-in and
+/// over the command samples.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Carry<const K: usize> {
     pub(super) state: [Lanes; K],
+    pub(super) sweep: [Lanes; K],
     pub(super) head: Lanes,
     pub(super) sum: Lanes,
 }
 
 impl<const K: usize> Default for Carry<K> {
     fn default() -> Self {
-        Carry { state: [[0.0; LANES]; K], head: [0.0; LANES], sum: [0.0; LANES] }
+        Carry { state: [[0.0; LANES]; K], sweep: [[0.0; LANES]; K], head: [0.0; LANES], sum: [0.0; LANES] }
     }
 }
 
@@ -81,7 +84,7 @@ pub(super) struct BlockSignals<'a> {
     pub(super) e: &'a mut [Lanes],
 }
 
-/// The kernel for order `K` ≤ 4, in the widest SIMD the machine has.
+/// The adaptive law's block (B1)–(B5) for order `K` ≤ 4, in the widest SIMD the machine has.
 #[multiversion::multiversion(targets("x86_64+avx512f+avx512dq+avx512vl", "x86_64+avx2"))]
 pub(super) fn block_dyn<'s>(
     c: &CoefficientsAny,
@@ -89,12 +92,123 @@ pub(super) fn block_dyn<'s>(
     carry: &mut CarryAny,
     signals: BlockSignals<'s>,
 ) {
+    let axpy = Axpy(&constants.beta);
     match (c, carry) {
-        (CoefficientsAny::K1(c), CarryAny::K1(s)) => block::<1>(c, constants, s, signals),
-        (CoefficientsAny::K2(c), CarryAny::K2(s)) => block::<2>(c, constants, s, signals),
-        (CoefficientsAny::K3(c), CarryAny::K3(s)) => block::<3>(c, constants, s, signals),
-        (CoefficientsAny::K4(c), CarryAny::K4(s)) => block::<4>(c, constants, s, signals),
+        (CoefficientsAny::K1(c), CarryAny::K1(s)) => block::<1>(c, constants, s, signals, &axpy),
+        (CoefficientsAny::K2(c), CarryAny::K2(s)) => block::<2>(c, constants, s, signals, &axpy),
+        (CoefficientsAny::K3(c), CarryAny::K3(s)) => block::<3>(c, constants, s, signals, &axpy),
+        (CoefficientsAny::K4(c), CarryAny::K4(s)) => block::<4>(c, constants, s, signals, &axpy),
         _ => panic!("block_dyn: the coefficients and the carried state differ in order"),
+    }
+}
+
+/// The norm-optimal law's block: (B1') of [`super`] (the forward sweep from `f`, the backward
+/// sweep's f of every sample) and (B2)–(B5), for order `K` ≤ 4, in the widest SIMD the machine
+/// has.
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512dq+avx512vl", "x86_64+avx2"))]
+pub(super) fn norm_optimal_block_dyn<'s, 'w>(
+    c: &CoefficientsAny,
+    sweeps: &SweepsAny<'w>,
+    f: &[Lanes],
+    constants: &TrialConstants,
+    carry: &mut CarryAny,
+    signals: BlockSignals<'s>,
+) {
+    match (c, sweeps, carry) {
+        (CoefficientsAny::K1(c), SweepsAny::K1(w), CarryAny::K1(s)) => block(c, constants, s, signals, &Pulled(w, f)),
+        (CoefficientsAny::K2(c), SweepsAny::K2(w), CarryAny::K2(s)) => block(c, constants, s, signals, &Pulled(w, f)),
+        (CoefficientsAny::K3(c), SweepsAny::K3(w), CarryAny::K3(s)) => block(c, constants, s, signals, &Pulled(w, f)),
+        (CoefficientsAny::K4(c), SweepsAny::K4(w), CarryAny::K4(s)) => block(c, constants, s, signals, &Pulled(w, f)),
+        _ => panic!("norm_optimal_block_dyn: the coefficients, the sweeps and the carried state differ in order"),
+    }
+}
+
+/// The norm-optimal backward sweep (B0) of [`super`] of every lane over the whole horizon:
+/// f(i) from U_j(i) = `u[i]` and E_j(i) = `e[i]`, i = N−1 … 0, in the widest SIMD the machine has.
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512dq+avx512vl", "x86_64+avx2"))]
+pub(super) fn backward_dyn<'w>(sweeps: &SweepsAny<'w>, u: &[Lanes], e: &[Lanes], f: &mut [Lanes]) {
+    match sweeps {
+        SweepsAny::K1(w) => backward(w, u, e, f),
+        SweepsAny::K2(w) => backward(w, u, e, f),
+        SweepsAny::K3(w) => backward(w, u, e, f),
+        SweepsAny::K4(w) => backward(w, u, e, f),
+    }
+}
+
+/// [`backward_dyn`] for order K: each lane runs [`SisoSweeps::backward`], the single run's step.
+#[inline(always)]
+fn backward<const K: usize>(sweeps: &SisoSweeps<'_, K>, u: &[Lanes], e: &[Lanes], f: &mut [Lanes]) {
+    assert!(u.len() == f.len() && e.len() == f.len());
+    let mut costate = [[0.0; LANES]; K];
+    for (i, ((fi, ui), ei)) in f.iter_mut().zip(u).zip(e).enumerate().rev() {
+        let g = sweeps.step(i);
+        for l in 0..LANES {
+            let mut p: [f64; K] = array(|k| costate[k][l]);
+            fi[l] = sweeps.backward(&g, i, &mut p, ei[l], ui[l]);
+            for (c, pk) in costate.iter_mut().zip(p) {
+                c[l] = pk;
+            }
+        }
+    }
+}
+
+/// The norm-optimal sweeps of a batch, of the model's order.
+#[derive(Clone, Copy)]
+pub(super) enum SweepsAny<'a> {
+    K1(SisoSweeps<'a, 1>),
+    K2(SisoSweeps<'a, 2>),
+    K3(SisoSweeps<'a, 3>),
+    K4(SisoSweeps<'a, 4>),
+}
+
+impl<'a> SweepsAny<'a> {
+    /// `update`'s sweeps when its model is SISO, time-invariant, of order 1 … 4.
+    pub(super) fn new(update: &'a crate::norm_optimal::NormOptimalUpdate) -> Option<Self> {
+        match update.realization().order() {
+            1 => SisoSweeps::new(update).map(SweepsAny::K1),
+            2 => SisoSweeps::new(update).map(SweepsAny::K2),
+            3 => SisoSweeps::new(update).map(SweepsAny::K3),
+            4 => SisoSweeps::new(update).map(SweepsAny::K4),
+            _ => None,
+        }
+    }
+}
+
+/// (B1) of each lane: U_{j+1}(i) from U_j(i), E_j(i) and the box, as [`block`] asks for it
+/// (sample i, in increasing i; `sweep` the law's own carried state).
+trait NextInput<const K: usize> {
+    fn next(&self, i: usize, u: &Lanes, e: &Lanes, limit: Option<f64>, sweep: &mut [Lanes; K]) -> Lanes;
+}
+
+/// The adaptive law's U_j + β_{j+1} E_j (eq. 8), β of each lane.
+struct Axpy<'a>(&'a Lanes);
+
+impl<const K: usize> NextInput<K> for Axpy<'_> {
+    #[inline(always)]
+    fn next(&self, _: usize, u: &Lanes, e: &Lanes, limit: Option<f64>, _: &mut [Lanes; K]) -> Lanes {
+        lanes(|l| updated_input(u[l], self.0[l], e[l], limit))
+    }
+}
+
+/// The norm-optimal U_j + Δ (N9, N10), Δ from the forward sweep of the f of every sample, then
+/// the box: the single run's pulled forward sweep and its clamp, lane by lane.
+struct Pulled<'a, 'w, const K: usize>(&'a SisoSweeps<'w, K>, &'a [Lanes]);
+
+impl<const K: usize> NextInput<K> for Pulled<'_, '_, K> {
+    #[inline(always)]
+    fn next(&self, i: usize, u: &Lanes, _: &Lanes, limit: Option<f64>, sweep: &mut [Lanes; K]) -> Lanes {
+        let Pulled(sweeps, f) = *self;
+        let g: SisoStep<K> = sweeps.step(i);
+        let mut out = [0.0; LANES];
+        for (l, o) in out.iter_mut().enumerate() {
+            let mut s: [f64; K] = array(|k| sweep[k][l]);
+            let v = u[l] + sweeps.forward(&g, &mut s, f[i][l]);
+            for (w, sk) in sweep.iter_mut().zip(s) {
+                w[l] = sk;
+            }
+            *o = limit.map_or(v, |m| v.clamp(-m, m));
+        }
+        out
     }
 }
 
@@ -183,17 +297,6 @@ fn lanes(mut f: impl FnMut(usize) -> f64) -> Lanes {
     out
 }
 
-/// `[f(0), …, f(K−1)]` by a loop, inlined (`std::array::from_fn` may leave its closure out
-/// of line, where it is compiled without the kernel's SIMD features).
-#[inline(always)]
-fn array<const K: usize>(mut f: impl FnMut(usize) -> f64) -> [f64; K] {
-    let mut out = [0.0; K];
-    for (k, o) in out.iter_mut().enumerate() {
-        *o = f(k);
-    }
-    out
-}
-
 /// (B1)–(B5) of [`super`] over one block, lane by lane: exactly the single-run fused trial
 /// (`measure_updated` of [`crate::trials`] through `forward_run` of
 /// [`crate::plant::LiftedRealization`]). The input box and the noise are matched here, so that
@@ -204,20 +307,20 @@ fn block<const K: usize>(
     constants: &TrialConstants,
     carry: &mut Carry<K>,
     signals: BlockSignals<'_>,
+    input: &impl NextInput<K>,
 ) {
     let len = signals.r.len();
     assert!(signals.d.len() == len && signals.u.len() == len && signals.e.len() == len);
     if let Some((q, stride)) = signals.noise {
         assert!(stride >= len && q.len() >= (LANES - 1) * stride + len);
     }
-    let beta = constants.beta;
     // The samples of the run-in (T1) among this block's.
     let split = constants.skip.saturating_sub(signals.first).min(len);
     match (constants.limit, signals.noise) {
-        (None, None) => samples(c, &beta, None, None, split, carry, signals),
-        (Some(m), None) => samples(c, &beta, Some(m), None, split, carry, signals),
-        (None, Some(q)) => samples(c, &beta, None, Some(q), split, carry, signals),
-        (Some(m), Some(q)) => samples(c, &beta, Some(m), Some(q), split, carry, signals),
+        (None, None) => samples(c, input, None, None, split, carry, signals),
+        (Some(m), None) => samples(c, input, Some(m), None, split, carry, signals),
+        (None, Some(q)) => samples(c, input, None, Some(q), split, carry, signals),
+        (Some(m), Some(q)) => samples(c, input, Some(m), Some(q), split, carry, signals),
     }
 }
 
@@ -225,18 +328,18 @@ fn block<const K: usize>(
 #[inline(always)]
 fn samples<const K: usize>(
     c: &Coefficients<K>,
-    beta: &Lanes,
+    input: &impl NextInput<K>,
     limit: Option<f64>,
     noise: Option<(&[f64], usize)>,
     split: usize,
     carry: &mut Carry<K>,
     signals: BlockSignals<'_>,
 ) {
-    let BlockSignals { r, d, u, e, .. } = signals;
-    let Carry { mut state, mut head, mut sum } = *carry;
+    let BlockSignals { first, r, d, u, e, .. } = signals;
+    let Carry { mut state, mut sweep, mut head, mut sum } = *carry;
     for t in 0..r.len() {
-        // (B1) U_{j+1}(i) = clamp(U_j(i) + β E_j(i)), in place.
-        let ui = lanes(|l| updated_input(u[t][l], beta[l], e[t][l], limit));
+        // (B1) U_{j+1}(i) = clamp(U_j(i) + β E_j(i)) (or (B1') U_j(i) + Δ_i), in place.
+        let ui = input.next(first + t, &u[t], &e[t], limit, &mut sweep);
         u[t] = ui;
         // (B2) G-part of the output, D_l u + C_l s.
         let g = lanes(|l| {
@@ -272,5 +375,5 @@ fn samples<const K: usize>(
         }
         state = next;
     }
-    *carry = Carry { state, head, sum };
+    *carry = Carry { state, sweep, head, sum };
 }

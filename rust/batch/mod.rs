@@ -71,7 +71,7 @@ mod kernel;
 
 use std::borrow::Cow;
 
-use kernel::{BlockSignals, CoefficientsAny, Lanes, TrialConstants};
+use kernel::{BlockSignals, CoefficientsAny, Lanes, SweepsAny, TrialConstants};
 
 use crate::error::Result;
 use crate::laws::{Law, LawRunner, Precomputed, StepRecord};
@@ -106,7 +106,7 @@ pub(crate) struct RunInput<'a> {
 /// True when runs of `law` on plants like `model` with noise like `noise` run in lanes (see
 /// "Which runs" in the module documentation).
 pub(crate) fn batches(law: &Law, noise: &MeasurementNoise, model: &LiftedOperator) -> bool {
-    LawRunner::plans_from_norm(law)
+    (LawRunner::plans_from_norm(law) || LawRunner::is_norm_optimal(law))
         && matches!(noise, MeasurementNoise::None | MeasurementNoise::Gaussian { .. })
         && model.realization().is_some_and(|r| r.is_siso_invariant() && CoefficientsAny::zeros(r.order()).is_some())
 }
@@ -141,6 +141,10 @@ struct Batch<'s, 'a> {
     d: Vec<Lanes>,
     noise: Vec<f64>,
     coefficients: CoefficientsAny,
+    /// The norm-optimal law's sweeps (its gains, shared by the lanes), else `None`.
+    sweeps: Option<SweepsAny<'s>>,
+    /// f of the norm-optimal backward sweep, per sample (empty for the adaptive law).
+    f: Vec<Lanes>,
     beta: Lanes,
     lanes: [Option<Lane<'a>>; LANES],
     /// U_0, Y_0 and E_0 of a run's first trial (single-run sensor).
@@ -159,6 +163,16 @@ pub(crate) fn run_batch<'a>(
     let n = shared.reference.len();
     let order = shared.model.realization().map_or(0, |r| r.order());
     let coefficients = CoefficientsAny::zeros(order).expect("run_batch: a model `batches` accepts");
+    // The norm-optimal gains, once for the batch (shared, as by every lane's runner).
+    let noilc = LawRunner::is_norm_optimal(shared.law)
+        .then(|| LawRunner::with_precomputed(shared.law, shared.model, shared.precomputed));
+    let sweeps = match &noilc {
+        None => None,
+        Some(runner) => match runner.as_ref().ok().and_then(LawRunner::norm_optimal).and_then(SweepsAny::new) {
+            Some(sweeps) => Some(sweeps),
+            None => return (0..count).map(|_| None).collect(), // every run on the single-run path
+        },
+    };
     let mut batch = Batch {
         shared,
         skip: shared.options.run_in * shared.model.outputs(),
@@ -167,6 +181,8 @@ pub(crate) fn run_batch<'a>(
         d: vec![[0.0; LANES]; n],
         noise: vec![0.0; LANES * BLOCK],
         coefficients,
+        sweeps,
+        f: if sweeps.is_some() { vec![[0.0; LANES]; n] } else { Vec::new() },
         beta: [0.0; LANES],
         lanes: std::array::from_fn(|_| None),
         first: std::array::from_fn(|_| vec![0.0; n]),
@@ -256,7 +272,10 @@ impl<'a> Batch<'_, 'a> {
             return Plan::Stopped(stop);
         }
         let e2_law = lane.book.e2_law;
-        match lane.book.planned(lane.runner.plan_from_norm(e2_law), &lane.runner) {
+        // The norm-optimal plan records nothing; its update is the sweeps of `trial`.
+        let planned =
+            if self.sweeps.is_some() { Ok((StepRecord::default(), 0.0)) } else { lane.runner.plan_from_norm(e2_law) };
+        match lane.book.planned(planned, &lane.runner) {
             Ok(Ok((record, beta))) => {
                 lane.record = record;
                 Plan::Update(beta)
@@ -285,6 +304,9 @@ impl<'a> Batch<'_, 'a> {
             None => TrialNoise::None,
         });
         let noisy = noises.iter().any(|q| matches!(q, TrialNoise::Gaussian { .. }));
+        if let Some(sweeps) = &self.sweeps {
+            kernel::backward_dyn(sweeps, &self.u, &self.e, &mut self.f); // (B0)
+        }
         let mut carry = self.coefficients.start();
         for first in (0..n).step_by(BLOCK) {
             let end = (first + BLOCK).min(n);
@@ -301,7 +323,12 @@ impl<'a> Batch<'_, 'a> {
                 u: &mut self.u[first..end],
                 e: &mut self.e[first..end],
             };
-            kernel::block_dyn(&self.coefficients, &constants, &mut carry, signals);
+            match &self.sweeps {
+                None => kernel::block_dyn(&self.coefficients, &constants, &mut carry, signals),
+                Some(sweeps) => {
+                    kernel::norm_optimal_block_dyn(&self.coefficients, sweeps, &self.f, &constants, &mut carry, signals)
+                }
+            }
         }
         for (l, slot) in self.lanes.iter_mut().enumerate() {
             if let Some(lane) = slot {

@@ -22,7 +22,7 @@ mod chunked;
 mod realization;
 mod time_varying;
 
-pub(crate) use realization::{dispatch, dot, fixed_rows, flush_tiny, AnySize, Fixed, FixedSize, Kernel};
+pub(crate) use realization::{array, dispatch, dot, fixed_rows, flush_tiny, AnySize, Fixed, FixedSize, Kernel};
 pub use realization::{Input, LiftedRealization, Output, Sample, SisoMatrices, STATE_FLUSH};
 pub use time_varying::TimeVaryingStateSpace;
 

@@ -112,6 +112,17 @@ impl<const K: usize, const M: usize, const P: usize> Fixed<K, M, P> {
     }
 }
 
+/// `[f(0), …, f(K−1)]` by a loop, inlined (`std::array::from_fn` may leave its closure out of
+/// line, where a kernel compiled for wider SIMD would call code compiled without it).
+#[inline(always)]
+pub(crate) fn array<const K: usize>(mut f: impl FnMut(usize) -> f64) -> [f64; K] {
+    let mut out = [0.0; K];
+    for (k, o) in out.iter_mut().enumerate() {
+        *o = f(k);
+    }
+    out
+}
+
 /// A row-major R×C block of `values` as a fixed-size array (one bounds check).
 #[inline(always)]
 pub(crate) fn fixed_rows<const R: usize, const C: usize>(values: &[f64]) -> [[f64; C]; R] {
