@@ -108,7 +108,8 @@
 
 use crate::error::{all_finite, ensure_finite, ensure_len, Error, Result};
 use crate::plant::{
-    array, dispatch, dot, fixed_rows, flush_tiny, positive, Dimensions, Fixed, Input, LiftedRealization,
+    dispatch, dot, dot_real, fixed_rows, flush_tiny, positive, reals, sum_real, Dimensions, Fixed, Input,
+    LiftedRealization, Real,
 };
 
 /// A weight of the cost (N1): Q (k = p, the outputs) or R (k = m, the inputs), at every sample
@@ -351,19 +352,19 @@ impl Blocks {
 /// x ← H⁻¹ x for the factor of [`factor_curvature`] (m = 1: x · (1/H)). Forced inline: it runs
 /// in the batched kernel's SIMD lanes too.
 #[inline(always)]
-fn solve_curvature(factor: &[f64], m: usize, x: &mut [f64]) {
+fn solve_curvature<T: Real>(factor: &[f64], m: usize, x: &mut [T]) {
     if m == 1 {
-        x[0] *= factor[0];
+        x[0] = x[0].scale(factor[0]);
         return;
     }
     // L y = x (forward), Lᵀ z = y (backward); the diagonal of L is stored inverted.
     for r in 0..m {
-        let s: f64 = (0..r).map(|c| factor[r * m + c] * x[c]).sum();
-        x[r] = (x[r] - s) * factor[r * m + r];
+        let s = sum_real(r, |c| x[c].scale(factor[r * m + c]));
+        x[r] = x[r].sub(s).scale(factor[r * m + r]);
     }
     for r in (0..m).rev() {
-        let s: f64 = (r + 1..m).map(|c| factor[c * m + r] * x[c]).sum();
-        x[r] = (x[r] - s) * factor[r * m + r];
+        let s = sum_real(m - r - 1, |t| x[r + 1 + t].scale(factor[(r + 1 + t) * m + r]));
+        x[r] = x[r].sub(s).scale(factor[r * m + r]);
     }
 }
 
@@ -975,25 +976,23 @@ impl NormOptimalUpdate {
 /// h_i = (Q_i D_i)ᵀ r_i + β_i + Bᵀ p_{i+1}, and p_i of (N10) left in `costate` (which holds
 /// p_{i+1} on entry; flushed: no subnormal costates). `qd` is Q_i D_i.
 #[inline(always)]
-fn backward_step<const K: usize, const M: usize, const P: usize>(
+fn backward_step<const K: usize, const M: usize, const P: usize, T: Real>(
     g: &StepFixed<K, M, P>,
     s: &Fixed<K, M, P>,
     qd: &[[f64; M]; P],
-    costate: &mut [f64; K],
-    ri: [f64; P],
-    bi: [f64; M],
-) -> [f64; M] {
-    // `array`, not `std::array::from_fn`: this runs in the batched kernel's SIMD lanes too.
-    let mut h: [f64; M] = array(|a| {
-        (0..P).map(|c| qd[c][a] * ri[c]).sum::<f64>() + bi[a] + (0..K).map(|c| s.b[c][a] * costate[c]).sum::<f64>()
-    });
-    let mut next: [f64; K] =
-        array(|j| (0..P).map(|c| g.qc_cl[c][j] * ri[c]).sum::<f64>() - (0..M).map(|c| g.k[c][j] * bi[c]).sum::<f64>());
+    costate: &mut [T; K],
+    ri: [T; P],
+    bi: [T; M],
+) -> [T; M] {
+    let mut h: [T; M] =
+        reals(|a| sum_real(P, |c| ri[c].scale(qd[c][a])).add(bi[a]).add(sum_real(K, |c| costate[c].scale(s.b[c][a]))));
+    let mut next: [T; K] =
+        reals(|j| sum_real(P, |c| ri[c].scale(g.qc_cl[c][j])).sub(sum_real(M, |c| bi[c].scale(g.k[c][j]))));
     solve_curvature(g.factor.as_flattened(), M, &mut h);
     for (row, pr) in g.a_cl.iter().zip(&*costate) {
-        next.iter_mut().zip(row).for_each(|(x, a)| *x += a * pr);
+        next.iter_mut().zip(row).for_each(|(x, a)| *x = x.add(pr.scale(*a)));
     }
-    *costate = array(|k| flush_tiny(next[k]));
+    *costate = reals(|k| next[k].flush());
     h
 }
 
@@ -1035,16 +1034,16 @@ impl<'a, const K: usize> SisoSweeps<'a, K> {
     /// Sample i of the backward sweep (gains `g` of sample i) for r_i = e_i and β_i = −ρ u_i
     /// ([`NormOptimalUpdate::backward_into`]): f_i returned, p_i left in `costate`.
     #[inline(always)]
-    pub(crate) fn backward(&self, g: &SisoStep<K>, i: usize, costate: &mut [f64; K], e: f64, u: f64) -> f64 {
+    pub(crate) fn backward<T: Real>(&self, g: &SisoStep<K>, i: usize, costate: &mut [T; K], e: T, u: T) -> T {
         let qd = if self.update.weighted_varying { self.update.weighted_fixed::<1, 1>(i) } else { self.qd };
         let rho = self.update.weights.input_weight;
-        backward_step(g, &self.model, &qd, costate, [e], [-rho * u])[0]
+        backward_step(g, &self.model, &qd, costate, [e], [u.scale(-rho)])[0]
     }
 
     /// A sample of the forward sweep (gains `g`) from its f: Δ_i returned, s(i+1) left in
     /// `state`.
     #[inline(always)]
-    pub(crate) fn forward(&self, g: &SisoStep<K>, state: &mut [f64; K], f: f64) -> f64 {
+    pub(crate) fn forward<T: Real>(&self, g: &SisoStep<K>, state: &mut [T; K], f: T) -> T {
         forward_step(g, &self.model, state, [f])[0]
     }
 }
@@ -1052,14 +1051,14 @@ impl<'a, const K: usize> SisoSweeps<'a, K> {
 /// One step of the forward sweep with fixed sizes: Δ_i = f_i − K_i s(i) (N9) returned, and
 /// s(i+1) = A_cl,i s(i) + B f_i (N10) left in `state` (flushed: no subnormal states).
 #[inline(always)]
-fn forward_step<const K: usize, const M: usize, const P: usize>(
+fn forward_step<const K: usize, const M: usize, const P: usize, T: Real>(
     g: &StepFixed<K, M, P>,
     s: &Fixed<K, M, P>,
-    state: &mut [f64; K],
-    feed: [f64; M],
-) -> [f64; M] {
-    let delta = array(|a| feed[a] - dot(&g.k[a], state));
-    *state = array(|row| flush_tiny(dot(&s.b[row], &feed) + dot(&g.a_cl[row], state)));
+    state: &mut [T; K],
+    feed: [T; M],
+) -> [T; M] {
+    let delta = reals(|a| feed[a].sub(dot_real(&g.k[a], state)));
+    *state = reals(|row| dot_real(&s.b[row], &feed).add(dot_real(&g.a_cl[row], state)).flush());
     delta
 }
 

@@ -8,8 +8,8 @@
 
 use super::LANES;
 use crate::laws::updated_input;
-use crate::norm_optimal::{SisoStep, SisoSweeps};
-use crate::plant::{array, dot, flush_tiny, SisoMatrices};
+use crate::norm_optimal::SisoSweeps;
+use crate::plant::{dot, flush_tiny, reals, SisoMatrices};
 
 /// One f64 per lane.
 pub(super) type Lanes = [f64; LANES];
@@ -141,14 +141,7 @@ fn backward<const K: usize>(sweeps: &SisoSweeps<'_, K>, u: &[Lanes], e: &[Lanes]
     assert!(u.len() == f.len() && e.len() == f.len());
     let mut costate = [[0.0; LANES]; K];
     for (i, ((fi, ui), ei)) in f.iter_mut().zip(u).zip(e).enumerate().rev() {
-        let g = sweeps.step(i);
-        for l in 0..LANES {
-            let mut p: [f64; K] = array(|k| costate[k][l]);
-            fi[l] = sweeps.backward(&g, i, &mut p, ei[l], ui[l]);
-            for (c, pk) in costate.iter_mut().zip(p) {
-                c[l] = pk;
-            }
-        }
+        *fi = sweeps.backward(&sweeps.step(i), i, &mut costate, *ei, *ui);
     }
 }
 
@@ -198,17 +191,11 @@ impl<const K: usize> NextInput<K> for Pulled<'_, '_, K> {
     #[inline(always)]
     fn next(&self, i: usize, u: &Lanes, _: &Lanes, limit: Option<f64>, sweep: &mut [Lanes; K]) -> Lanes {
         let Pulled(sweeps, f) = *self;
-        let g: SisoStep<K> = sweeps.step(i);
-        let mut out = [0.0; LANES];
-        for (l, o) in out.iter_mut().enumerate() {
-            let mut s: [f64; K] = array(|k| sweep[k][l]);
-            let v = u[l] + sweeps.forward(&g, &mut s, f[i][l]);
-            for (w, sk) in sweep.iter_mut().zip(s) {
-                w[l] = sk;
-            }
-            *o = limit.map_or(v, |m| v.clamp(-m, m));
-        }
-        out
+        let delta = sweeps.forward(&sweeps.step(i), sweep, f[i]);
+        lanes(|l| {
+            let v = u[l] + delta[l];
+            limit.map_or(v, |m| v.clamp(-m, m))
+        })
     }
 }
 
@@ -343,8 +330,8 @@ fn samples<const K: usize>(
         u[t] = ui;
         // (B2) G-part of the output, D_l u + C_l s.
         let g = lanes(|l| {
-            let s: [f64; K] = array(|k| state[k][l]);
-            let cl: [f64; K] = array(|k| c.c[k][l]);
+            let s: [f64; K] = reals(|k| state[k][l]);
+            let cl: [f64; K] = reals(|k| c.c[k][l]);
             dot(&[c.d[l]], &[ui[l]]) + dot(&cl, &s)
         });
         // (B3) y = G u + d (+ Q), e = r − y, in place.
@@ -368,8 +355,8 @@ fn samples<const K: usize>(
         let mut next = [[0.0; LANES]; K];
         for (row, next) in next.iter_mut().enumerate() {
             *next = lanes(|l| {
-                let s: [f64; K] = array(|k| state[k][l]);
-                let a: [f64; K] = array(|k| c.a[row][k][l]);
+                let s: [f64; K] = reals(|k| state[k][l]);
+                let a: [f64; K] = reals(|k| c.a[row][k][l]);
                 flush_tiny(dot(&a, &s) + dot(&[c.b[row][l]], &[ui[l]]))
             });
         }

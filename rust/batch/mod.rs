@@ -15,7 +15,9 @@
 //!
 //! The runs of a law whose update needs nothing of E_j but ‖E_j‖²
 //! ([`LawRunner::plans_from_norm`]: the adaptive law with Ψ_j of eq. 30, the law of the
-//! robustness sweeps), on a time-invariant single-input single-output plant of order ≤ 4
+//! robustness sweeps), and of norm-optimal ILC ([`LawRunner::is_norm_optimal`]: its update
+//! needs the lane's U_j and E_j and the Riccati gains of the nominal model, which every run of a
+//! sweep shares), on a time-invariant single-input single-output plant and model of order ≤ 4
 //! (HSSV: 2), with no noise or [`MeasurementNoise::Gaussian`] ([`batches`]). Every other law
 //! keeps the single-run path ([`crate::trials::run_trials`]).
 //!
@@ -41,6 +43,13 @@
 //! ‖E_{j+1}‖²: e_i² added to the run-in's or the command's sum (T1 of crate::trials)   (B4)
 //! s(i+1) = flush(A s(i) + B u_i)                    (STATE_FLUSH)                      (B5)
 //! ```
+//!
+//! For norm-optimal ILC, (B1) is the update of [`crate::norm_optimal`] in two sweeps over the
+//! horizon, with the model's gains (shared) and each lane's own state: first the backward sweep
+//! (N7, N10) of every lane, f(i) from E_j(i) and β_i = −ρ U_j(i), i = N−1 … 0 (B0); then, inside
+//! the trial's loop, the forward sweep (N9, N10) from f(i) and the box, U_{j+1}(i) =
+//! clamp(U_j(i) + Δ_i) (B1'). Both run [`crate::norm_optimal::SisoSweeps`]' steps, the single
+//! run's functions written once over [`crate::plant::Real`] (an f64, or the L lanes).
 //!
 //! U and E are updated in place: (B1) reads E_j only at sample i, before (B3) overwrites it.
 //! Each lane performs the single run's IEEE operations in its order (the very functions:

@@ -22,7 +22,9 @@ mod chunked;
 mod realization;
 mod time_varying;
 
-pub(crate) use realization::{array, dispatch, dot, fixed_rows, flush_tiny, AnySize, Fixed, FixedSize, Kernel};
+pub(crate) use realization::{
+    dispatch, dot, dot_real, fixed_rows, flush_tiny, reals, sum_real, AnySize, Fixed, FixedSize, Kernel, Real,
+};
 pub use realization::{Input, LiftedRealization, Output, Sample, SisoMatrices, STATE_FLUSH};
 pub use time_varying::TimeVaryingStateSpace;
 

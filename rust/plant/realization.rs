@@ -44,6 +44,103 @@ pub(crate) fn dot(x: &[f64], y: &[f64]) -> f64 {
     x.iter().zip(y).map(|(a, b)| a * b).sum()
 }
 
+/// A value of a recursion: one f64 (a single run), or one f64 for each of L runs side by side
+/// (`[f64; L]`, the lanes of a batched sweep, [`crate::batch`]), with the same IEEE operation
+/// applied to every lane. Code written once over `Real` computes, lane by lane, the bits the
+/// single run computes.
+pub(crate) trait Real: Copy {
+    /// `x` in every lane.
+    fn splat(x: f64) -> Self;
+    fn add(self, other: Self) -> Self;
+    fn sub(self, other: Self) -> Self;
+    /// c · self, for a coefficient c that every lane shares.
+    fn scale(self, c: f64) -> Self;
+    /// [`flush_tiny`] of every lane.
+    fn flush(self) -> Self;
+}
+
+impl Real for f64 {
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        x
+    }
+    #[inline(always)]
+    fn add(self, other: Self) -> Self {
+        self + other
+    }
+    #[inline(always)]
+    fn sub(self, other: Self) -> Self {
+        self - other
+    }
+    #[inline(always)]
+    fn scale(self, c: f64) -> Self {
+        c * self
+    }
+    #[inline(always)]
+    fn flush(self) -> Self {
+        flush_tiny(self)
+    }
+}
+
+impl<const L: usize> Real for [f64; L] {
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        [x; L]
+    }
+    #[inline(always)]
+    fn add(self, other: Self) -> Self {
+        lanewise(|l| self[l] + other[l])
+    }
+    #[inline(always)]
+    fn sub(self, other: Self) -> Self {
+        lanewise(|l| self[l] - other[l])
+    }
+    #[inline(always)]
+    fn scale(self, c: f64) -> Self {
+        lanewise(|l| c * self[l])
+    }
+    #[inline(always)]
+    fn flush(self) -> Self {
+        lanewise(|l| flush_tiny(self[l]))
+    }
+}
+
+/// `[f(0), …, f(L−1)]` by a loop (one vector instruction per operation once inlined).
+#[inline(always)]
+fn lanewise<const L: usize>(mut f: impl FnMut(usize) -> f64) -> [f64; L] {
+    let mut out = [0.0; L];
+    for (l, o) in out.iter_mut().enumerate() {
+        *o = f(l);
+    }
+    out
+}
+
+/// Σ_c coefficients[c] · x[c] over `Real`s, in the order (and with the start, −0) of the f64
+/// sum that [`dot`] is: the same bits for `f64`.
+#[inline(always)]
+pub(crate) fn dot_real<T: Real>(coefficients: &[f64], x: &[T]) -> T {
+    sum_real(coefficients.len().min(x.len()), |c| x[c].scale(coefficients[c]))
+}
+
+/// term(0) + … + term(n−1) over `Real`s, from −0 in increasing order: the f64 `Iterator::sum`
+/// of the same terms, bit for bit.
+#[inline(always)]
+pub(crate) fn sum_real<T: Real>(n: usize, term: impl Fn(usize) -> T) -> T {
+    (0..n).fold(T::splat(-0.0), |sum, c| sum.add(term(c)))
+}
+
+/// `[f(0), …, f(K−1)]` of `Real`s by a loop, inlined (`std::array::from_fn` may leave its
+/// closure out of line, where a kernel compiled for wider SIMD would call code compiled without
+/// it).
+#[inline(always)]
+pub(crate) fn reals<const K: usize, T: Real>(mut f: impl FnMut(usize) -> T) -> [T; K] {
+    let mut out = [T::splat(0.0); K];
+    for (k, o) in out.iter_mut().enumerate() {
+        *o = f(k);
+    }
+    out
+}
+
 /// A (row-major n×n), B, C_l and the scalar D_l = g_l of a single-input single-output realisation.
 pub type SisoMatrices<'a> = (&'a [f64], &'a [f64], &'a [f64], f64);
 
@@ -110,17 +207,6 @@ impl<const K: usize, const M: usize, const P: usize> Fixed<K, M, P> {
             d: std::array::from_fn(|r| std::array::from_fn(|j| s.d_l[r * M + j])),
         }
     }
-}
-
-/// `[f(0), …, f(K−1)]` by a loop, inlined (`std::array::from_fn` may leave its closure out of
-/// line, where a kernel compiled for wider SIMD would call code compiled without it).
-#[inline(always)]
-pub(crate) fn array<const K: usize>(mut f: impl FnMut(usize) -> f64) -> [f64; K] {
-    let mut out = [0.0; K];
-    for (k, o) in out.iter_mut().enumerate() {
-        *o = f(k);
-    }
-    out
 }
 
 /// A row-major R×C block of `values` as a fixed-size array (one bounds check).
