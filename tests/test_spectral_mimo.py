@@ -77,7 +77,13 @@ def _check(G: _Op) -> None:
     assert bounds.definiteness == exact.definiteness
     negative, shift, _ = sp.symmetric_part_inertia(G, 0.0)
     eig = np.linalg.eigvalsh(dense + dense.T)
-    assert negative == int(np.sum(eig < shift))
+    # A count decides the sign of M − σI up to rounding (rust/spectral/inertia): an eigenvalue
+    # within rounding of the shift may fall either way. So may LAPACK's: a plant with n = 1 and
+    # D = 0 gives G + Gᵀ a null space of dimension up to N(p − 1) (seed 2, m = p = 3, N = 20:
+    # 20 eigenvalues of size 1e−16, and the dense count at 0 is 30 where 20 are below −1e−13).
+    # Away from the shift the count is exact.
+    rounding = 8 * dim * np.finfo(float).eps * max(radius, float(np.abs(eig).max()))
+    assert int(np.sum(eig < shift - rounding)) <= negative <= int(np.sum(eig < shift + rounding)), (negative, eig)
 
 
 @settings(max_examples=20, deadline=None)

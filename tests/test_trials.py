@@ -8,6 +8,7 @@ import numpy as np
 import poilc_rs
 import pytest
 from helpers.histories import (
+    DIRECTION_FLOOR,
     FLOOR,
     RTOL,
     assert_agrees_within_conditioning,
@@ -349,10 +350,16 @@ def test_learner_agrees_with_the_reference_learner(seed, order, n, law, tmp_path
     slow = reference.Learner(reference.StateSpace(A, B, C, D), r, law, bounds=bounds)
     path = tmp_path_factory.mktemp("learner") / "state.npz"
     floor, beta_scale = None, 0.0
+    # The gradient law's β at w = 0 is set by rounding once GᵀE_j is (see DIRECTION_FLOOR).
+    stalls = isinstance(law, poilc_rs.GradientPOILC) and law.w == 0.0
+    norm_g = np.linalg.norm(G, 2)
     for j in range(30):
         if j == 15:
             slow.save(path)
             slow = reference.Learner.load(path, reference.StateSpace(A, B, C, D))
+        e = r - (G @ slow.next_input() + d)
+        if stalls and np.linalg.norm(G.T @ e) < DIRECTION_FLOOR * norm_g * np.linalg.norm(e):
+            break
         a = fast.update(plant.simulate(fast.next_input(), x0))
         b = slow.update(G @ slow.next_input() + d)
         assert a.keys() == b.keys()

@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 __all__ = [
     "CONDITIONING_FACTOR",
+    "DIRECTION_FLOOR",
     "FLOOR",
     "PERTURBATIONS",
     "RTOL",
@@ -78,6 +79,15 @@ implementations differ by up to about K·c·ε·‖E_0‖ (c ≈ 10 for the laws
 ‖E_j‖ ≥ 300·10·2.2e−16/1e−9 ≈ 7e−4 ‖E_0‖. Below FLOOR·‖E_0‖ a converged run sits on the
 rounding floor, where its stop (an exact zero in one run, 1e−17 in the other) and the laws'
 scale-invariant quantities (Owens–Feng's β at w = 0) are set by rounding, not by the algorithm."""
+
+
+DIRECTION_FLOOR = 100 * np.finfo(float).eps / RTOL
+"""Where the gradient law's β at w = 0, ‖GᵀE_j‖² / ‖GGᵀE_j‖² (scale-invariant), stops being
+determined to RTOL: as a fraction of ‖G‖₂‖E_j‖, the size of ‖GᵀE_j‖. GᵀE_j rounds at about
+ε‖G‖‖E_j‖, so on an ill-conditioned G (cond 4.5e6) whose error stalls in the directions of its
+small singular values, two correct implementations' β differ by about 3ε‖G‖‖E_j‖/‖GᵀE_j‖
+relative (measured: 2e−12 at a ratio of 1e−4, 1.2e−9 at 3e−7, while ‖E_j‖ stays at 0.2‖E_0‖,
+far above FLOOR). Comparisons stop once ‖GᵀE_j‖ < DIRECTION_FLOOR·‖G‖‖E_j‖ (2.2e−5)."""
 
 
 def compared_prefix(a: Any, b: Any, floor: float) -> tuple[int, bool]:
