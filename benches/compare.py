@@ -29,6 +29,10 @@ Rows:
   paper-consistent, w = 1), each checked to run all 300 updates before it is timed.
 * ``paper``: the whole paper case, bounds + 300 trials of the adaptive law, HSSV (both presets).
 * ``memory``: peak RSS of 300 trials at the largest N in a fresh process, against its inputs.
+* ``sweep`` (not in the default set: about two minutes): README's robustness sweep, as
+  ``poilc-rs sweep --count K/2 --no-mu --rtol 1e-3`` runs it — HSSV physical, up to 300 trials,
+  the adaptive law and norm-optimal ILC (w = 1), the eq. 66 box (continuous domain), every
+  core — for K = 10⁴ and 10⁵ runs, one run each (issue 19: 10⁵ in at most 100 s on two cores).
 """
 
 from __future__ import annotations
@@ -489,6 +493,39 @@ print(before, after, elapsed, h.updates)
 """
 
 
+SWEEP_RUNS = (10_000, 100_000)
+
+
+def rows_sweep(n: int) -> list[dict[str, object]]:
+    """The ``sweep`` row: wall time of K-run sweeps (K/2 perturbations × 2 laws), K in
+    SWEEP_RUNS, with the work the CLI's ``--rtol 1e-3`` stops at (see the module docstring)."""
+    hssv = poilc_rs.hssv
+    model = hssv.model("physical")
+    r = hssv.pitch_rate_command(hssv.time_grid(n, hssv.SAMPLING_TIME, model.relative_degree))
+    e0 = float(np.linalg.norm(r - model.free_response(hssv.INITIAL_STATE, n)))
+    laws = [poilc_rs.AdaptiveWeightPOILC(w=1.0), poilc_rs.NormOptimalILC(w=1.0)]
+    rows: list[dict[str, object]] = []
+    for runs in SWEEP_RUNS:
+        perturbations = poilc_rs.random_box(hssv.UNCERTAINTY_BOUNDS_EQ66, runs // 2, 0, domain="continuous")
+        start = time.perf_counter()
+        result = poilc_rs.sweep(
+            model,
+            r,
+            laws,
+            perturbations,
+            TRIALS,
+            x0=hssv.INITIAL_STATE,
+            tol=1e-3 * e0,
+            mu=False,
+            continuous_model=hssv.continuous_matrices(None, "physical"),
+            progress=False,
+        )
+        seconds = time.perf_counter() - start
+        assert len(result) == runs, (len(result), runs)
+        rows.append({"work": f"sweep, {runs} runs (adaptive + NOILC)", "N": n, "poilc_rs": seconds})
+    return rows
+
+
 def rows_memory(n: int) -> list[dict[str, object]]:
     """Peak RSS of 300 trials at N = n in a fresh process (ru_maxrss after the run) above the
     resident set just before it (inputs built), in units of one N-vector of float64: O(N) means
@@ -540,6 +577,7 @@ ROWS = (
     "laws",
     "constrained",
     "memory",
+    "sweep",
 )
 
 
@@ -564,7 +602,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--rows",
         nargs="+",
-        default=list(ROWS),
+        default=[row for row in ROWS if row != "sweep"],
         choices=list(ROWS),
     )
     parser.add_argument("--paper-sizes", type=int, nargs="+", default=[5000, 1_000_000])
@@ -590,6 +628,8 @@ def main(argv: list[str] | None = None) -> None:
             rows += rows_laws(n, args.repeat)
         if "constrained" in args.rows and n <= 100_000:
             rows += rows_constrained(n, args.repeat)
+        if "sweep" in args.rows:
+            rows += rows_sweep(n)
     if "paper" in args.rows:
         for n in args.paper_sizes:
             rows += rows_paper(n, args.repeat)

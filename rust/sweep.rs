@@ -36,8 +36,9 @@
 //!
 //! # Batched runs
 //!
-//! The runs of a law that allows it (the adaptive law with Ψ of eq. 30 on a time-invariant
-//! single-input single-output plant, no noise or Gaussian noise; see [`crate::batch`], which
+//! The runs of a law that allows it (the adaptive law with Ψ of eq. 30, or norm-optimal ILC
+//! with the model's gains shared, on a time-invariant single-input single-output plant, no
+//! noise or Gaussian noise; see [`crate::batch`], which
 //! states the lane layout and the maths) are made [`batch::LANES`] at a time in the SIMD lanes
 //! of one core, in batches of up to `BATCH_RUNS` rows of one law (a lane whose run stops takes
 //! the next); each row is still bit for bit its [`run_trials`](crate::trials::run_trials), and
@@ -45,8 +46,9 @@
 //! runs one row at a time.
 //!
 //! Memory: the table (about 100 bytes a row) plus, per worker thread, the buffers of one
-//! [`run_trials`](crate::trials::run_trials) (a few N-vectors) or of one batch (three N×L arrays
-//! and L run histories, see [`crate::batch`]); no N-vector is kept per finished run.
+//! [`run_trials`](crate::trials::run_trials) (a few N-vectors) or of one batch (three N×L arrays,
+//! four for norm-optimal ILC, and L run histories, see [`crate::batch`]); no N-vector is kept
+//! per finished run.
 
 use std::borrow::Cow;
 use std::ops::Range;

@@ -72,9 +72,9 @@
 //!
 //! # Memory
 //!
-//! Per batch (one per worker thread at a time): the three N×L arrays, L noise blocks, three
-//! N-vectors for trial 0, and each lane's run history (as [`crate::trials::run_trials`]'s):
-//! for N = 5000 and L = 8 about 1 MB. Nothing is N².
+//! Per batch (one per worker thread at a time): the three N×L arrays (four for norm-optimal
+//! ILC: f), L noise blocks, three N-vectors for trial 0, and each lane's run history (as
+//! [`crate::trials::run_trials`]'s): for N = 5000 and L = 8 about 1 MB. Nothing is N².
 
 mod kernel;
 
