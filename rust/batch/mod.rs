@@ -64,11 +64,13 @@
 //!
 //! A run stops at its own trial (tol, divergence, F_j = 0, the last trial); its lane takes the
 //! next run of the batch (refill), and when none is left it idles with zero coefficients and
-//! β = 0 (masked: nothing of it is read). A run that cannot finish bit for bit in a lane — its
-//! set-up or first trial fails, or its next trial overflows (then the single run ends
-//! "diverged" with U_j as final input, which the in-place update has overwritten) — is handed
-//! back (`None`) and run on the single-run path. Results depend on a run's own inputs only, so a
-//! sweep's table is the same for any batching, thread count or split.
+//! β = 0 (masked: nothing of it is read; the norm-optimal sweeps of an idle lane run on the
+//! stale U and E of its last run, finite or not, and are not read either). A run that cannot
+//! finish bit for bit in a lane — its set-up or first trial fails, or its next trial overflows
+//! (then the single run ends "diverged" with U_j as final input, which the in-place update has
+//! overwritten) — is handed back (`None`) and run on the single-run path. Results depend on a
+//! run's own inputs only, so a sweep's table is the same for any batching, thread count or
+//! split.
 //!
 //! # Memory
 //!
