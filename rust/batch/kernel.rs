@@ -276,12 +276,8 @@ impl CarryAny {
 /// One value per lane, `f(l)` for lane l (a loop over the lanes, which the compiler turns into
 /// one vector instruction per operation).
 #[inline(always)]
-fn lanes(mut f: impl FnMut(usize) -> f64) -> Lanes {
-    let mut out = [0.0; LANES];
-    for (l, o) in out.iter_mut().enumerate() {
-        *o = f(l);
-    }
-    out
+fn lanes(f: impl FnMut(usize) -> f64) -> Lanes {
+    reals(f)
 }
 
 /// (B1)–(B5) of [`super`] over one block, lane by lane: exactly the single-run fused trial

@@ -89,30 +89,20 @@ impl<const L: usize> Real for [f64; L] {
     }
     #[inline(always)]
     fn add(self, other: Self) -> Self {
-        lanewise(|l| self[l] + other[l])
+        reals(|l| self[l] + other[l])
     }
     #[inline(always)]
     fn sub(self, other: Self) -> Self {
-        lanewise(|l| self[l] - other[l])
+        reals(|l| self[l] - other[l])
     }
     #[inline(always)]
     fn scale(self, c: f64) -> Self {
-        lanewise(|l| c * self[l])
+        reals(|l| c * self[l])
     }
     #[inline(always)]
     fn flush(self) -> Self {
-        lanewise(|l| flush_tiny(self[l]))
+        reals(|l| flush_tiny(self[l]))
     }
-}
-
-/// `[f(0), …, f(L−1)]` by a loop (one vector instruction per operation once inlined).
-#[inline(always)]
-fn lanewise<const L: usize>(mut f: impl FnMut(usize) -> f64) -> [f64; L] {
-    let mut out = [0.0; L];
-    for (l, o) in out.iter_mut().enumerate() {
-        *o = f(l);
-    }
-    out
 }
 
 /// Σ_c coefficients[c] · x[c] over `Real`s, in the order (and with the start, −0) of the f64
