@@ -32,7 +32,8 @@ Rows:
 * ``sweep`` (not in the default set: about two minutes): README's robustness sweep, as
   ``poilc-rs sweep --count K/2 --no-mu --rtol 1e-3`` runs it — HSSV physical, up to 300 trials,
   the adaptive law and norm-optimal ILC (w = 1), the eq. 66 box (continuous domain), every
-  core — for K = 10⁴ and 10⁵ runs, one run each (issue 19: 10⁵ in at most 100 s on two cores).
+  core — for K = 10⁴ and 10⁵ runs at N = 5000, one run each, whatever ``--sizes`` says
+  (issue 19: 10⁵ in at most 100 s on two cores).
 """
 
 from __future__ import annotations
@@ -494,15 +495,15 @@ print(before, after, elapsed, h.updates)
 
 
 SWEEP_RUNS = (10_000, 100_000)
+SWEEP_HORIZON = 5000
 
 
-def rows_sweep(n: int) -> list[dict[str, object]]:
+def rows_sweep(n: int = SWEEP_HORIZON) -> list[dict[str, object]]:
     """The ``sweep`` row: wall time of K-run sweeps (K/2 perturbations × 2 laws), K in
     SWEEP_RUNS, with the work the CLI's ``--rtol 1e-3`` stops at (see the module docstring)."""
     hssv = poilc_rs.hssv
-    model = hssv.model("physical")
-    r = hssv.pitch_rate_command(hssv.time_grid(n, hssv.SAMPLING_TIME, model.relative_degree))
-    e0 = float(np.linalg.norm(r - model.free_response(hssv.INITIAL_STATE, n)))
+    model, r, x0 = hssv_case(n, "physical")
+    e0 = float(np.linalg.norm(r - model.free_response(x0, n)))
     laws = [poilc_rs.AdaptiveWeightPOILC(w=1.0), poilc_rs.NormOptimalILC(w=1.0)]
     rows: list[dict[str, object]] = []
     for runs in SWEEP_RUNS:
@@ -514,7 +515,7 @@ def rows_sweep(n: int) -> list[dict[str, object]]:
             laws,
             perturbations,
             TRIALS,
-            x0=hssv.INITIAL_STATE,
+            x0=x0,
             tol=1e-3 * e0,
             mu=False,
             continuous_model=hssv.continuous_matrices(None, "physical"),
@@ -628,13 +629,13 @@ def main(argv: list[str] | None = None) -> None:
             rows += rows_laws(n, args.repeat)
         if "constrained" in args.rows and n <= 100_000:
             rows += rows_constrained(n, args.repeat)
-        if "sweep" in args.rows:
-            rows += rows_sweep(n)
     if "paper" in args.rows:
         for n in args.paper_sizes:
             rows += rows_paper(n, args.repeat)
     if "memory" in args.rows:
         rows += rows_memory(max(args.sizes))
+    if "sweep" in args.rows:
+        rows += rows_sweep()
     print(
         f"machine: {platform.machine()} {platform.processor() or ''}, python {platform.python_version()}, numpy {np.__version__}"
     )

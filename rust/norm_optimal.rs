@@ -824,6 +824,13 @@ impl NormOptimalUpdate {
         (k, factor, a_cl, qc_cl)
     }
 
+    /// [`Self::step`] as fixed-size arrays, for (n, m, p) = (K, M, P).
+    #[inline(always)]
+    fn step_fixed<const K: usize, const M: usize, const P: usize>(&self, i: usize) -> StepFixed<K, M, P> {
+        let t = i.saturating_sub(self.first_varying) * StepFixed::<K, M, P>::STRIDE;
+        StepFixed::load(&self.steps[t..])
+    }
+
     /// Calls `step(i, f_i, block of step i)` for i = N−1 … 0 (`backward`) or 0 … N−1: the
     /// blocks stored for i ≥ `first_varying` in turn, and the first one, loaded once, for the
     /// steps that repeat it. One call site, so that `step` is inlined into the loop.
@@ -1027,8 +1034,7 @@ impl<'a, const K: usize> SisoSweeps<'a, K> {
     /// The gains of sample i.
     #[inline(always)]
     pub(crate) fn step(&self, i: usize) -> SisoStep<K> {
-        let t = i.saturating_sub(self.update.first_varying) * SisoStep::<K>::STRIDE;
-        SisoStep::<K>::load(&self.update.steps[t..])
+        self.update.step_fixed(i)
     }
 
     /// Sample i of the backward sweep (gains `g` of sample i) for r_i = e_i and β_i = −ρ u_i
@@ -1105,8 +1111,7 @@ impl<const K: usize, const M: usize, const P: usize> Input for Pulled<'_, K, M, 
         let (i, channel) = (k / M, k % M);
         if channel == 0 {
             let update = self.update;
-            let t = i.saturating_sub(update.first_varying) * StepFixed::<K, M, P>::STRIDE;
-            let g = StepFixed::<K, M, P>::load(&update.steps[t..]);
+            let g = update.step_fixed::<K, M, P>(i);
             let s = match update.realization.horizon() {
                 None => self.first,
                 Some(_) => Fixed::<K, M, P>::load(update.realization.at(i)),

@@ -357,11 +357,13 @@ def test_learner_agrees_with_the_reference_learner(seed, order, n, law, tmp_path
         if j == 15:
             slow.save(path)
             slow = reference.Learner.load(path, reference.StateSpace(A, B, C, D))
-        e = r - (G @ slow.next_input() + d)
-        if stalls and np.linalg.norm(G.T @ e) < DIRECTION_FLOOR * norm_g * np.linalg.norm(e):
-            break
+        y = G @ slow.next_input() + d
+        if stalls:
+            e = r - y
+            if np.linalg.norm(G.T @ e) < DIRECTION_FLOOR * norm_g * np.linalg.norm(e):
+                break
         a = fast.update(plant.simulate(fast.next_input(), x0))
-        b = slow.update(G @ slow.next_input() + d)
+        b = slow.update(y)
         assert a.keys() == b.keys()
         floor = FLOOR * b["error_norm"] if floor is None else floor
         if min(a["error_norm"], b["error_norm"]) <= floor:
