@@ -103,11 +103,13 @@ impl Generators {
         Ok(Generators { order, len, a: a.to_vec(), b: b.to_vec(), c: c.to_vec(), g_l })
     }
 
-    fn fixed<const K: usize, T: Field>(&self, sign: f64) -> ([[T; K]; K], [T; K], [T; K]) {
+    /// (A, B, s C_l) as fixed-size arrays: constants of the recursion, multiplied into it by
+    /// [`Field::scale`].
+    fn fixed<const K: usize>(&self, sign: f64) -> ([[f64; K]; K], [f64; K], [f64; K]) {
         (
-            std::array::from_fn(|r| std::array::from_fn(|j| T::constant(self.a[r * K + j]))),
-            std::array::from_fn(|r| T::constant(self.b[r])),
-            std::array::from_fn(|r| T::constant(sign * self.c[r])),
+            std::array::from_fn(|r| std::array::from_fn(|j| self.a[r * K + j])),
+            std::array::from_fn(|r| self.b[r]),
+            std::array::from_fn(|r| sign * self.c[r]),
         )
     }
 }
@@ -125,6 +127,10 @@ pub(crate) trait Field:
     /// Every component below `limit` in magnitude set to zero (see
     /// [`super::levinson::FLUSH_TO_ZERO`]).
     fn flushed(self, limit: f64) -> Self;
+    /// `self · a` for a constant `a` (a coefficient of the plant). For a [`Jet`] this is the
+    /// product with the constant jet (a, 0, 0) without its terms that are zero: the same
+    /// numbers up to the sign of a zero derivative, at a third of the multiplications.
+    fn scale(self, a: f64) -> Self;
 }
 
 #[inline(always)]
@@ -149,6 +155,10 @@ impl Field for f64 {
     fn flushed(self, limit: f64) -> Self {
         flush_below(self, limit)
     }
+    #[inline(always)]
+    fn scale(self, a: f64) -> Self {
+        self * a
+    }
 }
 
 impl Field for Jet {
@@ -164,49 +174,61 @@ impl Field for Jet {
     fn flushed(self, limit: f64) -> Self {
         Jet { v: flush_below(self.v, limit), d: flush_below(self.d, limit), dd: flush_below(self.dd, limit) }
     }
+    #[inline(always)]
+    fn scale(self, a: f64) -> Self {
+        Jet { v: self.v * a, d: self.d * a, dd: self.dd * a }
+    }
 }
 
+/// Σ_k c_k x_k in increasing k, from zero, for constant coefficients c.
 #[inline(always)]
-fn dot<const K: usize, T: Field>(x: &[T; K], y: &[T; K]) -> T {
+fn dot<const K: usize, T: Field>(c: &[f64; K], x: &[T; K]) -> T {
     let mut s = T::zero();
     for i in 0..K {
-        s = s + x[i] * y[i];
+        s = s + x[i].scale(c[i]);
     }
     s
 }
 
 /// |c| |P| |c|ᵀ: the size of the terms of c P cᵀ.
 #[inline(always)]
-fn abs_quadratic<const K: usize, T: Field>(p: &[[T; K]; K], c: &[T; K]) -> f64 {
+fn abs_quadratic<const K: usize, T: Field>(p: &[[T; K]; K], c: &[f64; K]) -> f64 {
     let mut s = 0.0;
     for i in 0..K {
         let mut row = 0.0;
         for j in 0..K {
-            row += p[i][j].value().abs() * c[j].value().abs();
+            row += p[i][j].value().abs() * c[j].abs();
         }
-        s += c[i].value().abs() * row;
+        s += c[i].abs() * row;
     }
     s
 }
 
 /// A P Aᵀ.
 #[inline(always)]
-fn congruence<const K: usize, T: Field>(a: &[[T; K]; K], p: &[[T; K]; K]) -> [[T; K]; K] {
+fn congruence<const K: usize, T: Field>(a: &[[f64; K]; K], p: &[[T; K]; K]) -> [[T; K]; K] {
     let ap: [[T; K]; K] = std::array::from_fn(|i| {
         std::array::from_fn(|j| {
             let mut s = T::zero();
             for k in 0..K {
-                s = s + a[i][k] * p[k][j];
+                s = s + p[k][j].scale(a[i][k]);
             }
             s
         })
     });
-    std::array::from_fn(|i| std::array::from_fn(|j| dot(&ap[i], &a[j])))
+    std::array::from_fn(|i| std::array::from_fn(|j| dot(&a[j], &ap[i])))
 }
 
+/// A x for a constant A.
 #[inline(always)]
-fn mat_vec<const K: usize, T: Field>(a: &[[T; K]; K], x: &[T; K]) -> [T; K] {
+fn mat_vec<const K: usize, T: Field>(a: &[[f64; K]; K], x: &[T; K]) -> [T; K] {
     std::array::from_fn(|i| dot(&a[i], x))
+}
+
+/// P c for a constant c.
+#[inline(always)]
+fn times_constant<const K: usize, T: Field>(p: &[[T; K]; K], c: &[f64; K]) -> [T; K] {
+    std::array::from_fn(|i| dot(c, &p[i]))
 }
 
 /// The LDLᵀ pivots of s(G + Gᵀ) − σI in order, each passed to `pivot` with the size of the
@@ -218,18 +240,18 @@ fn symmetric_pivots<const K: usize, T: Field>(
     sigma: T,
     mut pivot: impl FnMut(T, f64) -> bool,
 ) -> bool {
-    let (a, b, c) = gen.fixed::<K, T>(sign);
+    let (a, b, c) = gen.fixed::<K>(sign);
     let delta = T::constant(2.0 * sign * gen.g_l) - sigma;
     let mut p = [[T::zero(); K]; K];
     for _ in 0..gen.len {
-        let h = mat_vec(&p, &c);
+        let h = times_constant(&p, &c);
         let d = delta - dot(&c, &h);
         if !pivot(d, delta.value().abs() + abs_quadratic(&p, &c)) {
             return false;
         }
         let inv = T::constant(1.0) / d;
         let ah = mat_vec(&a, &h);
-        let v: [T; K] = std::array::from_fn(|i| b[i] - ah[i]);
+        let v: [T; K] = std::array::from_fn(|i| T::constant(b[i]) - ah[i]);
         let apa = congruence(&a, &p);
         let v_over_d: [T; K] = std::array::from_fn(|i| v[i] * inv);
         p = std::array::from_fn(|i| std::array::from_fn(|j| apa[i][j] + v_over_d[i] * v[j]));
@@ -241,13 +263,13 @@ fn symmetric_pivots<const K: usize, T: Field>(
 /// sample, passed to `pivot` as in [`symmetric_pivots`].
 #[inline(always)]
 fn gram_pivots<const K: usize, T: Field>(gen: &Generators, sigma: T, mut pivot: impl FnMut(T, f64) -> bool) -> bool {
-    let (a, b, c) = gen.fixed::<K, T>(1.0);
+    let (a, b, c) = gen.fixed::<K>(1.0);
     let g = T::constant(gen.g_l);
     let gamma2 = T::zero() - sigma;
     let one = T::constant(1.0);
     let mut p = [[T::zero(); K]; K];
     for _ in 0..gen.len {
-        let h = mat_vec(&p, &c);
+        let h = times_constant(&p, &c);
         let p1 = one - dot(&c, &h);
         if !pivot(p1, 1.0 + abs_quadratic(&p, &c)) {
             return false;
@@ -260,7 +282,7 @@ fn gram_pivots<const K: usize, T: Field>(gen: &Generators, sigma: T, mut pivot: 
         }
         let inv2 = one / p2;
         let ah = mat_vec(&a, &h);
-        let w: [T; K] = std::array::from_fn(|i| b[i] + ratio * ah[i]);
+        let w: [T; K] = std::array::from_fn(|i| T::constant(b[i]) + ratio * ah[i]);
         let (ah1, w2): ([T; K], [T; K]) = (std::array::from_fn(|i| ah[i] * inv1), std::array::from_fn(|i| w[i] * inv2));
         let apa = congruence(&a, &p);
         p = std::array::from_fn(|i| std::array::from_fn(|j| apa[i][j] + ah1[i] * ah[j] + w2[i] * w[j]));
@@ -385,8 +407,8 @@ struct BlockGenerators {
 /// The coefficients of one sample of the block recursion: A, the `width` rows of c̃ and
 /// columns of b̃ (each an n-vector), and δ̃ − σE (width × width, row-major).
 struct BlockCoefficients<const K: usize, T> {
-    a: [[T; K]; K],
-    c: Vec<[T; K]>,
+    a: [[f64; K]; K],
+    c: Vec<[f64; K]>,
     b: Vec<[T; K]>,
     delta: Vec<T>,
 }
@@ -423,14 +445,13 @@ impl BlockGenerators {
     fn load<const K: usize, T: Field>(&self, i: usize, sigma: T, out: &mut BlockCoefficients<K, T>) {
         let s = self.realization.at(i);
         let (m, p, w) = (self.realization.inputs(), self.realization.outputs(), self.width);
-        out.a = std::array::from_fn(|r| std::array::from_fn(|j| T::constant(s.a[r * K + j])));
+        out.a = std::array::from_fn(|r| std::array::from_fn(|j| s.a[r * K + j]));
         let b_col = |col: usize| -> [T; K] { std::array::from_fn(|r| T::constant(s.b[r * m + col])) };
         let identity = |r: usize, q: usize| if r == q { 1.0 } else { 0.0 };
         match self.matrix {
             CountedMatrix::NegatedGram => {
                 for r in 0..w {
-                    out.c[r] =
-                        if r < p { std::array::from_fn(|j| T::constant(s.c_l[r * K + j])) } else { [T::zero(); K] };
+                    out.c[r] = if r < p { std::array::from_fn(|j| s.c_l[r * K + j]) } else { [0.0; K] };
                     out.b[r] = if r < p { [T::zero(); K] } else { b_col(r - p) };
                     for q in 0..w {
                         out.delta[r * w + q] = match (r < p, q < p) {
@@ -445,7 +466,7 @@ impl BlockGenerators {
             matrix => {
                 let sign = matrix.sign();
                 for r in 0..w {
-                    out.c[r] = std::array::from_fn(|j| T::constant(sign * s.c_l[r * K + j]));
+                    out.c[r] = std::array::from_fn(|j| sign * s.c_l[r * K + j]);
                     out.b[r] = b_col(r);
                     for q in 0..w {
                         out.delta[r * w + q] = T::constant(sign * (s.d_l[r * m + q] + s.d_l[q * m + r]))
@@ -468,8 +489,8 @@ fn block_pivots<const K: usize, T: Field>(
 ) -> bool {
     let w = gen.width;
     let mut co = BlockCoefficients::<K, T> {
-        a: [[T::zero(); K]; K],
-        c: vec![[T::zero(); K]; w],
+        a: [[0.0; K]; K],
+        c: vec![[0.0; K]; w],
         b: vec![[T::zero(); K]; w],
         delta: vec![T::zero(); w * w],
     };
@@ -488,7 +509,7 @@ fn block_pivots<const K: usize, T: Field>(
         // beyond them.
         let rows = gen.c_rows;
         for (hr, cr) in h.iter_mut().zip(&co.c).take(rows) {
-            *hr = mat_vec(&p, cr);
+            *hr = times_constant(&p, cr);
         }
         for r in 0..w {
             for q in 0..w {
