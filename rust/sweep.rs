@@ -198,9 +198,16 @@ pub struct SweepTable {
     pub mu_evaluations: usize,
 }
 
-/// Rows of one law a batch runs in the lanes of one core ([`crate::batch`]): a few runs per
-/// lane, so that lanes whose runs stop early take the next.
-const BATCH_RUNS: usize = 4 * batch::LANES;
+/// Rows of one law a batch runs in the lanes of one core ([`crate::batch`]): several runs per
+/// lane, so that lanes whose runs stop early take the next. A batch lasts as long as its
+/// slowest lane, and norm-optimal runs differ widely in length: in the HSSV sweep with
+/// `--rtol 1e-3` their updates have median 15, mean 22, and 0.7 % of the runs make all 300.
+/// With 4 runs a lane (32 runs) the lanes idled through much of each batch's end; with 16
+/// (128 runs) a 2000-run norm-optimal sweep in chunks of 1000 rows took 2.0–2.2 s against
+/// 2.7–3.0 s on one thread, the same rows bit for bit (32 runs a lane: no faster again). The
+/// adaptive law's runs all make 300 updates and are indifferent to it. Chunks of a sweep
+/// should hold several batches of each law (`default_chunk_size` on the Python side).
+pub const BATCH_RUNS: usize = 16 * batch::LANES;
 
 /// A piece of a sweep's work for one worker.
 enum Work {

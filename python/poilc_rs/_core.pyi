@@ -60,6 +60,7 @@ __all__ = [
     "RELATIVE_DEGREE_RTOL",
     "SPECTRAL_METHODS",
     "STOP_REASONS",
+    "SWEEP_BATCH_RUNS",
     "SWEEP_COLUMNS",
     "SWEEP_STOP_NAMES",
     "THEOREM2_MU_BOUND",
@@ -528,6 +529,8 @@ class Learner:
 SWEEP_STOP_NAMES: tuple[str, ...]
 # (name, NumPy dtype) of each column of a sweep table, in order
 SWEEP_COLUMNS: list[tuple[str, str]]
+# rows of one law a batch runs in the SIMD lanes of one core (rust/sweep.rs BATCH_RUNS)
+SWEEP_BATCH_RUNS: int
 MU_COMPUTED: int
 MU_NOT_REQUESTED: int
 MU_FAILED: int

@@ -183,6 +183,7 @@ pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySweep>()?;
     m.add("SWEEP_STOP_NAMES", pyo3::types::PyTuple::new(m.py(), STOP_NAMES)?)?;
     m.add("SWEEP_COLUMNS", SWEEP_COLUMNS.to_vec())?;
+    m.add("SWEEP_BATCH_RUNS", crate::sweep::BATCH_RUNS)?;
     m.add("MU_COMPUTED", MU_COMPUTED)?;
     m.add("MU_NOT_REQUESTED", MU_NOT_REQUESTED)?;
     m.add("MU_FAILED", MU_FAILED)?;

@@ -175,12 +175,19 @@ def _matrix(array: Any, columns: int | None = None) -> FloatArray:
 
 
 def default_chunk_size(rows: int, rows_per_perturbation: int) -> int:
-    """About rows/100 (a progress bar of about 100 steps), rounded up to a multiple of
-    (cores × one perturbation's rows) and at least twice that, so that each chunk keeps every
-    core busy (μ is parallel over perturbations, the runs over rows)."""
+    """About rows/100 (a progress bar of about 100 steps) but at least
+    ``4 · cores · SWEEP_BATCH_RUNS`` rows, rounded up to a multiple of (cores × one
+    perturbation's rows) and at least twice that, so that each chunk keeps every core busy (μ
+    is parallel over perturbations, the runs over rows).
+
+    The lower limit is for the batched laws (``rust/batch``): their runs advance in batches of
+    ``SWEEP_BATCH_RUNS`` rows of one law, and a chunk that holds fewer cuts its batches short
+    (a batch lasts as long as its slowest lane). A 10⁴-run HSSV sweep (adaptive law and
+    norm-optimal ILC, ``--rtol 1e-3``, two cores) took 15.0 s in chunks of 100 rows (rows/100)
+    and 9.8 s in chunks of 512 or 1000 rows."""
     cores = os.cpu_count() or 1
     unit = rows_per_perturbation * cores  # whole perturbations, a multiple of the cores
-    rows_per_step = -(-rows // 100)  # ceil(rows / 100)
+    rows_per_step = max(-(-rows // 100), 4 * cores * _core.SWEEP_BATCH_RUNS)  # ceil(rows / 100), or more
     units = -(-rows_per_step // unit)  # ceil(rows_per_step / unit)
     return max(2 * unit, units * unit)
 
