@@ -268,7 +268,10 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--threads", type=positive_int, default=None, help="Rust threads (default: all cores)")
     parser.add_argument(
-        "--chunk-size", type=positive_int, default=None, help="rows per chunk (default: about rows/100)"
+        "--chunk-size",
+        type=positive_int,
+        default=None,
+        help="rows per chunk (default: about rows/100, at least four batches a core: sweeps.default_chunk_size)",
     )
     parser.add_argument(
         "--dask",

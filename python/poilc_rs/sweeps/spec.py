@@ -135,8 +135,8 @@ class SweepSpec:
         )
 
     def chunks(self, chunk_size: int | None = None) -> list[tuple[int, int]]:
-        """Row ranges covering 0 … rows−1 in order. ``chunk_size`` rows each (default: about
-        rows/100, at least one perturbation's rows); rounded up to whole perturbations when it
+        """Row ranges covering 0 … rows−1 in order. ``chunk_size`` rows each (default:
+        :func:`default_chunk_size`); rounded up to whole perturbations when it
         is at least one perturbation's rows, so that μ is computed once per perturbation."""
         per = self.rows_per_perturbation
         size = default_chunk_size(self.rows, per) if chunk_size is None else as_count(chunk_size, "chunk_size")
