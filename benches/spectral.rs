@@ -1,5 +1,7 @@
 //! Spectral bounds of the two HSSV models ([`common::hssv`]) at N = 1000 … 10⁶, matrix-free,
-//! and one inertia count of G + Gᵀ − σI each way (state space, O(N); Levinson, O(N²)). Run: `cargo bench --bench spectral`.
+//! and one inertia count of G + Gᵀ − σI each way (state space, O(N); Levinson, O(N²)), and the
+//! state-space count's Laguerre sums (the same sweep in σ-derivative arithmetic, below the
+//! spectrum so that it runs the whole horizon). Run: `cargo bench --bench spectral`.
 
 use std::time::Instant;
 
@@ -23,8 +25,14 @@ fn counts(c: &mut Criterion) {
         group.sample_size(10);
         let mut sym = StateSpaceCount::new(realization, g, CountedMatrix::SymmetricPart).unwrap();
         group.bench_function("state_space_symmetric", |b| b.iter(|| sym.count(0.5).unwrap()));
+        // λ_min(G + Gᵀ) = 0.60 and S² = 4.5e4 (N ≥ 1000): these shifts lie below the spectra.
+        assert!(sym.laguerre_sums(0.5).is_some() && sym.count(0.5).unwrap().negative == 0);
+        group.bench_function("state_space_symmetric_laguerre", |b| b.iter(|| sym.laguerre_sums(0.5).unwrap()));
         let mut gram = StateSpaceCount::new(realization, g, CountedMatrix::NegatedGram).unwrap();
         group.bench_function("state_space_singular_values", |b| b.iter(|| gram.count(-4.0e4).unwrap()));
+        assert!(gram.laguerre_sums(-5.0e4).is_some());
+        group
+            .bench_function("state_space_singular_values_laguerre", |b| b.iter(|| gram.laguerre_sums(-5.0e4).unwrap()));
         let mut levinson = ToeplitzCount::new(&t).unwrap();
         group.bench_function("levinson", |b| b.iter(|| levinson.count(0.5).unwrap()));
         group.finish();

@@ -58,7 +58,10 @@
 //!
 //! Run in [`Jet`] arithmetic (values with their first two σ-derivatives), the same recursions
 //! give Laguerre's sums S₁, S₂ (module docs of [`super`]) for the refinement of
-//! [`super::refine_min_eigenvalue`], at about four times the cost of a count.
+//! [`super::refine_min_eigenvalue`], at about 3.5–4 times the cost of a count (`cargo bench
+//! --bench spectral`, the `_laguerre` rows: 345 against 95 µs for G + Gᵀ at N = 5000, 559 against
+//! 148 µs for K, one run under a load of 3), the plant's coefficients entering by
+//! [`Field::scale`].
 //!
 //! A pivot counts as zero when it is within [`super::PIVOT_ZERO_FACTOR`]·ε of the size of the terms it
 //! came from (δ − σ and |C_l| |P| |C_l|ᵀ; γ² and g_l²/|p₁|); the count is then repeated at a
