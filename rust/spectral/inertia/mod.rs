@@ -50,6 +50,17 @@ pub const MAX_SHIFT_NUDGES: usize = 8;
 /// `COUNT_ROUNDING_FACTOR · ε · ‖M‖₂` on each side (the Ritz side has its own allowance).
 pub const COUNT_ROUNDING_FACTOR: f64 = 16.0;
 
+/// Counts [`refine_min_eigenvalue`] may spend closing an isolated λ_min's bracket from above
+/// before Laguerre's sweeps: each is a plain count at `hi − 0.999·tol`, and each that still finds
+/// λ_min below it lowers `hi` by that much. The first is always tried; a further one only when
+/// the square-root law through (hi, 1) and the counted point above puts λ_min within the
+/// tolerance below `hi`. Laguerre converges only linearly where λ_min has close neighbours
+/// above it (rate about 1 − 1/√m, m of them nearer than σ is to λ_min), at 3.5–4 times a count
+/// a sweep: on the physical HSSV model (N = 5000; λ_min = 0.6038, three more eigenvalues within
+/// 7e−10 of it) the first closing count left λ_min 2.4e−11 below `hi`, and Laguerre took seven
+/// sweeps where a second closing count finished.
+pub const CLOSING_COUNTS: usize = 3;
+
 /// Cap on the counts and sweeps of one [`refine_min_eigenvalue`] (it needs a few dozen; the
 /// cap only guards against a pathological rounding loop).
 pub const MAX_REFINEMENT_SWEEPS: usize = 200;
@@ -245,7 +256,7 @@ fn narrow<C: InertiaCount + ?Sized>(
 /// each): at the point the square-root law of eigenvalue counts near a quadratic extreme of the
 /// symbol predicts for λ_min from the two lowest nonzero counts (n(σ) ≈ √((σ − λ_min)/c)),
 /// safeguarded to the middle 90 % of the bracket, else at the midpoint. Once λ_min is alone
-/// below `hi`, one count just below `hi` may close the bracket; else Laguerre's step
+/// below `hi`, up to [`CLOSING_COUNTS`] counts just below `hi` may close the bracket; else Laguerre's step
 /// σ + N/(S₁ + √((N−1)(N S₂ − S₁²))) ([`InertiaCount::laguerre_sums`]) from σ < λ_min stays
 /// below λ_min (all roots of det(M − σI) are real) and converges to it, cubically once σ is
 /// closer to λ_min than λ_min is to the next eigenvalue (linearly, at rate about 1 − 1/√m, with
@@ -263,7 +274,7 @@ pub fn refine_min_eigenvalue<C: InertiaCount + ?Sized>(
     let abs_tol = abs_tol.max(4.0 * f64::EPSILON * lo.abs().max(hi.abs()));
     let mut work = 0usize;
     let mut laguerre_from = lo;
-    let mut closing_tried = false;
+    let mut closings = 0usize;
     let nf = counter.dim() as f64;
     while hi - lo > abs_tol {
         work += 1;
@@ -298,11 +309,17 @@ pub fn refine_min_eigenvalue<C: InertiaCount + ?Sized>(
             continue;
         }
         // λ_min alone below hi. The split that isolated it aimed just above it, so first try
-        // to close the bracket from above with one count.
-        if !closing_tried {
-            closing_tried = true;
+        // to close the bracket from above with a count, and again (up to CLOSING_COUNTS) while
+        // the square-root law n² ≈ (σ − λ_min)/c through (hi, 1) and `above` puts λ_min within
+        // the tolerance below hi (λ_min ≈ hi − c).
+        let near = above.is_some_and(|(s2, c2)| (s2 - hi) / ((c2 * c2 - 1) as f64) < abs_tol);
+        if closings < CLOSING_COUNTS && (closings == 0 || near) {
+            closings += 1;
             let closing = hi - 0.999 * abs_tol;
             if closing > lo && narrow(counter, closing, &mut lo, &mut hi, &mut work)? == 0 {
+                continue;
+            }
+            if closings > 1 {
                 continue;
             }
         }
@@ -384,6 +401,48 @@ mod tests {
         assert!(b.lower <= 1.0 && 1.0 <= b.upper, "{b:?}");
         assert!(b.upper - b.lower <= 1e-12 + 2.0 * rounding, "{b:?}");
         assert!(counts <= 80, "{counts} counts");
+    }
+
+    /// [`Diagonal`], counting its Laguerre sweeps.
+    struct CountingSums {
+        diagonal: Diagonal,
+        sums: usize,
+    }
+
+    impl InertiaCount for CountingSums {
+        fn describe(&self) -> &'static str {
+            self.diagonal.describe()
+        }
+        fn dim(&self) -> usize {
+            self.diagonal.dim()
+        }
+        fn norm(&self) -> f64 {
+            self.diagonal.norm()
+        }
+        fn sweep(&mut self, sigma: f64) -> Option<usize> {
+            self.diagonal.sweep(sigma)
+        }
+        fn laguerre_sums(&mut self, sigma: f64) -> Option<(f64, f64)> {
+            self.sums += 1;
+            self.diagonal.laguerre_sums(sigma)
+        }
+    }
+
+    #[test]
+    fn an_isolated_lambda_min_just_below_hi_is_closed_by_counts_not_laguerre() {
+        // λ_min = 1 alone below hi = 1 + 1.5 tol, three neighbours within 9 tol above it, the
+        // lower end 1000 tol below: Laguerre from there sees a cluster of four and halves the
+        // distance a sweep (rate 1 − 1/√4), while the square-root law through (hi, 1) and the
+        // point above (count 4) puts λ_min within tol below hi. One closing count leaves λ_min
+        // below it; the second closes the bracket.
+        let tol = 1e-9;
+        let mut values = vec![1.0, 1.0 + 3.0 * tol, 1.0 + 6.0 * tol, 1.0 + 9.0 * tol];
+        values.extend((0..50).map(|k| 2.0 + k as f64));
+        let mut m = CountingSums { diagonal: Diagonal { values }, sums: 0 };
+        let (lo, hi) = (1.0 - 1000.0 * tol, 1.0 + 1.5 * tol);
+        let (lower, upper, _) = refine_min_eigenvalue(&mut m, lo, (hi, 1), Some((1.0 + 9.5 * tol, 4)), tol).unwrap();
+        assert!(lower <= 1.0 && 1.0 <= upper && upper - lower <= tol, "[{lower}, {upper}]");
+        assert!(m.sums <= 1, "{} Laguerre sweeps", m.sums);
     }
 
     #[test]
