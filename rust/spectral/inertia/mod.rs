@@ -256,8 +256,8 @@ fn narrow<C: InertiaCount + ?Sized>(
 /// each): at the point the square-root law of eigenvalue counts near a quadratic extreme of the
 /// symbol predicts for λ_min from the two lowest nonzero counts (n(σ) ≈ √((σ − λ_min)/c)),
 /// safeguarded to the middle 90 % of the bracket, else at the midpoint. Once λ_min is alone
-/// below `hi`, up to [`CLOSING_COUNTS`] counts just below `hi` may close the bracket; else Laguerre's step
-/// σ + N/(S₁ + √((N−1)(N S₂ − S₁²))) ([`InertiaCount::laguerre_sums`]) from σ < λ_min stays
+/// below `hi`, up to [`CLOSING_COUNTS`] counts just below `hi` may close the bracket; else
+/// Laguerre's step σ + N/(S₁ + √((N−1)(N S₂ − S₁²))) ([`InertiaCount::laguerre_sums`]) from σ < λ_min stays
 /// below λ_min (all roots of det(M − σI) are real) and converges to it, cubically once σ is
 /// closer to λ_min than λ_min is to the next eigenvalue (linearly, at rate about 1 − 1/√m, with
 /// m eigenvalues nearer than that: hence the counts first). Each sweep certifies
@@ -311,15 +311,15 @@ pub fn refine_min_eigenvalue<C: InertiaCount + ?Sized>(
         // λ_min alone below hi. The split that isolated it aimed just above it, so first try
         // to close the bracket from above with a count, and again (up to CLOSING_COUNTS) while
         // the square-root law n² ≈ (σ − λ_min)/c through (hi, 1) and `above` puts λ_min within
-        // the tolerance below hi (λ_min ≈ hi − c).
-        let near = above.is_some_and(|(s2, c2)| (s2 - hi) / ((c2 * c2 - 1) as f64) < abs_tol);
-        if closings < CLOSING_COUNTS && (closings == 0 || near) {
+        // the tolerance below hi (λ_min ≈ hi − c). A first closing count that finds λ_min below
+        // it goes on to Laguerre's step in the same pass (the rule before there were more); a
+        // later one goes back to the test of the loop. (Inside the loop hi − lo > abs_tol, so
+        // the closing shift always lies above lo.)
+        let near = || above.is_some_and(|(s2, c2)| (s2 - hi) / ((c2 * c2 - 1) as f64) < abs_tol);
+        if closings < CLOSING_COUNTS && (closings == 0 || near()) {
             closings += 1;
-            let closing = hi - 0.999 * abs_tol;
-            if closing > lo && narrow(counter, closing, &mut lo, &mut hi, &mut work)? == 0 {
-                continue;
-            }
-            if closings > 1 {
+            let below = narrow(counter, hi - 0.999 * abs_tol, &mut lo, &mut hi, &mut work)?;
+            if below == 0 || closings > 1 {
                 continue;
             }
         }
