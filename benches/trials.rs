@@ -16,6 +16,7 @@ use poilc_rs::filters::ModelFreeMethod;
 use poilc_rs::laws::{FSign, InitialF, Law, LawKind, PlantConstants, Psi};
 use poilc_rs::lifted::LiftedOperator;
 use poilc_rs::noise::{fill_standard_normal, MeasurementNoise};
+use poilc_rs::plant::Simulation;
 use poilc_rs::spectral::{spectral_bounds, SpectralMethod, SpectralOptions};
 use poilc_rs::trials::{run_trials, Plant, StopReason, TrialOptions};
 
@@ -70,7 +71,9 @@ fn trials(c: &mut Criterion) {
             ("model_free", model_free.clone(), &quiet, false),
             ("model_free_gaussian_noise", model_free, &noise, false),
         ];
-        let options = TrialOptions { trials: 300, tol: None, record_outputs: false, run_in: 0 };
+        // The default simulation: chunked from CHUNKED_MIN_SAMPLES samples on, as run_trials runs.
+        let options =
+            TrialOptions { trials: 300, tol: None, record_outputs: false, run_in: 0, simulation: Simulation::Auto };
         let mut group = c.benchmark_group(format!("trials_300/N={n}"));
         group.sample_size(10);
         if n >= 100_000 {

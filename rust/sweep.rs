@@ -61,7 +61,7 @@ use crate::error::{ensure_finite, ensure_len, Error, Result};
 use crate::laws::{Law, LawRunner, Precomputed};
 use crate::lifted::LiftedOperator;
 use crate::noise::MeasurementNoise;
-use crate::plant::StateSpace;
+use crate::plant::{Simulation, StateSpace};
 use crate::spectral::SpectralOptions;
 use crate::trials::{run_trials_precomputed, Plant, StopReason, TrialHistory, TrialOptions};
 #[cfg(test)]
@@ -408,7 +408,14 @@ impl Sweep {
 
     /// The trial options of every run.
     fn options(&self) -> TrialOptions {
-        TrialOptions { trials: self.spec.trials, tol: self.spec.tol, record_outputs: false, run_in: self.spec.run_in }
+        TrialOptions {
+            trials: self.spec.trials,
+            tol: self.spec.tol,
+            record_outputs: false,
+            run_in: self.spec.run_in,
+            // The batched lanes run the sequential recursion: every row is its run's bits.
+            simulation: Simulation::Sequential,
+        }
     }
 
     /// Run (p, s)'s own inputs: the perturbed plant's G, d (its free response from x0 plus the
@@ -774,7 +781,13 @@ mod tests {
             let mut d = plant.free_response(&[0.0, 0.1], n).unwrap();
             d.iter_mut().zip(s.disturbance.as_ref().unwrap()).for_each(|(f, d)| *f += d);
             let noise = MeasurementNoise::Gaussian { variance: 1e-4, seed: s.seeds[si], same_every_trial: false };
-            let opts = TrialOptions { trials: 25, tol: Some(0.5), record_outputs: false, run_in: 0 };
+            let opts = TrialOptions {
+                trials: 25,
+                tol: Some(0.5),
+                record_outputs: false,
+                run_in: 0,
+                simulation: Simulation::Auto,
+            };
             let h = run_trials(
                 &LiftedOperator::from_plant(&s.model, n).unwrap(),
                 &Plant { operator: &op, free_response: &d },

@@ -45,7 +45,7 @@ use crate::laws::{updated_input, InputUpdate, Law, LawRunner, Precomputed, Step,
 use crate::lifted::{LiftedOperator, LinearOperator};
 use crate::noise::{MeasurementNoise, TrialNoise};
 use crate::norm_optimal::PulledInput;
-use crate::plant::{dot, AnySize, FixedSize, Input, Kernel, LiftedRealization, Output};
+use crate::plant::{dot, AnySize, FixedSize, Input, Inputs, Kernel, LiftedRealization, Output, Simulation};
 
 /// The run stops as "diverged" when ‖E_j‖ exceeds this factor times ‖E_0‖.
 pub const DIVERGENCE_FACTOR: f64 = 1e6;
@@ -101,6 +101,9 @@ pub struct TrialOptions {
     /// Samples of the run-in window at the start of the horizon, excluded from the reported
     /// norms (T1); 0 for none.
     pub run_in: usize,
+    /// The recursion the plant is simulated with (each trial's Y = G_plant U + d); the law's
+    /// own model products are not affected.
+    pub simulation: Simulation,
 }
 
 /// The history of a run; per-update vectors are `None` where the law does not define them.
@@ -242,7 +245,7 @@ pub fn run_trials_precomputed(
     // An experiment's Gaussian noise, drawn a block at a time (model-free laws).
     let mut experiment_noise = Vec::new();
 
-    let sensor = Sensor::new(plant.free_response, noise, reference, skip);
+    let sensor = Sensor::new(plant.free_response, noise, reference, skip, options.simulation);
     // Measures trial j with input u into y, e; returns (‖E_j‖², ‖E_j‖²_cmd) (non-finite on
     // overflow).
     let measure =
@@ -628,12 +631,68 @@ pub(crate) type Norms = (f64, f64);
 /// What turns the plant's G U into the measured error: d, the noise and the reference; the
 /// first `skip` entries (the run-in) are left out of the reported norm (T1).
 pub(crate) struct Sensor<'a> {
-    free_response: &'a [f64],
+    samples: Samples<'a>,
     noise: &'a MeasurementNoise,
-    reference: &'a [f64],
-    skip: usize,
+    /// How the plant's G U is computed ([`Self::measure`], [`Self::fused`]).
+    simulation: Simulation,
     /// A Gaussian trial's noise, drawn a block at a time ([`Self::trial_noise`]).
     noise_buffer: RefCell<NoiseTable>,
+}
+
+/// What a sample of the measurement reads: d, r and the run-in's length. Kept apart from the
+/// [`Sensor`] and copied into the fused loop by value: the sensor's `RefCell` makes a `&Sensor`
+/// a pointer LLVM must assume every store of the loop may write through, so it reloaded these
+/// fields from the sensor after each store to y and e, and spilled the recursion's state and
+/// the sums to the stack for the registers they took.
+#[derive(Clone, Copy)]
+struct Samples<'a> {
+    free_response: &'a [f64],
+    reference: &'a [f64],
+    skip: usize,
+}
+
+impl Samples<'_> {
+    /// Sample i of a trial whose G U there is `g`: (y_i, e_i) with y_i = g + d_i + Q(i) and
+    /// e_i = r_i − y_i, the noise as `noise.add(i, ·)`. Both measurement paths use it.
+    #[inline(always)]
+    fn sample(self, noise: impl AddNoise, i: usize, g: f64) -> (f64, f64) {
+        let yi = noise.add(i, g + self.free_response[i]);
+        (yi, self.reference[i] - yi)
+    }
+
+    /// With `y` = G U: y_i = g_i + d_i + Q(i), e_i = r_i − y_i in place, and the norms (T1):
+    /// the run-in's and the command's sums each in index order, as [`Self::accumulate`] adds
+    /// them, but over the two ranges in turn, so that each sum stays in a register (with one
+    /// loop choosing between them a sample, both lived on the stack, a store-to-load
+    /// forwarding on every addition's chain).
+    #[inline(always)]
+    fn measure(self, noise: impl AddNoise, y: &mut [f64], e: &mut [f64]) -> Norms {
+        assert_eq!(y.len(), e.len());
+        let split = self.skip.min(y.len());
+        let (y_head, y_cmd) = y.split_at_mut(split);
+        let (e_head, e_cmd) = e.split_at_mut(split);
+        let sum = |offset: usize, y: &mut [f64], e: &mut [f64]| {
+            let mut sum = 0.0;
+            for (i, (yi, ei)) in y.iter_mut().zip(e.iter_mut()).enumerate() {
+                (*yi, *ei) = self.sample(noise, offset + i, *yi);
+                sum += *ei * *ei;
+            }
+            sum
+        };
+        let head = sum(0, y_head, e_head);
+        let cmd = sum(split, y_cmd, e_cmd);
+        (head + cmd, cmd)
+    }
+
+    /// Adds e_i² to the run-in's sum `head` or the command's `sum` (T1).
+    #[inline(always)]
+    fn accumulate(self, i: usize, ei: f64, head: &mut f64, sum: &mut f64) {
+        if i < self.skip {
+            *head += ei * ei;
+        } else {
+            *sum += ei * ei;
+        }
+    }
 }
 
 /// The Gaussian noise of the trial last measured, as a table ([`Sensor::trial_noise`]).
@@ -652,19 +711,23 @@ fn add_experiment_noise(out: &mut [f64], q: TrialNoise<'_>, trial: TrialNoise<'_
 }
 
 impl<'a> Sensor<'a> {
-    /// The sensor of a run: d = `free_response`, the noise, r = `reference` and the run-in's
-    /// `skip` entries.
+    /// The sensor of a run: d = `free_response`, the noise, r = `reference`, the run-in's
+    /// `skip` entries and the `simulation` of the plant.
     pub(crate) fn new(
         free_response: &'a [f64],
         noise: &'a MeasurementNoise,
         reference: &'a [f64],
         skip: usize,
+        simulation: Simulation,
     ) -> Self {
-        Sensor { free_response, noise, reference, skip, noise_buffer: RefCell::default() }
+        let samples = Samples { free_response, reference, skip };
+        Sensor { samples, noise, simulation, noise_buffer: RefCell::default() }
     }
 
     /// Trial `trial` with input `u` on the plant `operator`: y = G u + d + Q, e = r − y; returns
-    /// the norms (non-finite on overflow).
+    /// the norms (non-finite on overflow). G u as the fused loop computes it ([`Self::fused`]):
+    /// by the chunked recursion where the sensor's [`Simulation`] chooses it and the plant is a
+    /// realisation, else by `apply`.
     pub(crate) fn measure(
         &self,
         operator: &dyn LinearOperator,
@@ -673,8 +736,19 @@ impl<'a> Sensor<'a> {
         y: &mut [f64],
         e: &mut [f64],
     ) -> Norms {
-        operator.apply(u, y);
+        match operator.realization().filter(|r| self.chunks(r, y.len(), Inputs::Cheap)) {
+            Some(realization) => {
+                let mut state = vec![0.0; realization.order()];
+                realization.stream_chunked(&mut state, y.len() / realization.outputs(), |k| u[k], |k, v| y[k] = v);
+            }
+            None => operator.apply(u, y),
+        }
         self.finish(trial, y, e)
+    }
+
+    /// Whether the plant's simulation over `rows` output entries runs chunked.
+    fn chunks(&self, realization: &LiftedRealization, rows: usize, inputs: Inputs) -> bool {
+        self.simulation.chunks(rows / realization.outputs(), inputs)
     }
 }
 
@@ -692,34 +766,11 @@ impl Sensor<'_> {
         q.tabulated(dim, &mut table.values)
     }
 
-    /// Sample i of a trial whose G U there is `g`: (y_i, e_i) with y_i = g + d_i + Q(i) and
-    /// e_i = r_i − y_i, the noise as `noise.add(i, ·)`. Both measurement paths use it.
-    #[inline(always)]
-    fn sample(&self, noise: impl AddNoise, i: usize, g: f64) -> (f64, f64) {
-        let yi = noise.add(i, g + self.free_response[i]);
-        (yi, self.reference[i] - yi)
-    }
-
     /// With `y` = G U of trial `trial`: y += d + Q_trial, e = r − y; returns the norms.
     fn finish(&self, trial: usize, y: &mut [f64], e: &mut [f64]) -> Norms {
         let mut buffer = self.noise_buffer.borrow_mut();
         let q = self.trial_noise(trial, y.len(), &mut buffer);
-        let (mut head, mut sum) = (0.0, 0.0);
-        for (i, (yi, ei)) in y.iter_mut().zip(e.iter_mut()).enumerate() {
-            (*yi, *ei) = self.sample(q, i, *yi);
-            self.accumulate(i, *ei, &mut head, &mut sum);
-        }
-        (head + sum, sum)
-    }
-
-    /// Adds e_i² to the run-in's sum `head` or the command's `sum` (T1).
-    #[inline(always)]
-    fn accumulate(&self, i: usize, ei: f64, head: &mut f64, sum: &mut f64) {
-        if i < self.skip {
-            *head += ei * ei;
-        } else {
-            *sum += ei * ei;
-        }
+        self.samples.measure(q, y, e)
     }
 
     /// U_{j+1} = clamp(U_j + β D) (`update` = (U_j, β, D, limit)) written into `u_next`, and
@@ -738,12 +789,12 @@ impl Sensor<'_> {
     ) -> Norms {
         let (u, beta, d, limit) = update;
         assert!(u.len() == u_next.len() && d.len() == u_next.len());
-        let input = |i: usize| {
+        let input = move |i: usize| {
             let v = updated_input(u[i], beta, d[i], limit);
             u_next[i] = v;
             v
         };
-        self.measure_streamed(AnySize, realization, trial, input, y, e)
+        self.measure_streamed(AnySize, realization, trial, Inputs::Cheap, input, y, e)
     }
 
     /// Trial `trial` measured with the input a law wrote into `u_next` ([`InputUpdate::Written`]),
@@ -758,12 +809,12 @@ impl Sensor<'_> {
         y: &mut [f64],
         e: &mut [f64],
     ) -> Norms {
-        let input = |i: usize| {
+        let input = move |i: usize| {
             let v = limit.map_or(u_next[i], |m| u_next[i].clamp(-m, m));
             u_next[i] = v;
             v
         };
-        self.measure_streamed(AnySize, realization, trial, input, y, e)
+        self.measure_streamed(AnySize, realization, trial, Inputs::Cheap, input, y, e)
     }
 
     /// The filter or inverse law's forward-only update ([`LawRunner::streamed_update`]) from
@@ -795,48 +846,63 @@ impl Sensor<'_> {
                 u_next[i] = v;
                 v
             };
-            norms = Some(self.measure_streamed(AnySize, realization, trial, input, y, e));
+            norms = Some(self.measure_streamed(AnySize, realization, trial, update.streamed_inputs(), input, y, e));
         });
         norms.filter(|_| finite)
     }
 
     /// y = G U + d + Q, e = r − y and ‖e‖² of trial `trial`, U entry i from `input(i)` (called
-    /// once each, in increasing i), inside the plant's recursion. Returns the norms (T1).
+    /// once each, in increasing i; `inputs` says whether a recursion of the law computes
+    /// them), inside the plant's recursion, or after it when it runs chunked. Returns the
+    /// norms (T1).
+    #[allow(clippy::too_many_arguments)]
     fn measure_streamed(
         &self,
         kernel: impl Kernel,
         realization: &LiftedRealization,
         trial: usize,
+        inputs: Inputs,
         input: impl Input,
         y: &mut [f64],
         e: &mut [f64],
     ) -> Norms {
+        let chunked = self.chunks(realization, y.len(), inputs);
         // Without noise, and with a Gaussian (a table drawn a block at a time, the values `add`
         // would add), the sample step is forced inline into the recursion ([`Measured`]).
         let mut buffer = self.noise_buffer.borrow_mut();
         match self.trial_noise(trial, y.len(), &mut buffer) {
-            TrialNoise::None => self.fused(kernel, realization, input, y, e, NoNoise),
-            TrialNoise::Table(q) => self.fused(kernel, realization, input, y, e, Tabled(q)),
-            q => self.fused(kernel, realization, input, y, e, q),
+            TrialNoise::None => self.fused(kernel, realization, chunked, input, y, e, NoNoise),
+            TrialNoise::Table(q) => self.fused(kernel, realization, chunked, input, y, e, Tabled(q)),
+            q => self.fused(kernel, realization, chunked, input, y, e, q),
         }
     }
 
     /// [`Self::measure_streamed`] with the noise of the trial as `noise.add(i, y_i)`.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn fused(
         &self,
         kernel: impl Kernel,
         realization: &LiftedRealization,
+        chunked: bool,
         input: impl Input,
         y: &mut [f64],
         e: &mut [f64],
         noise: impl AddNoise,
     ) -> Norms {
         let rows = y.len();
-        assert!(e.len() == rows && self.reference.len() == rows && self.free_response.len() == rows);
+        let samples = self.samples;
+        assert!(e.len() == rows && samples.reference.len() == rows && samples.free_response.len() == rows);
         let mut state = vec![0.0; realization.order()];
-        let mut measured = Measured { sensor: self, noise, y, e, head: 0.0, sum: 0.0 };
-        kernel.stream(realization, &mut state, rows / realization.outputs(), input, &mut measured);
+        let len = rows / realization.outputs();
+        if chunked {
+            // The chunked recursion reads a segment's inputs before any output: G U into y,
+            // then the measurement in a pass of its own, the arithmetic of `finish`.
+            realization.stream_chunked(&mut state, len, input, |k, v| y[k] = v);
+            return samples.measure(noise, y, e);
+        }
+        let mut measured = Measured { samples, noise, y, e, head: 0.0, sum: 0.0 };
+        kernel.stream(realization, &mut state, len, input, &mut measured);
         (measured.head + measured.sum, measured.sum)
     }
 }
@@ -879,7 +945,7 @@ impl AddNoise for TrialNoise<'_> {
 /// The fused measurement's output step: y_i, e_i and the sums of (T1) for G-part `g` of sample
 /// i ([`Sensor::sample`], [`Sensor::accumulate`]).
 struct Measured<'a, 's, N> {
-    sensor: &'a Sensor<'s>,
+    samples: Samples<'s>,
     noise: N,
     y: &'a mut [f64],
     e: &'a mut [f64],
@@ -890,10 +956,10 @@ struct Measured<'a, 's, N> {
 impl<N: AddNoise> Output for &mut Measured<'_, '_, N> {
     #[inline(always)]
     fn output(&mut self, i: usize, g: f64) {
-        let (yi, ei) = self.sensor.sample(self.noise, i, g);
+        let (yi, ei) = self.samples.sample(self.noise, i, g);
         self.y[i] = yi;
         self.e[i] = ei;
-        self.sensor.accumulate(i, ei, &mut self.head, &mut self.sum);
+        self.samples.accumulate(i, ei, &mut self.head, &mut self.sum);
     }
 }
 
@@ -917,7 +983,7 @@ impl PulledInput for PulledTrial<'_, '_> {
     fn run<const K: usize, const M: usize, const P: usize>(self, input: impl Input) -> Norms {
         let PulledTrial { sensor, realization, trial, limit, u_next, y, e } = self;
         let clamped = Clamped { input, limit, u_next };
-        sensor.measure_streamed(FixedSize::<K, M, P>, realization, trial, clamped, y, e)
+        sensor.measure_streamed(FixedSize::<K, M, P>, realization, trial, Inputs::Recursive, clamped, y, e)
     }
 }
 
@@ -1367,7 +1433,8 @@ mod tests {
 
     #[test]
     fn fused_update_and_measurement_equal_the_separate_passes() {
-        // Bit for bit, for each order kernel (n = 1…4 fixed, 5 dynamic), noise kind and limit.
+        // Bit for bit, for each order kernel (n = 1…4 fixed, 5 dynamic), noise kind, limit and
+        // simulation of the plant (the chunked one forced at this short horizon).
         let n = 203;
         let wave = |k: f64| (0..n).map(|i| (i as f64 * k).sin()).collect::<Vec<f64>>();
         let (u, d, free, reference) = (wave(0.11), wave(0.37), wave(0.05), wave(0.023));
@@ -1382,21 +1449,17 @@ mod tests {
                 MeasurementNoise::Gaussian { variance: 0.01, seed: 3, same_every_trial: false },
                 MeasurementNoise::Sinusoid { amplitude: 0.1, frequency: 0.01, phase: 0.3, phase_step: 0.2 },
             ] {
-                for limit in [None, Some(0.8)] {
-                    let sensor = Sensor {
-                        free_response: &free,
-                        noise: &noise,
-                        reference: &reference,
-                        skip: 0,
-                        noise_buffer: RefCell::default(),
-                    };
+                for (limit, simulation) in [None, Some(0.8)]
+                    .into_iter()
+                    .flat_map(|limit| [Simulation::Sequential, Simulation::Chunked].map(|s| (limit, s)))
+                {
+                    let sensor = Sensor::new(&free, &noise, &reference, 0, simulation);
                     let (beta, trial) = (0.37, 4);
                     let mut separate = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
                     for i in 0..n {
                         separate.0[i] = updated_input(u[i], beta, d[i], limit);
                     }
-                    op.apply(&separate.0, &mut separate.1);
-                    let sum = sensor.finish(trial, &mut separate.1, &mut separate.2);
+                    let sum = sensor.measure(&op, trial, &separate.0, &mut separate.1, &mut separate.2);
                     let mut fused = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
                     let fused_sum = sensor.measure_updated(
                         realization,
@@ -1406,21 +1469,79 @@ mod tests {
                         &mut fused.1,
                         &mut fused.2,
                     );
+                    let case = format!("order {order} {noise:?} {limit:?} {simulation:?}");
                     assert_eq!(
                         (fused_sum.0.to_bits(), fused_sum.1.to_bits()),
                         (sum.0.to_bits(), sum.1.to_bits()),
-                        "order {order} {noise:?} {limit:?}"
+                        "{case}"
                     );
-                    assert_eq!(fused, separate, "order {order} {noise:?} {limit:?}");
+                    assert_eq!(fused, separate, "{case}");
+                    if simulation == Simulation::Sequential {
+                        // The sequential measurement is `apply` followed by `finish`.
+                        let mut plain = (vec![0.0; n], vec![0.0; n]);
+                        op.apply(&separate.0, &mut plain.0);
+                        let plain_sum = sensor.finish(trial, &mut plain.0, &mut plain.1);
+                        assert_eq!(
+                            (plain_sum.0.to_bits(), plain.0, plain.1),
+                            (sum.0.to_bits(), separate.1, separate.2)
+                        );
+                    }
                 }
             }
         }
     }
 
+    #[test]
+    fn the_chunked_simulation_is_the_sequential_run_within_rounding() {
+        // Random stable SISO and 2×2 plants over two segments (N = 1500), Owens–Feng POILC
+        // (its β uses G E, so the simulated errors feed back into every update): every ‖E_j‖
+        // within 1e-12 ‖E_0‖ of the sequential run's and the final input within 1e-12 of its
+        // largest entry; "auto" is the chunked run here bit for bit, and the sequential one at
+        // N = CHUNKED_MIN_SAMPLES − 1.
+        let law = Law::new(LawKind::OwensFeng { w: 1.0 }, None).unwrap();
+        let mut differs = 0;
+        for seed in 0..6u64 {
+            let plant = if seed % 2 == 0 {
+                crate::plant::random_stable_plant(1 + seed as usize % 4, seed, 0.3)
+            } else {
+                crate::plant::random_stable_mimo(2 + seed as usize % 3, 2, 2, seed, true)
+            };
+            for (n, auto_is) in
+                [(1500, Simulation::Chunked), (crate::plant::CHUNKED_MIN_SAMPLES - 1, Simulation::Sequential)]
+            {
+                let g = LiftedOperator::from_plant(&plant, n).unwrap();
+                let rows = n * plant.outputs();
+                let r: Vec<f64> = (0..rows).map(|i| (i as f64 * 0.013).sin() + 0.2).collect();
+                let d: Vec<f64> = (0..rows).map(|i| 0.1 * (i as f64 * 0.002).cos()).collect();
+                let p = Plant { operator: &g, free_response: &d };
+                let run = |simulation| {
+                    let opts = TrialOptions { trials: 20, tol: None, record_outputs: false, run_in: 0, simulation };
+                    run_trials(&g, &p, &r, &law, None, &MeasurementNoise::None, &opts).unwrap()
+                };
+                let (sequential, chunked, auto) =
+                    (run(Simulation::Sequential), run(Simulation::Chunked), run(Simulation::Auto));
+                assert_eq!(auto, if auto_is == Simulation::Chunked { chunked.clone() } else { sequential.clone() });
+                let e0 = sequential.error_norm[0];
+                for (a, b) in sequential.error_norm.iter().zip(&chunked.error_norm) {
+                    assert!((a - b).abs() <= 1e-12 * e0, "seed {seed} N = {n}: {a} against {b}");
+                }
+                let scale = sequential.final_input.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for (a, b) in sequential.final_input.iter().zip(&chunked.final_input) {
+                    assert!((a - b).abs() <= 1e-12 * scale, "seed {seed} N = {n}: {a} against {b}");
+                }
+                assert_eq!(sequential.error_norm.len(), chunked.error_norm.len());
+                differs += usize::from(sequential.final_output != chunked.final_output);
+            }
+        }
+        // The chunked recursion did run: its rounding shows somewhere (a fast-decaying plant's
+        // A^L can vanish, and with it every difference).
+        assert!(differs > 0);
+    }
+
     fn run(model: &LiftedOperator, plant: &LiftedOperator, r: &[f64], law: &Law, trials: usize) -> TrialHistory {
         let d = vec![0.0; r.len()];
         let p = Plant { operator: plant, free_response: &d };
-        let opts = TrialOptions { trials, tol: None, record_outputs: false, run_in: 0 };
+        let opts = TrialOptions { trials, tol: None, record_outputs: false, run_in: 0, simulation: Simulation::Auto };
         run_trials(model, &p, r, law, None, &MeasurementNoise::None, &opts).unwrap()
     }
 
@@ -1478,7 +1599,13 @@ mod tests {
         let d = vec![0.0; n];
         let p = Plant { operator: &model, free_response: &d };
         let tol = 1e-10 * norm2(&r).sqrt();
-        let opts = TrialOptions { trials: 400, tol: Some(tol), record_outputs: false, run_in: 0 };
+        let opts = TrialOptions {
+            trials: 400,
+            tol: Some(tol),
+            record_outputs: false,
+            run_in: 0,
+            simulation: Simulation::Auto,
+        };
         let law = Law::new(LawKind::OwensFeng { w: 0.0 }, None).unwrap();
         let h = run_trials(&model, &p, &r, &law, None, &MeasurementNoise::None, &opts).unwrap();
         assert_eq!(h.stop, StopReason::Tolerance);
@@ -1506,7 +1633,13 @@ mod tests {
         let d = vec![0.0; 400];
         let p = Plant { operator: &model, free_response: &d };
         let tol = 1e-9 * norm2(&r).sqrt();
-        let opts = TrialOptions { trials: 300, tol: Some(tol), record_outputs: false, run_in: 0 };
+        let opts = TrialOptions {
+            trials: 300,
+            tol: Some(tol),
+            record_outputs: false,
+            run_in: 0,
+            simulation: Simulation::Auto,
+        };
         let law = Law::new(LawKind::NormOptimal { w: 1.0, input_weight: 0.0 }, None).unwrap();
         let h = run_trials(&model, &p, &r, &law, None, &MeasurementNoise::None, &opts).unwrap();
         assert!(h.theorem_held.iter().all(|&t| t));
@@ -1529,7 +1662,8 @@ mod tests {
         let law = Law::new(LawKind::Gradient { w: 0.0 }, None).unwrap().with_weights(weights).unwrap();
         let d = vec![0.0; n];
         let p = Plant { operator: &model, free_response: &d };
-        let whole = TrialOptions { trials: 12, tol: None, record_outputs: true, run_in: 0 };
+        let whole =
+            TrialOptions { trials: 12, tol: None, record_outputs: true, run_in: 0, simulation: Simulation::Auto };
         let cut = TrialOptions { run_in: s, ..whole.clone() };
         let a = run_trials(&model, &p, &r, &law, None, &MeasurementNoise::None, &whole).unwrap();
         let b = run_trials(&model, &p, &r, &law, None, &MeasurementNoise::None, &cut).unwrap();
@@ -1615,7 +1749,8 @@ mod tests {
         let r: Vec<f64> = (0..n).map(|i| (i as f64 * 0.2).sin() + 0.1).collect();
         let d: Vec<f64> = (0..n).map(|i| 0.3 * 0.8f64.powi(i as i32)).collect();
         let plant = Plant { operator: &g, free_response: &d };
-        let opts = TrialOptions { trials: 6, tol: None, record_outputs: false, run_in: 0 };
+        let opts =
+            TrialOptions { trials: 6, tol: None, record_outputs: false, run_in: 0, simulation: Simulation::Auto };
         for (step, method) in [
             (Some(0.3), ModelFreeMethod::Gradient),
             (None, ModelFreeMethod::Gradient),
@@ -1685,7 +1820,7 @@ mod tests {
         let d: Vec<f64> = (0..n).map(|i| 0.3 * 0.8f64.powi(i as i32)).collect();
         let plant = Plant { operator: &g, free_response: &d };
         let trials = 6;
-        let opts = TrialOptions { trials, tol: None, record_outputs: false, run_in: 0 };
+        let opts = TrialOptions { trials, tol: None, record_outputs: false, run_in: 0, simulation: Simulation::Auto };
         for noise in [
             MeasurementNoise::Gaussian { variance: 1e-3, seed: 7, same_every_trial: false },
             MeasurementNoise::GaussianChannels { variances: vec![0.0], seed: 8, same_every_trial: false },

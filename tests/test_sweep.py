@@ -91,6 +91,28 @@ def test_rows_equal_run_trials_one_by_one():
     assert result.monotone.any() and not result.monotone.all()
 
 
+def test_rows_equal_sequential_runs_at_long_horizons():
+    """From CHUNKED_MIN_SAMPLES samples on, ``run_trials`` simulates the plant by the chunked
+    recursion by default, while the sweep's batched lanes run the sequential one: a row is its
+    run with ``simulation="sequential"`` bit for bit, and the default run within rounding."""
+    n = poilc_rs.trials.CHUNKED_MIN_SAMPLES + 200
+    result = run_sweep(n)
+    assert result.errors == ()
+    r = reference_signal(n)
+    differs = 0
+    for k in range(0, len(result), 5):
+        p, l = int(result.perturbation[k]), int(result.law[k])
+        options = dict(x0=[0.0, 0.1], plant=perturbed_plant(p), noise=poilc_rs.GaussianNoise(1e-4), tol=0.4)
+        options["seed"] = int(result.seed[k])
+        h = poilc_rs.run_trials(nominal(), r, LAWS[l], 20, simulation="sequential", **options)
+        assert (result.initial_error[k], result.final_error[k]) == (h.error_norm[0], h.error_norm[-1])
+        assert (result.updates[k], result.stop_reason[k]) == (h.updates, h.stop_reason)
+        default = poilc_rs.run_trials(nominal(), r, LAWS[l], 20, **options)
+        assert default.error_norm[0] == pytest.approx(h.error_norm[0], rel=1e-12)
+        differs += not np.array_equal(default.final_output, h.final_output)
+    assert differs > 0  # the default did run the chunked recursion
+
+
 def test_a_repeating_disturbance_reaches_every_row():
     """``disturbance`` is added to every perturbed plant's output, as in run_trials; the rows
     differ from the undisturbed sweep's and equal the reference's."""

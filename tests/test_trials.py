@@ -34,6 +34,7 @@ from poilc_rs.laws import dense_constants
     law=laws(),
     mismatch=st.booleans(),
     noise_kind=st.sampled_from(["none", "fixed", "per_trial", "sinusoid", "gaussian", "gaussian_fixed"]),
+    simulation=st.sampled_from(["auto", "sequential", "chunked"]),
 )
 # A saturated Owens–Feng run on a mismatched plant that wanders chaotically: the two histories
 # part by 2.8e−6 in ‖E_j‖, within what one ε of its data moves the reference (1e−5), but above
@@ -47,11 +48,15 @@ from poilc_rs.laws import dense_constants
     law=poilc_rs.OwensFengPOILC(w=0.0, u_max=0.94921875),
     mismatch=True,
     noise_kind="gaussian",
+    simulation="auto",
 )
-def test_rust_agrees_with_the_reference_over_300_trials(seed, order, radius, direct, n, law, mismatch, noise_kind):
+def test_rust_agrees_with_the_reference_over_300_trials(
+    seed, order, radius, direct, n, law, mismatch, noise_kind, simulation
+):
     """Trial by trial to RTOL, or — in the trials where the reference itself is ill-conditioned
     (rounding_sensitivity above RTOL/CONDITIONING_FACTOR) — to CONDITIONING_FACTOR × that
-    sensitivity."""
+    sensitivity; with the plant simulated by either recursion (``"chunked"`` forced at short
+    horizons too, down to chunks of one sample)."""
     trials = 300
     A, B, C, D = random_stable_system(seed, order, radius, direct)
     rng = np.random.default_rng(seed)
@@ -65,7 +70,7 @@ def test_rust_agrees_with_the_reference_over_300_trials(seed, order, radius, dir
     noise = trial_noise(noise_kind, n, trials, rng)
     kwargs = dict(noise=noise, seed=seed, bounds=bounds, trials=trials)
     plant = poilc_rs.StateSpace(*plant_matrices) if mismatch else None
-    fast = poilc_rs.run_trials(model, r, law, plant=plant, x0=x0, **kwargs)
+    fast = poilc_rs.run_trials(model, r, law, plant=plant, x0=x0, simulation=simulation, **kwargs)
 
     def run_reference(data):
         return reference.run_trials(

@@ -9,6 +9,7 @@ use arbitrary::Arbitrary;
 use poilc_rs::laws::{FSign, InitialF, Law, LawKind, PlantConstants, Psi};
 use poilc_rs::lifted::{LiftedOperator, Method};
 use poilc_rs::noise::MeasurementNoise;
+use poilc_rs::plant::Simulation;
 use poilc_rs::trials::{run_trials, Learner, Plant, TrialOptions};
 use poilc_rs::StateSpace;
 
@@ -111,7 +112,9 @@ pub fn check(input: Input) {
         3 => MeasurementNoise::Sinusoid { amplitude: q1, frequency: q2, phase: q3, phase_step: q4 },
         _ => MeasurementNoise::Gaussian { variance: q1, seed: input.seed, same_every_trial: input.same_every_trial },
     };
-    let options = TrialOptions { trials, tol: input.tol, record_outputs: input.record_outputs, run_in: 0 };
+    // The seed's low bit picks the plant's simulation, so that the corpus keeps its meaning.
+    let simulation = if input.seed & 1 == 1 { Simulation::Chunked } else { Simulation::Sequential };
+    let options = TrialOptions { trials, tol: input.tol, record_outputs: input.record_outputs, run_in: 0, simulation };
     let plant = Plant { operator: &plant_op, free_response: &d };
     if let Ok(h) = run_trials(&model, &plant, &reference, &law, u0.as_deref(), &noise, &options) {
         let k = h.ratio.len();

@@ -28,6 +28,7 @@ _TimeVaryingMethod: TypeAlias = Literal["recursion", "dense"]
 _Definiteness: TypeAlias = Literal["positive", "negative", "indefinite", "undetermined"]
 _InertiaMethod: TypeAlias = Literal["state-space", "levinson", "none"]
 _StopReason: TypeAlias = Literal["trials", "tol", "zero_error", "f_zero", "diverged", "infeasible"]
+_Simulation: TypeAlias = Literal["auto", "sequential", "chunked"]
 _Domain: TypeAlias = Literal["continuous", "discrete"]
 _QMode: TypeAlias = Literal["causal", "forward-backward", "backward-forward"]
 _ModelFreeMethod: TypeAlias = Literal["gradient", "conjugate-gradient"]
@@ -37,6 +38,7 @@ __all__ = [
     "AUTO_DENSE_MAX_DIM",
     "CERTIFICATES",
     "CERTIFICATE_RTOL",
+    "CHUNKED_MIN_SAMPLES",
     "DEFAULT_INERTIA_MAX_DIM",
     "DEFAULT_MAX_ITERATIONS",
     "DEFAULT_SPECTRAL_TOL",
@@ -58,6 +60,7 @@ __all__ = [
     "PSI_NAMES",
     "Q_MODES",
     "RELATIVE_DEGREE_RTOL",
+    "SIMULATIONS",
     "SPECTRAL_METHODS",
     "STOP_REASONS",
     "SWEEP_BATCH_RUNS",
@@ -115,6 +118,8 @@ TIME_VARYING_METHODS: tuple[_TimeVaryingMethod, ...]
 DEFINITENESS_NAMES: tuple[_Definiteness, ...]
 INERTIA_METHODS: tuple[_InertiaMethod, ...]
 STOP_REASONS: tuple[_StopReason, ...]
+SIMULATIONS: tuple[_Simulation, ...]
+CHUNKED_MIN_SAMPLES: int
 CERTIFICATES: tuple[_Certificate, ...]
 PERTURBATION_DOMAINS: tuple[_Domain, ...]
 Q_MODES: tuple[_QMode, ...]
@@ -469,6 +474,7 @@ def run_trials_core(
     tol: float | None = None,
     record_outputs: bool = False,
     run_in: int = 0,
+    simulation: _Simulation = ...,
 ) -> _TrialsResult: ...
 def adaptive_f_core(lambda_max: float, lambda_min: float, phi: float) -> float:
     """F_{j+1} of eq. 28."""

@@ -10,7 +10,7 @@ they differ in the paper's uncertainty cases (eqs. 49–52).
 from __future__ import annotations
 
 import warnings
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING, Any, Literal, cast, get_args
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -33,6 +33,15 @@ if TYPE_CHECKING:
     from ._history import StopReason
 
 System = LiftedOperator | Plant
+
+Simulation = Literal["auto", "sequential", "chunked"]
+"""How :func:`run_trials` simulates the plant's G U each trial (``simulation``)."""
+
+#: The horizon from which ``simulation="auto"`` runs the chunked recursion.
+CHUNKED_MIN_SAMPLES: int = _core.CHUNKED_MIN_SAMPLES
+
+if get_args(Simulation) != _core.SIMULATIONS:  # the core names them; the type must follow
+    raise ImportError(f"Simulation {get_args(Simulation)} differs from the core's {_core.SIMULATIONS}")
 
 
 def _system(system: Any, name: str) -> System:
@@ -98,6 +107,7 @@ def run_trials(
     u0: ArrayLike | None = None,
     record_outputs: bool = False,
     disturbance: ArrayLike | None = None,
+    simulation: Simulation = "auto",
 ) -> TrialHistory:
     """Runs up to ``trials`` learning updates (trials + 1 measured trials) in Rust with the GIL
     released, and returns a :class:`TrialHistory`.
@@ -120,6 +130,19 @@ def run_trials(
       the history never holds NaN or inf.
     * ``bounds``: the model's (S², λ_max, λ_min) for the adaptive law (see :mod:`poilc_rs.laws`).
     * ``u0``: U_0, an (N, m) input signal (default zero); ``record_outputs``: keep every Y_j.
+    * ``simulation``: how the plant's G U is computed each trial. ``"sequential"`` runs the
+      state-space recursion sample after sample; ``"chunked"`` cuts the horizon into 16 chunks
+      run side by side in SIMD lanes and joined by their boundary states (eqs. C1–C3 of the
+      crate's ``plant::chunked``; about 2× faster at N = 5000), which agrees with the sequential
+      recursion within rounding (a few hundred ulps of Σ_k |g_(i−k)| |u_k| at most). ``"auto"``
+      (the default) is chunked from :data:`CHUNKED_MIN_SAMPLES` (1000) samples on, except for
+      :class:`~poilc_rs.NormOptimalILC` and :class:`~poilc_rs.InverseModelILC`, whose next input comes from a
+      recursion of the model's order that the sequential loop runs beside the plant's (chunked,
+      they measured 1.07× faster and 1.19× slower at N = 5000). A plant that
+      is time-varying, has more than 4 states or more than 2 inputs or outputs runs sequentially
+      whatever is chosen. A row of :func:`poilc_rs.sweep` is its run with
+      ``simulation="sequential"`` bit for bit (the batched lanes run that recursion). The law's
+      own products with the model are not affected.
 
     The final signals come back in the reference's shapes: inputs (N, m), outputs and errors
     (N, p), 1-D for one channel; ``outputs`` is (K+1, N) or (K+1, N, p).
@@ -138,7 +161,18 @@ def run_trials(
     u0 = flat_signal(u0, "u0", shape, output=False)
     core_law, _ = _core_law(law, G, bounds)
     out = _core.run_trials_core(
-        G._core, Gp._core, d, r.ravel(), core_law, trials, u0, noise_core, tol, bool(record_outputs), run_in
+        G._core,
+        Gp._core,
+        d,
+        r.ravel(),
+        core_law,
+        trials,
+        u0,
+        noise_core,
+        tol,
+        bool(record_outputs),
+        run_in,
+        simulation,
     )
     outputs = out["outputs"]
     return TrialHistory(
@@ -438,12 +472,14 @@ class Learner(LearnerFile):
 
 __all__ = [
     "CERTIFICATE_RTOL",
+    "CHUNKED_MIN_SAMPLES",
     "DIVERGENCE_FACTOR",
     "FIRST_SAMPLES_RTOL",
     "MISALIGNMENT_RATIO",
     "ExperimentKind",
     "Learner",
     "MisalignedMeasurementWarning",
+    "Simulation",
     "TrialHistory",
     "align_measurement",
     "run_trials",

@@ -88,6 +88,7 @@ use crate::error::Result;
 use crate::laws::{Law, LawRunner, Precomputed, StepRecord};
 use crate::lifted::{LiftedOperator, LinearOperator};
 use crate::noise::{gaussian_block, MeasurementNoise, TrialNoise};
+use crate::plant::Simulation;
 use crate::trials::{Sensor, StopReason, TrialBook, TrialHistory, TrialOptions};
 
 /// Runs a batch advances together: the f64 lanes of an AVX-512 register.
@@ -255,7 +256,7 @@ impl<'a> Batch<'_, 'a> {
         else {
             return;
         };
-        let sensor = Sensor::new(&free_response, &noise, reference, self.skip);
+        let sensor = Sensor::new(&free_response, &noise, reference, self.skip, Simulation::Sequential);
         let [u0, y0, e0] = &mut self.first;
         u0.fill(0.0); // U_0 = 0, as run_trials without u0
         if book.start(sensor.measure(&operator, 0, u0, y0, e0)).is_err() {

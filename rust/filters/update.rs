@@ -32,7 +32,7 @@
 
 use crate::error::{all_finite, ensure_len, Error, Result};
 use crate::lifted::{LiftedOperator, LinearOperator};
-use crate::plant::LiftedRealization;
+use crate::plant::{Inputs, LiftedRealization};
 
 use super::filter::{BackwardChecked, Filter, FilterMode, FilterOperator, Identity, Pass, Step};
 use super::gradient::{Adjoint, Scaled};
@@ -327,6 +327,15 @@ impl FilteredUpdate {
     /// [`Self::stream`] can run it inside another forward recursion.
     pub fn streams(&self) -> bool {
         self.fusable().is_some_and(|(_, _, _, zero_phase)| !zero_phase)
+    }
+
+    /// What computes the streamed inputs ([`Self::streams`]): the inverse model's recursion
+    /// has the model's order, a filter L is short.
+    pub(crate) fn streamed_inputs(&self) -> Inputs {
+        match self.stepped {
+            Some(Stepped::Inverse { .. }) => Inputs::Recursive,
+            _ => Inputs::Cheap,
+        }
     }
 
     /// A forward-only step ([`Self::streams`]) pulled entry by entry: `consumer` is handed

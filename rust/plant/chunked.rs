@@ -43,8 +43,9 @@
 //! strided store each, above (C1) and (C3) together; 64 against 128 is not measured in one
 //! run yet.
 //!
-//! Run by [`super::LiftedRealization::stream_chunked`]; not yet by `stream` (the products and
-//! the trial loop, see "Measured").
+//! Run by [`super::LiftedRealization::stream_chunked`]: the trial loop's simulation of the
+//! plant ([`Simulation`], `crate::trials`), not yet the products (`apply`, whose bits the
+//! bounds' Lanczos runs and the laws' model products depend on).
 //!
 //! # Measured
 //!
@@ -76,14 +77,71 @@
 //! throughput floor's own loop (`benches/common/floor.rs`) is written lane-innermost as well,
 //! and is no faster than the chunked recursion at n = 4: it is not yet the machine's floor.
 //!
-//! Not yet in the products: the trial loop measures trial 0 with `apply` and every later
-//! trial in the fused per-sample loop (`stream`), documented as the same arithmetic bit for
-//! bit, so `apply` and the fused loop must switch together (above a crossover between N = 300
-//! and 1000), and the fused loop's closures (the update, the noise, the norms) then run in
-//! passes of their own instead of in the shadow of the dependent chain: that row is not
-//! measured yet.
+//! In the trial loop (session 15): trial 0 and every later trial simulate the plant with the
+//! same recursion, chosen by [`Simulation`]; chunked, the update runs as the inputs are read
+//! (C1's pass), and the measurement (d, the noise, r − y, ‖e‖²) in a pass of its own after
+//! (C3). 300 adaptive-law trials on the HSSV at N = 5000: 14.2 → 6.7 ms (4.4 ns a sample a
+//! trial), within rounding of the sequential run.
 
-use super::realization::{dot, flush_tiny, Fixed, Output};
+use super::realization::{dot, flush_tiny, Fixed, Input, Output};
+
+/// Which recursion the trial loop simulates the plant with (eq. 12 of `crate::plant`).
+///
+/// The two agree within rounding (chunk 0 bit for bit; the other chunks, relative to
+/// Σ_k |g_(i−k)| |u_k|, a few hundred ulps at most for a well-conditioned A: the tests of this
+/// module). Whichever is chosen, a run's results depend on the horizon and the plant only,
+/// never on the thread count or the CPU.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Simulation {
+    /// Chunked from [`CHUNKED_MIN_SAMPLES`] samples on when the inputs are [`Inputs::Cheap`];
+    /// sequential below (where the chunked recursion's fixed cost makes it slower) and for
+    /// [`Inputs::Recursive`] inputs.
+    #[default]
+    Auto,
+    /// The sequential recursion, at any horizon: the arithmetic the batched sweep's lanes
+    /// compute, so a sweep row is its run with this recursion bit for bit.
+    Sequential,
+    /// The chunked recursion (C1)–(C3) at any horizon.
+    Chunked,
+}
+
+/// What computes a simulation's inputs, for [`Simulation::Auto`]'s choice.
+///
+/// The sequential loop runs a recursion that computes the inputs side by side with the
+/// plant's, and the chunked recursion separates the two (it reads a segment's inputs first).
+/// Where that recursion is of the model's own order, the separation costs what the chunks
+/// save: 300 trials on the HSSV at N = 5000, chunked against sequential, took 1.07× less
+/// time for norm-optimal ILC's forward sweep and 1.19× more for the inverse model's
+/// recursion, against 2.2× less for the adaptive law's update and 1.3× less for a PD filter
+/// law with a first-order Q.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Inputs {
+    /// Each entry computed on its own (an update U_j + β D, an input already written) or by
+    /// a short filter (a filter law's L and Q).
+    Cheap,
+    /// Computed by a recursion of the model's order as they are read (norm-optimal ILC's
+    /// pulled forward sweep, the inverse model's streamed update).
+    Recursive,
+}
+
+/// The horizon from which [`Simulation::Auto`] runs chunked. Measured on the HSSV model
+/// (n = 2), 300 adaptive-law trials, ns a sample a trial (sequential against chunked): 14.3
+/// against 15.1 at N = 300, 12.5 against 12.4 at 500, 10.6 against 9.5 at 1000, 10.3 against
+/// 8.5 at 2000; so the crossover lies near 500 and 1000 leaves a margin for larger plants.
+pub const CHUNKED_MIN_SAMPLES: usize = 1000;
+
+impl Simulation {
+    /// Whether a simulation over `samples` samples of `inputs` runs chunked (the plant
+    /// permitting: a time-varying plant, n > 4, m > 2 or p > 2, or an A^L that overflows runs
+    /// sequentially whatever is chosen).
+    pub fn chunks(self, samples: usize, inputs: Inputs) -> bool {
+        match self {
+            Simulation::Auto => inputs == Inputs::Cheap && samples >= CHUNKED_MIN_SAMPLES,
+            Simulation::Sequential => false,
+            Simulation::Chunked => true,
+        }
+    }
+}
 
 /// Chunks a segment runs side by side: two AVX-512 vectors of f64 (four AVX2 ones), so that
 /// two independent multiply-add chains hide each other's latency.
@@ -189,22 +247,27 @@ fn outputs<const K: usize, const M: usize, const P: usize>(
     *x = s;
 }
 
-/// The chunked forward recursion over `len` ≥ 1 samples from state `s` (left at the final
-/// state), same contract as [`super::LiftedRealization::stream`]. `None` when A^L overflows
-/// (a plant growing that fast runs sequentially: (C2) would turn 0 · ∞ into NaN).
-#[inline(always)]
-#[allow(clippy::needless_range_loop)] // index loops over chunks and samples read as (C1)–(C3)
-pub(crate) fn forward<const K: usize, const M: usize, const P: usize>(
-    f: &Fixed<K, M, P>,
-    s: &mut [f64; K],
-    len: usize,
-    mut input: impl FnMut(usize) -> f64,
-    mut output: impl Output,
-) -> Option<()> {
+/// The A^L of a horizon's chunk lengths L ([`powers`]): segment sizes differ by at most one
+/// sample, so chunk lengths take at most two values.
+pub(crate) struct Powers<const K: usize>(Vec<(usize, [[f64; K]; K])>);
+
+/// The segments of `len` samples: (how many, the longest), and a segment's chunk length.
+fn segments(len: usize) -> (usize, usize) {
     let segments = len.div_ceil(CHUNKS * CHUNK_MAX);
-    let longest = len.div_ceil(segments);
-    let chunk = |samples: usize| samples.div_ceil(CHUNKS);
-    // Segment sizes differ by at most one sample, so chunk lengths take at most two values.
+    (segments, len.div_ceil(segments))
+}
+
+fn chunk(samples: usize) -> usize {
+    samples.div_ceil(CHUNKS)
+}
+
+/// The powers A^L that (C2) needs over `len` ≥ 1 samples; `None` when one overflows (a plant
+/// growing that fast runs sequentially: (C2) would turn 0 · ∞ into NaN).
+pub(crate) fn powers<const K: usize, const M: usize, const P: usize>(
+    f: &Fixed<K, M, P>,
+    len: usize,
+) -> Option<Powers<K>> {
+    let (segments, longest) = segments(len);
     let mut powers: Vec<(usize, [[f64; K]; K])> = Vec::with_capacity(2);
     for samples in [longest, len / segments] {
         let l = chunk(samples);
@@ -216,6 +279,25 @@ pub(crate) fn forward<const K: usize, const M: usize, const P: usize>(
             powers.push((l, p));
         }
     }
+    Some(Powers(powers))
+}
+
+/// The chunked forward recursion over `len` ≥ 1 samples from state `s` (left at the final
+/// state) with the `powers` of `len`, same contract as [`super::LiftedRealization::stream`].
+/// The closures are taken by value, so that what they capture stays in registers: behind a
+/// reference that a fallback call also received, LLVM reloaded every captured value after
+/// each store to the lane buffers.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops over chunks and samples read as (C1)–(C3)
+pub(crate) fn forward<const K: usize, const M: usize, const P: usize>(
+    f: &Fixed<K, M, P>,
+    powers: &Powers<K>,
+    s: &mut [f64; K],
+    len: usize,
+    mut input: impl Input,
+    mut output: impl Output,
+) {
+    let (segments, longest) = segments(len);
     let capacity = chunk(longest);
     let mut u: Vec<[Lanes; M]> = vec![[[0.0; CHUNKS]; M]; capacity];
     let mut y: Vec<[Lanes; P]> = vec![[[0.0; CHUNKS]; P]; capacity];
@@ -224,7 +306,7 @@ pub(crate) fn forward<const K: usize, const M: usize, const P: usize>(
         // Sizes ⌈len/segments⌉ first, then ⌊len/segments⌋: they add up to len.
         let samples = len / segments + usize::from(segment < len % segments);
         let l = chunk(samples);
-        let a_l = &powers.iter().find(|(e, _)| *e == l).expect("computed above").1;
+        let a_l = &powers.0.iter().find(|(e, _)| *e == l).expect("computed by `powers`").1;
         let (u, y) = (&mut u[..l], &mut y[..l]);
         // The inputs in index order, into lane c = i / L, row t = i mod L (zero past the end).
         let mut k = start * M;
@@ -232,7 +314,7 @@ pub(crate) fn forward<const K: usize, const M: usize, const P: usize>(
             let (taken, padded) = u.split_at_mut(l.min(samples.saturating_sub(c * l)));
             for ut in taken {
                 for uj in ut.iter_mut() {
-                    uj[c] = input(k);
+                    uj[c] = input.input(k);
                     k += 1;
                 }
             }
@@ -268,7 +350,6 @@ pub(crate) fn forward<const K: usize, const M: usize, const P: usize>(
         }
         start += samples;
     }
-    Some(())
 }
 
 #[cfg(test)]
@@ -302,8 +383,10 @@ mod tests {
     ) -> Option<(Vec<f64>, [f64; K])> {
         let (mut s, mut y) = (s0, Vec::new());
         let mut next_input = 0;
+        let powers = powers(f, u.len() / M)?;
         forward(
             f,
+            &powers,
             &mut s,
             u.len() / M,
             |k| {
@@ -315,7 +398,7 @@ mod tests {
                 assert_eq!(k, y.len(), "outputs out of order");
                 y.push(v);
             },
-        )?;
+        );
         assert_eq!((next_input, y.len()), (u.len(), u.len() / M * P));
         Some((y, s))
     }

@@ -541,7 +541,7 @@ impl LiftedRealization {
     /// Not yet the default of [`Self::stream`] nor of the products: the measurements and what
     /// is left are in the module docs of `plant::chunked` (`benches/floor.rs`, `floor/chunked`
     /// against `floor/stream` and the floors).
-    pub fn stream_chunked(&self, state: &mut [f64], len: usize, input: impl FnMut(usize) -> f64, output: impl Output) {
+    pub fn stream_chunked(&self, state: &mut [f64], len: usize, input: impl Input, output: impl Output) {
         assert_eq!(state.len(), self.dims.states, "stream_chunked: the state has the wrong length");
         if self.horizon.is_some() || len == 0 {
             return self.stream(state, len, input, output);
@@ -554,13 +554,14 @@ impl LiftedRealization {
         &self,
         state: &mut [f64],
         len: usize,
-        mut input: impl FnMut(usize) -> f64,
-        mut output: impl Output,
+        input: impl Input,
+        output: impl Output,
     ) {
         let mut s: [f64; K] = std::array::from_fn(|r| state[r]);
         let fixed = Fixed::<K, M, P>::load(self.at(0));
-        if chunked::forward(&fixed, &mut s, len, &mut input, |k, v| output.output(k, v)).is_none() {
-            forward_run(&mut s, len, |_| fixed, input, output);
+        match chunked::powers(&fixed, len) {
+            Some(powers) => chunked::forward(&fixed, &powers, &mut s, len, input, output),
+            None => forward_run(&mut s, len, |_| fixed, input, output),
         }
         state.copy_from_slice(&s);
     }

@@ -12,6 +12,7 @@ use crate::convergence::Certificate;
 use crate::filters::{FilterMode, ModelFreeMethod};
 use crate::laws::{FSign, InitialF, Psi};
 use crate::lifted::Method;
+use crate::plant::Simulation;
 use crate::spectral::{Definiteness, InertiaMethod, SpectralMethod};
 use crate::trials::StopReason;
 
@@ -80,6 +81,18 @@ impl Choice for FSign {
         match self {
             FSign::Printed => "printed",
             FSign::Flipped => "flipped",
+        }
+    }
+}
+
+impl Choice for Simulation {
+    const ARGUMENT: &'static str = "simulation";
+    const ALL: &'static [Self] = &[Simulation::Auto, Simulation::Sequential, Simulation::Chunked];
+    fn name(self) -> &'static str {
+        match self {
+            Simulation::Auto => "auto",
+            Simulation::Sequential => "sequential",
+            Simulation::Chunked => "chunked",
         }
     }
 }
@@ -277,6 +290,7 @@ pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     add_names::<Definiteness>(m, "DEFINITENESS_NAMES")?;
     add_names::<InertiaMethod>(m, "INERTIA_METHODS")?;
     add_names::<StopReason>(m, "STOP_REASONS")?;
+    add_names::<Simulation>(m, "SIMULATIONS")?;
     add_names::<Certificate>(m, "CERTIFICATES")?;
     add_names::<Domain>(m, "PERTURBATION_DOMAINS")?;
     Ok(())

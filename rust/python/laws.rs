@@ -16,6 +16,7 @@ use crate::laws::{
     StepRecord,
 };
 use crate::noise::MeasurementNoise;
+use crate::plant::Simulation;
 use crate::trials::{run_trials, Experiment, Learner, ModelFreeSnapshot, Plant, TrialOptions};
 
 /// The plant constants of the adaptive law, checked: S² = λ_max(GᵀG) > 0 and λ_min ≤ λ_max of
@@ -321,7 +322,7 @@ fn opt_array<'py>(py: Python<'py>, v: Option<Vec<f64>>) -> Option<Bound<'py, PyA
 
 /// Runs the trial loop with the GIL released; returns a dict of arrays (None where undefined).
 #[pyfunction]
-#[pyo3(signature = (model, plant, free_response, reference, law, trials, u0=None, noise=None, tol=None, record_outputs=false, run_in=0))]
+#[pyo3(signature = (model, plant, free_response, reference, law, trials, u0=None, noise=None, tol=None, record_outputs=false, run_in=0, simulation=Wrap(Simulation::Auto)))]
 #[allow(clippy::too_many_arguments)]
 fn run_trials_core<'py>(
     py: Python<'py>,
@@ -336,13 +337,14 @@ fn run_trials_core<'py>(
     tol: Option<f64>,
     record_outputs: bool,
     run_in: usize,
+    simulation: Wrap<Simulation>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = to_vec(&free_response, "x0")?;
     let r = to_vec(&reference, "reference")?;
     let u0 = u0.map(|u| to_vec(&u, "u0")).transpose()?;
     let none = MeasurementNoise::None;
     let noise = noise.map_or(&none, |n| &n.inner);
-    let options = TrialOptions { trials, tol, record_outputs, run_in };
+    let options = TrialOptions { trials, tol, record_outputs, run_in, simulation: simulation.0 };
     let history = py
         .detach(|| {
             let p = Plant { operator: &plant.inner, free_response: &d };
@@ -525,5 +527,6 @@ pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(pd_filter, m)?)?;
     m.add("DIVERGENCE_FACTOR", crate::trials::DIVERGENCE_FACTOR)?;
     m.add("CERTIFICATE_RTOL", crate::trials::CERTIFICATE_RTOL)?;
+    m.add("CHUNKED_MIN_SAMPLES", crate::plant::CHUNKED_MIN_SAMPLES)?;
     Ok(())
 }
