@@ -639,11 +639,11 @@ pub(crate) struct Sensor<'a> {
     noise_buffer: RefCell<NoiseTable>,
 }
 
-/// What a sample of the measurement reads: d, r and the run-in's length. Kept apart from the
-/// [`Sensor`] and copied into the fused loop by value: the sensor's `RefCell` makes a `&Sensor`
-/// a pointer LLVM must assume every store of the loop may write through, so it reloaded these
-/// fields from the sensor after each store to y and e, and spilled the recursion's state and
-/// the sums to the stack for the registers they took.
+/// What a sample of the measurement reads: d, r and the run-in's length, copied into the
+/// measurement's loops by value. They are kept apart from the [`Sensor`] because its `RefCell`
+/// keeps a `&Sensor` from being a read-only pointer to LLVM, which then reloads every field
+/// after each store to y and e (measured alone, the sequential loop was no faster for it; the
+/// chunked pass needs no sensor at all).
 #[derive(Clone, Copy)]
 struct Samples<'a> {
     free_response: &'a [f64],

@@ -133,16 +133,17 @@ def run_trials(
     * ``simulation``: how the plant's G U is computed each trial. ``"sequential"`` runs the
       state-space recursion sample after sample; ``"chunked"`` cuts the horizon into 16 chunks
       run side by side in SIMD lanes and joined by their boundary states (eqs. C1–C3 of the
-      crate's ``plant::chunked``; about 2× faster at N = 5000), which agrees with the sequential
-      recursion within rounding (a few hundred ulps of Σ_k |g_(i−k)| |u_k| at most). ``"auto"``
-      (the default) is chunked from :data:`CHUNKED_MIN_SAMPLES` (1000) samples on, except for
-      :class:`~poilc_rs.NormOptimalILC` and :class:`~poilc_rs.InverseModelILC`, whose next input comes from a
-      recursion of the model's order that the sequential loop runs beside the plant's (chunked,
-      they measured 1.07× faster and 1.19× slower at N = 5000). A plant that
-      is time-varying, has more than 4 states or more than 2 inputs or outputs runs sequentially
-      whatever is chosen. A row of :func:`poilc_rs.sweep` is its run with
-      ``simulation="sequential"`` bit for bit (the batched lanes run that recursion). The law's
-      own products with the model are not affected.
+      crate's ``plant::chunked``; the adaptive law's trials 2.2× faster at N = 5000), which
+      agrees with the sequential recursion within rounding (a few hundred ulps of
+      Σ_k |g_(i−k)| |u_k| at most). ``"auto"`` (the default) is chunked from
+      :data:`CHUNKED_MIN_SAMPLES` (1000) samples on, except for
+      :class:`~poilc_rs.NormOptimalILC` and :class:`~poilc_rs.InverseModelILC`, whose next input
+      comes from a recursion of the model's order that the sequential loop runs beside the
+      plant's (chunked, they measured 1.07× faster and 1.19× slower at N = 5000). A plant that
+      is time-varying, has more than 4 states or more than 2 inputs or outputs runs
+      sequentially whatever is chosen. A row of :func:`poilc_rs.sweep` is its run with
+      ``simulation="sequential"`` bit for bit (the batched lanes run that recursion). The
+      law's own products with the model are not affected.
 
     The final signals come back in the reference's shapes: inputs (N, m), outputs and errors
     (N, p), 1-D for one channel; ``outputs`` is (K+1, N) or (K+1, N, p).

@@ -251,12 +251,13 @@ fn outputs<const K: usize, const M: usize, const P: usize>(
 /// sample, so chunk lengths take at most two values.
 pub(crate) struct Powers<const K: usize>(Vec<(usize, [[f64; K]; K])>);
 
-/// The segments of `len` samples: (how many, the longest), and a segment's chunk length.
+/// The segments of `len` samples: how many, and the longest one's samples.
 fn segments(len: usize) -> (usize, usize) {
     let segments = len.div_ceil(CHUNKS * CHUNK_MAX);
     (segments, len.div_ceil(segments))
 }
 
+/// The chunk length L of a segment of `samples` samples.
 fn chunk(samples: usize) -> usize {
     samples.div_ceil(CHUNKS)
 }

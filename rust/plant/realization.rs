@@ -538,9 +538,9 @@ impl LiftedRealization {
     /// time-invariant plant with n ≤ 4 and m, p ≤ 2 the chunks run side by side in SIMD lanes,
     /// within rounding of [`Self::stream`] (chunk 0 bit for bit); any other plant, or one whose
     /// A^L overflows, runs [`Self::stream`]. The closures see the indices in increasing order.
-    /// Not yet the default of [`Self::stream`] nor of the products: the measurements and what
-    /// is left are in the module docs of `plant::chunked` (`benches/floor.rs`, `floor/chunked`
-    /// against `floor/stream` and the floors).
+    /// The trial loop simulates the plant with it where its [`super::Simulation`] says so; the
+    /// products stay sequential. The measurements are in the module docs of `plant::chunked`
+    /// (`benches/floor.rs`, `floor/chunked` against `floor/stream` and the floors).
     pub fn stream_chunked(&self, state: &mut [f64], len: usize, input: impl Input, output: impl Output) {
         assert_eq!(state.len(), self.dims.states, "stream_chunked: the state has the wrong length");
         if self.horizon.is_some() || len == 0 {
