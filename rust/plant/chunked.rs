@@ -40,8 +40,10 @@
 //! paths perform the same operations in the same order, so all three agree bit for bit).
 //! Chunks hold at most 64 samples so that the input and output buffers (16 KiB) stay in L1
 //! (32 KiB here): at 128 (32 KiB) `perf` put the transposition of the inputs into lanes, a
-//! strided store each, above (C1) and (C3) together; 64 against 128 is not measured in one
-//! run yet.
+//! strided store each, above (C1) and (C3) together. In the trial loop (session 15, the two
+//! builds in one process, HSSV, N = 5000, 300 trials) 128 against 64 was the same: 8.93
+//! against 8.98 ms for the adaptive law, 22.4 against 22.5 for Owens–Feng, 29.8 against 30.1
+//! for the gradient law, so 64 stays.
 //!
 //! Run by [`super::LiftedRealization::stream_chunked`]: the trial loop's simulation of the
 //! plant ([`Simulation`], `crate::trials`), not yet the products (`apply`, whose bits the
