@@ -725,9 +725,9 @@ impl<'a> Sensor<'a> {
     }
 
     /// Trial `trial` with input `u` on the plant `operator`: y = G u + d + Q, e = r − y; returns
-    /// the norms (non-finite on overflow). G u as the fused loop computes it ([`Self::fused`]):
-    /// by the chunked recursion where the sensor's [`Simulation`] chooses it and the plant is a
-    /// realisation, else by `apply`.
+    /// the norms (non-finite on overflow). A realisation's G u as the fused loop computes it
+    /// ([`Self::measure_streamed`]: chunked where the sensor's [`Simulation`] chooses it), any
+    /// other operator's by `apply` and [`Self::finish`].
     pub(crate) fn measure(
         &self,
         operator: &dyn LinearOperator,
@@ -736,19 +736,13 @@ impl<'a> Sensor<'a> {
         y: &mut [f64],
         e: &mut [f64],
     ) -> Norms {
-        match operator.realization().filter(|r| self.chunks(r, y.len(), Inputs::Cheap)) {
-            Some(realization) => {
-                let mut state = vec![0.0; realization.order()];
-                realization.stream_chunked(&mut state, y.len() / realization.outputs(), |k| u[k], |k, v| y[k] = v);
+        match operator.realization() {
+            Some(realization) => self.measure_streamed(AnySize, realization, trial, Inputs::Cheap, |k| u[k], y, e),
+            None => {
+                operator.apply(u, y);
+                self.finish(trial, y, e)
             }
-            None => operator.apply(u, y),
         }
-        self.finish(trial, y, e)
-    }
-
-    /// Whether the plant's simulation over `rows` output entries runs chunked.
-    fn chunks(&self, realization: &LiftedRealization, rows: usize, inputs: Inputs) -> bool {
-        self.simulation.chunks(rows / realization.outputs(), inputs)
     }
 }
 
@@ -866,7 +860,7 @@ impl Sensor<'_> {
         y: &mut [f64],
         e: &mut [f64],
     ) -> Norms {
-        let chunked = self.chunks(realization, y.len(), inputs);
+        let chunked = self.simulation.chunks(y.len() / realization.outputs(), inputs);
         // Without noise, and with a Gaussian (a table drawn a block at a time, the values `add`
         // would add), the sample step is forced inline into the recursion ([`Measured`]).
         let mut buffer = self.noise_buffer.borrow_mut();
@@ -907,7 +901,7 @@ impl Sensor<'_> {
     }
 }
 
-/// Q_trial(i) added to y ([`Sensor::sample`]), as a method forced inline: a closure cannot be,
+/// Q_trial(i) added to y ([`Samples::sample`]), as a method forced inline: a closure cannot be,
 /// and one the fused loop's two dozen fixed-size kernels each call was left out of line.
 trait AddNoise: Copy {
     fn add(self, i: usize, y: f64) -> f64;
@@ -943,7 +937,7 @@ impl AddNoise for TrialNoise<'_> {
 }
 
 /// The fused measurement's output step: y_i, e_i and the sums of (T1) for G-part `g` of sample
-/// i ([`Sensor::sample`], [`Sensor::accumulate`]).
+/// i ([`Samples::sample`], [`Samples::accumulate`]).
 struct Measured<'a, 's, N> {
     samples: Samples<'s>,
     noise: N,
