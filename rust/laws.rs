@@ -58,7 +58,7 @@ use crate::filters::{
     WeightedNorms,
 };
 use crate::lifted::{LiftedOperator, LinearOperator};
-use crate::norm_optimal::{NormOptimalUpdate, NormOptimalWeights, PulledInput};
+use crate::norm_optimal::{ChunkedSweeps, NormOptimalUpdate, NormOptimalWeights, PulledInput};
 use crate::plant::{dot, Dimensions};
 use std::sync::Arc;
 
@@ -475,6 +475,8 @@ pub struct LawRunner {
     /// The precomputed norm-optimal solver (NormOptimal only), shared with every runner made
     /// from the same [`Precomputed`].
     noilc: Option<Arc<NormOptimalUpdate>>,
+    /// Its sweeps chunked ([`Self::chunk_norm_optimal`]: the trial loop's chunked simulation).
+    noilc_chunked: Option<ChunkedSweeps>,
     /// Q (U_j + L E_j) with L a filter or γ G⁻¹ (Filtered, but not the gradient law).
     filtered: Option<FilteredUpdate>,
     /// The Q filter of the fixed-step gradient law, whose L = β Gᵀ runs on the model.
@@ -633,6 +635,7 @@ impl LawRunner {
             scratch2: if needs_two { vec![0.0; rows] } else { Vec::new() },
             f_current,
             noilc,
+            noilc_chunked: None,
             filtered,
             gradient_q,
             model_free,
@@ -726,6 +729,15 @@ impl LawRunner {
         }
     }
 
+    /// Runs the norm-optimal sweeps chunked from now on (`crate::norm_optimal::chunked`,
+    /// within rounding of the sequential ones) where they can be; [`Self::plan`] then writes
+    /// U_{j+1} itself ([`InputUpdate::Written`]).
+    pub(crate) fn chunk_norm_optimal(&mut self) {
+        if self.noilc_chunked.is_none() {
+            self.noilc_chunked = self.noilc.as_deref().and_then(ChunkedSweeps::new);
+        }
+    }
+
     /// The forward sweep of a planned [`InputUpdate::NormOptimal`] pulled by `consumer` (the
     /// next trial on a plant with dimensions `plant`): input(k) = U_j,k + Δ_k, unclamped, the
     /// bits [`Self::apply`] writes before its clamp ([`NormOptimalUpdate::forward_pulled`]).
@@ -813,8 +825,17 @@ impl LawRunner {
             }
             LawKind::NormOptimal { .. } | LawKind::NormOptimalWeighted { .. } => {
                 let noilc = self.noilc.as_ref().expect("LawRunner::new builds the solver");
-                noilc.backward_into(u, e, &mut self.scratch);
-                (StepRecord::default(), InputUpdate::NormOptimal)
+                match self.noilc_chunked.as_mut() {
+                    // Both sweeps at once, chunked: U_{j+1} written.
+                    Some(sweeps) => {
+                        sweeps.update(noilc, u, e, &mut self.scratch, u_next);
+                        (StepRecord::default(), InputUpdate::Written)
+                    }
+                    None => {
+                        noilc.backward_into(u, e, &mut self.scratch);
+                        (StepRecord::default(), InputUpdate::NormOptimal)
+                    }
+                }
             }
             LawKind::Filtered { learning: Learning::Gradient { step }, .. } => {
                 // U_{j+1} = Q (U_j + β G* E_j) (eqs. G1, W3); without Q the axpy may be fused.

@@ -246,6 +246,11 @@ pub fn run_trials_precomputed(
     let mut experiment_noise = Vec::new();
 
     let sensor = Sensor::new(plant.free_response, noise, reference, skip, options.simulation);
+    // Where the plant's simulation runs chunked, so do norm-optimal ILC's sweeps: the law then
+    // writes U_{j+1} (no sweep is pulled by the simulation, which reads its inputs first).
+    if options.simulation.chunks(model.horizon(), Inputs::Cheap) {
+        runner.chunk_norm_optimal();
+    }
     // Measures trial j with input u into y, e; returns (‖E_j‖², ‖E_j‖²_cmd) (non-finite on
     // overflow).
     let measure =

@@ -137,11 +137,13 @@ def run_trials(
       agrees with the sequential recursion within rounding (a few hundred ulps of
       Σ_k |g_(i−k)| |u_k| at most). ``"auto"`` (the default) is chunked from
       :data:`CHUNKED_MIN_SAMPLES` (1000) samples on, except for
-      :class:`~poilc_rs.NormOptimalILC` and :class:`~poilc_rs.InverseModelILC`, whose next input
-      comes from a recursion of the model's order that the sequential loop runs beside the
-      plant's (chunked, they measured 1.07× faster and 1.19× slower at N = 5000). A plant that
-      is time-varying, has more than 4 states or more than 2 inputs or outputs runs
-      sequentially whatever is chosen. A row of :func:`poilc_rs.sweep` is its run with
+      :class:`~poilc_rs.InverseModelILC`, whose next input comes from a recursion of the
+      model's order that the sequential loop runs beside the plant's (chunked, it measured
+      1.19× slower at N = 5000). Where the plant runs chunked, so do
+      :class:`~poilc_rs.NormOptimalILC`'s two sweeps (the crate's ``norm_optimal::chunked``,
+      within rounding too; 1.75× faster at N = 5000), for a time-invariant model with a
+      constant Q D. A plant that is time-varying, has more than 4 states or more than 2
+      inputs or outputs runs sequentially whatever is chosen. A row of :func:`poilc_rs.sweep` is its run with
       ``simulation="sequential"`` bit for bit (the batched lanes run that recursion). The
       law's own products with the model are not affected.
 

@@ -113,16 +113,19 @@ pub enum Simulation {
 /// plant's, and the chunked recursion separates the two (it reads a segment's inputs first).
 /// Where that recursion is of the model's own order, the separation costs what the chunks
 /// save: 300 trials on the HSSV at N = 5000, chunked against sequential, took 1.07× less
-/// time for norm-optimal ILC's forward sweep and 1.19× more for the inverse model's
+/// time for norm-optimal ILC's pulled forward sweep and 1.19× more for the inverse model's
 /// recursion, against 2.2× less for the adaptive law's update and 1.3× less for a PD filter
-/// law with a first-order Q.
+/// law with a first-order Q. Norm-optimal ILC's sweeps are therefore chunked themselves
+/// wherever the plant's simulation is (`crate::norm_optimal::chunked`), the law then writing
+/// its input ([`Inputs::Cheap`]); they stay pulled only where they cannot be chunked.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Inputs {
     /// Each entry computed on its own (an update U_j + β D, an input already written) or by
     /// a short filter (a filter law's L and Q).
     Cheap,
     /// Computed by a recursion of the model's order as they are read (norm-optimal ILC's
-    /// pulled forward sweep, the inverse model's streamed update).
+    /// pulled forward sweep where its sweeps cannot be chunked, the inverse model's streamed
+    /// update).
     Recursive,
 }
 
@@ -154,7 +157,7 @@ pub(crate) const CHUNKS: usize = 16;
 const CHUNK_MAX: usize = 64;
 
 /// One value a lane.
-type Lanes = [f64; CHUNKS];
+pub(crate) type Lanes = [f64; CHUNKS];
 
 /// A^e (K×K) by repeated squaring, the recursion's `dot` and [`flush_tiny`] on every entry.
 fn power<const K: usize>(a: &[[f64; K]; K], mut e: usize) -> [[f64; K]; K] {
@@ -259,8 +262,15 @@ fn segments(len: usize) -> (usize, usize) {
     (segments, len.div_ceil(segments))
 }
 
+/// The samples of each segment of `len` samples, in order: ⌈len/segments⌉ first, then
+/// ⌊len/segments⌋, adding up to `len`.
+pub(crate) fn segment_lengths(len: usize) -> impl Iterator<Item = usize> {
+    let (segments, _) = segments(len);
+    (0..segments).map(move |segment| len / segments + usize::from(segment < len % segments))
+}
+
 /// The chunk length L of a segment of `samples` samples.
-fn chunk(samples: usize) -> usize {
+pub(crate) fn chunk(samples: usize) -> usize {
     samples.div_ceil(CHUNKS)
 }
 
@@ -300,14 +310,11 @@ pub(crate) fn forward<const K: usize, const M: usize, const P: usize>(
     mut input: impl Input,
     mut output: impl Output,
 ) {
-    let (segments, longest) = segments(len);
-    let capacity = chunk(longest);
+    let capacity = chunk(segments(len).1);
     let mut u: Vec<[Lanes; M]> = vec![[[0.0; CHUNKS]; M]; capacity];
     let mut y: Vec<[Lanes; P]> = vec![[[0.0; CHUNKS]; P]; capacity];
     let mut start = 0usize;
-    for segment in 0..segments {
-        // Sizes ⌈len/segments⌉ first, then ⌊len/segments⌋: they add up to len.
-        let samples = len / segments + usize::from(segment < len % segments);
+    for samples in segment_lengths(len) {
         let l = chunk(samples);
         let a_l = &powers.0.iter().find(|(e, _)| *e == l).expect("computed by `powers`").1;
         let (u, y) = (&mut u[..l], &mut y[..l]);

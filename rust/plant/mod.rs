@@ -22,6 +22,7 @@ mod chunked;
 mod realization;
 mod time_varying;
 
+pub(crate) use chunked::{chunk, segment_lengths, Lanes, CHUNKS};
 pub use chunked::{Inputs, Simulation, CHUNKED_MIN_SAMPLES};
 pub(crate) use realization::{
     dispatch, dot, dot_real, fixed_rows, flush_tiny, reals, sum_real, AnySize, Fixed, FixedSize, Kernel, Real,

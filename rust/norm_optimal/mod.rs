@@ -106,6 +106,10 @@
 //! grows like cond(G)², without bound in N for non-minimum-phase plants (G⁻¹ is the unstable
 //! inverse system run over N samples); the result would not be trustworthy. Use a small w > 0.
 
+mod chunked;
+
+pub(crate) use chunked::ChunkedSweeps;
+
 use crate::error::{all_finite, ensure_finite, ensure_len, Error, Result};
 use crate::plant::{
     dispatch, dot, dot_real, fixed_rows, flush_tiny, positive, reals, sum_real, Dimensions, Fixed, Input,
@@ -831,18 +835,20 @@ impl NormOptimalUpdate {
         StepFixed::load(&self.steps[t..])
     }
 
-    /// Calls `step(i, f_i, block of step i)` for i = N−1 … 0 (`backward`) or 0 … N−1: the
-    /// blocks stored for i ≥ `first_varying` in turn, and the first one, loaded once, for the
-    /// steps that repeat it. One call site, so that `step` is inlined into the loop.
+    /// Calls `step(i, f_i, block of step i)` for i = end−1 … 0 (`backward`) or 0 … end−1
+    /// (`end` ≤ N): the blocks stored for i ≥ `first_varying` in turn, and the first one,
+    /// loaded once, for the steps that repeat it. One call site, so that `step` is inlined into
+    /// the loop.
     #[inline(always)]
     fn for_each_step<const K: usize, const M: usize, const P: usize>(
         &self,
         f: &mut [f64],
+        end: usize,
         backward: bool,
         mut step: impl FnMut(usize, &mut [f64], &StepFixed<K, M, P>),
     ) {
-        let first = self.first_varying;
-        let (head, tail) = f[..self.dim * M].split_at_mut(first * M);
+        let first = self.first_varying.min(end);
+        let (head, tail) = f[..end * M].split_at_mut(first * M);
         let blocks = self.steps.chunks_exact(StepFixed::<K, M, P>::STRIDE);
         let repeated = StepFixed::<K, M, P>::load(&self.steps);
         let head = head.chunks_exact_mut(M).map(|fi| (fi, None));
@@ -852,9 +858,9 @@ impl NormOptimalUpdate {
             step(i, fi, &g);
         };
         if backward {
-            steps.rev().zip((0..self.dim).rev()).for_each(|(at, i)| visit(i, at));
+            steps.rev().zip((0..end).rev()).for_each(|(at, i)| visit(i, at));
         } else {
-            steps.zip(0..self.dim).for_each(|(at, i)| visit(i, at));
+            steps.zip(0..end).for_each(|(at, i)| visit(i, at));
         }
     }
 
@@ -867,15 +873,7 @@ impl NormOptimalUpdate {
         dispatch!(self.realization.dimensions(), self, backward_fixed, backward_dynamic(r, beta, f))
     }
 
-    /// Q_i D_i (p×m) of sample i, as a fixed-size array.
-    #[inline(always)]
-    fn weighted_fixed<const M: usize, const P: usize>(&self, i: usize) -> [[f64; M]; P] {
-        let w = if self.weighted_varying { i } else { 0 };
-        fixed_rows(&self.qd[w * P * M..])
-    }
-
-    /// [`Self::backward_sweep`] with the costate, the coefficients and the gains in registers:
-    /// the dynamic kernel's arithmetic, expression for expression.
+    /// [`Self::backward_sweep`] of the fixed-size kernel: the whole horizon from p_N = 0.
     #[inline(always)]
     fn backward_fixed<const K: usize, const M: usize, const P: usize>(
         &self,
@@ -883,11 +881,32 @@ impl NormOptimalUpdate {
         beta: impl Fn(usize) -> f64,
         f: &mut [f64],
     ) {
+        self.backward_fixed_until::<K, M, P>(&r, &beta, f, self.dim, [0.0; K]);
+    }
+
+    /// Q_i D_i (p×m) of sample i, as a fixed-size array.
+    #[inline(always)]
+    fn weighted_fixed<const M: usize, const P: usize>(&self, i: usize) -> [[f64; M]; P] {
+        let w = if self.weighted_varying { i } else { 0 };
+        fixed_rows(&self.qd[w * P * M..])
+    }
+
+    /// [`Self::backward_sweep`] with the costate, the coefficients and the gains in registers
+    /// (the dynamic kernel's arithmetic, expression for expression), over the samples before
+    /// `end` from p_end = `costate`.
+    #[inline(always)]
+    pub(crate) fn backward_fixed_until<const K: usize, const M: usize, const P: usize>(
+        &self,
+        r: impl Fn(usize) -> f64,
+        beta: impl Fn(usize) -> f64,
+        f: &mut [f64],
+        end: usize,
+        mut costate: [f64; K],
+    ) {
         let invariant = self.realization.horizon().is_none();
         let first = Fixed::<K, M, P>::load(self.realization.at(0));
         let qd_first = self.weighted_fixed::<M, P>(0);
-        let mut costate = [0.0; K];
-        self.for_each_step::<K, M, P>(f, true, |i, fi, g| {
+        self.for_each_step::<K, M, P>(f, end, true, |i, fi, g| {
             let s = if invariant { first } else { Fixed::<K, M, P>::load(self.realization.at(i)) };
             let qd = if self.weighted_varying { self.weighted_fixed::<M, P>(i) } else { qd_first };
             let ri: [f64; P] = std::array::from_fn(|c| r(i * P + c));
@@ -937,17 +956,29 @@ impl NormOptimalUpdate {
         dispatch!(self.realization.dimensions(), self, forward_fixed, forward_dynamic(f, out))
     }
 
-    /// [`Self::forward_sweep`] with the state, the coefficients and the gains in registers.
+    /// [`Self::forward_sweep`] of the fixed-size kernel: the whole horizon from s(0) = 0.
     #[inline(always)]
     fn forward_fixed<const K: usize, const M: usize, const P: usize>(
         &self,
         f: &mut [f64],
-        mut out: impl FnMut(usize, f64),
+        out: impl FnMut(usize, f64),
     ) {
+        self.forward_fixed_until::<K, M, P>(f, out, self.dim);
+    }
+
+    /// [`Self::forward_sweep`] with the state, the coefficients and the gains in registers,
+    /// over the samples before `end` from s(0) = 0; returns s(end).
+    #[inline(always)]
+    pub(crate) fn forward_fixed_until<const K: usize, const M: usize, const P: usize>(
+        &self,
+        f: &mut [f64],
+        mut out: impl FnMut(usize, f64),
+        end: usize,
+    ) -> [f64; K] {
         let invariant = self.realization.horizon().is_none();
         let first = Fixed::<K, M, P>::load(self.realization.at(0));
         let mut state = [0.0; K];
-        self.for_each_step::<K, M, P>(f, false, |i, fi, g| {
+        self.for_each_step::<K, M, P>(f, end, false, |i, fi, g| {
             let s = if invariant { first } else { Fixed::<K, M, P>::load(self.realization.at(i)) };
             let delta = forward_step(g, &s, &mut state, std::array::from_fn(|j| fi[j]));
             for (a, (fa, da)) in fi.iter_mut().zip(delta).enumerate() {
@@ -955,6 +986,7 @@ impl NormOptimalUpdate {
                 out(i * M + a, da);
             }
         });
+        state
     }
 
     /// The forward sweep for any size (see [`Self::forward_sweep`]).
