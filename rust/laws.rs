@@ -475,8 +475,10 @@ pub struct LawRunner {
     /// The precomputed norm-optimal solver (NormOptimal only), shared with every runner made
     /// from the same [`Precomputed`].
     noilc: Option<Arc<NormOptimalUpdate>>,
-    /// Its sweeps chunked ([`Self::chunk_norm_optimal`]: the trial loop's chunked simulation).
+    /// Its sweeps chunked ([`Self::chunk`]: the trial loop's chunked simulation).
     noilc_chunked: Option<ChunkedSweeps>,
+    /// The inverse model's recursion runs chunked ([`Self::chunk`]).
+    inverse_chunked: bool,
     /// Q (U_j + L E_j) with L a filter or γ G⁻¹ (Filtered, but not the gradient law).
     filtered: Option<FilteredUpdate>,
     /// The Q filter of the fixed-step gradient law, whose L = β Gᵀ runs on the model.
@@ -636,6 +638,7 @@ impl LawRunner {
             f_current,
             noilc,
             noilc_chunked: None,
+            inverse_chunked: false,
             filtered,
             gradient_q,
             model_free,
@@ -729,13 +732,17 @@ impl LawRunner {
         }
     }
 
-    /// Runs the norm-optimal sweeps chunked from now on (`crate::norm_optimal::chunked`,
-    /// within rounding of the sequential ones) where they can be; [`Self::plan`] then writes
-    /// U_{j+1} itself ([`InputUpdate::Written`]).
-    pub(crate) fn chunk_norm_optimal(&mut self) {
+    /// Runs the law's own recursions of the model's order chunked from now on, within rounding
+    /// of the sequential ones, where they can be (the trial loop's chunked simulation, whose
+    /// inputs are then written before it reads them): norm-optimal ILC's two sweeps
+    /// (`crate::norm_optimal::chunked`) and the inverse model's G⁻¹ E_j without Q (eq. I3 of
+    /// `crate::filters::inverse`). [`Self::plan`] then writes U_{j+1} itself
+    /// ([`InputUpdate::Written`]), and [`Self::streamed_update`] streams no inverse update.
+    pub(crate) fn chunk(&mut self) {
         if self.noilc_chunked.is_none() {
             self.noilc_chunked = self.noilc.as_deref().and_then(ChunkedSweeps::new);
         }
+        self.inverse_chunked = self.filtered.as_ref().is_some_and(FilteredUpdate::chunks);
     }
 
     /// The forward sweep of a planned [`InputUpdate::NormOptimal`] pulled by `consumer` (the
@@ -861,7 +868,11 @@ impl LawRunner {
             }
             LawKind::Filtered { ref learning, .. } => {
                 let update = self.filtered.as_ref().expect("LawRunner::new builds the filter law");
-                if update.step(u, e, u_next).is_err() {
+                let finite = match self.inverse_chunked.then(|| update.chunked_step(u, e, u_next)).flatten() {
+                    Some(finite) => finite,
+                    None => update.step(u, e, u_next).is_ok(),
+                };
+                if !finite {
                     return Err(Step::NonFinite(FILTERED_OVERFLOW));
                 }
                 (filtered_record(learning), InputUpdate::Written)
@@ -984,7 +995,8 @@ impl LawRunner {
     pub fn streamed_update(&self) -> Option<(&FilteredUpdate, StepRecord)> {
         match &self.law.kind {
             LawKind::Filtered { learning: learning @ (Learning::Filter { .. } | Learning::Inverse { .. }), .. } => {
-                self.filtered.as_ref().filter(|f| f.streams()).map(|f| (f, filtered_record(learning)))
+                let chunked = |f: &FilteredUpdate| self.inverse_chunked && f.chunks();
+                self.filtered.as_ref().filter(|f| f.streams() && !chunked(f)).map(|f| (f, filtered_record(learning)))
             }
             _ => None,
         }

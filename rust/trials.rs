@@ -246,10 +246,11 @@ pub fn run_trials_precomputed(
     let mut experiment_noise = Vec::new();
 
     let sensor = Sensor::new(plant.free_response, noise, reference, skip, options.simulation);
-    // Where the plant's simulation runs chunked, so do norm-optimal ILC's sweeps: the law then
-    // writes U_{j+1} (no sweep is pulled by the simulation, which reads its inputs first).
+    // Where the plant's simulation runs chunked, so do the law's own recursions of the model's
+    // order where they can (norm-optimal ILC's sweeps, the inverse model): the law then writes
+    // U_{j+1}, not pulled by the simulation, which reads a segment's inputs first.
     if options.simulation.chunks(model.horizon(), Inputs::Cheap) {
-        runner.chunk_norm_optimal();
+        runner.chunk();
     }
     // Measures trial j with input u into y, e; returns (‖E_j‖², ‖E_j‖²_cmd) (non-finite on
     // overflow).
@@ -1423,7 +1424,8 @@ pub fn norm2(x: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::laws::{LawKind, PlantConstants};
+    use crate::filters::FilterMode;
+    use crate::laws::{LawKind, Learning, PlantConstants};
     use crate::lifted::Method;
 
     fn dense(g: &[f64]) -> LiftedOperator {
@@ -1492,19 +1494,35 @@ mod tests {
 
     #[test]
     fn the_chunked_simulation_is_the_sequential_run_within_rounding() {
-        // Random stable SISO and 2×2 plants over two segments (N = 1500), Owens–Feng POILC
-        // (its β uses G E, so the simulated errors feed back into every update): every ‖E_j‖
-        // within 1e-12 ‖E_0‖ of the sequential run's and the final input within 1e-12 of its
-        // largest entry; "auto" is the chunked run here bit for bit, and the sequential one at
-        // N = CHUNKED_MIN_SAMPLES − 1.
-        let law = Law::new(LawKind::OwensFeng { w: 1.0 }, None).unwrap();
-        let mut differs = 0;
-        for seed in 0..6u64 {
+        // Random stable SISO and 2×2 plants over two segments (N = 1500): Owens–Feng POILC
+        // (its β uses G E, so the simulated errors feed back into every update), norm-optimal
+        // ILC (its two sweeps chunked as well) and, on the minimum-phase SISO plants, the
+        // inverse model (its G⁻¹ E chunked, eq. I3): every ‖E_j‖ within 1e-12 ‖E_0‖ of the
+        // sequential run's and the final input within 1e-12 of its largest entry; "auto" is
+        // the chunked run here bit for bit, and the sequential one at N = CHUNKED_MIN_SAMPLES − 1.
+        let laws = [
+            Law::new(LawKind::OwensFeng { w: 1.0 }, None).unwrap(),
+            Law::new(LawKind::NormOptimal { w: 0.5, input_weight: 0.01 }, None).unwrap(),
+            Law::new(
+                LawKind::Filtered { learning: Learning::Inverse { gain: 0.5 }, q: None, q_mode: FilterMode::Lead(0) },
+                None,
+            )
+            .unwrap(),
+        ];
+        let (mut differs, mut inverse_cases) = (0, 0);
+        for (seed, law) in (0..6u64).flat_map(|seed| laws.iter().map(move |law| (seed, law))) {
             let plant = if seed % 2 == 0 {
                 crate::plant::random_stable_plant(1 + seed as usize % 4, seed, 0.3)
             } else {
                 crate::plant::random_stable_mimo(2 + seed as usize % 3, 2, 2, seed, true)
             };
+            if matches!(law.kind, LawKind::Filtered { .. }) {
+                let g = LiftedOperator::from_plant(&plant, 100).unwrap();
+                if LawRunner::new(law, &g).is_err() {
+                    continue; // MIMO or non-minimum-phase: no inverse model
+                }
+                inverse_cases += 1;
+            }
             for (n, auto_is) in
                 [(1500, Simulation::Chunked), (crate::plant::CHUNKED_MIN_SAMPLES - 1, Simulation::Sequential)]
             {
@@ -1515,26 +1533,28 @@ mod tests {
                 let p = Plant { operator: &g, free_response: &d };
                 let run = |simulation| {
                     let opts = TrialOptions { trials: 20, tol: None, record_outputs: false, run_in: 0, simulation };
-                    run_trials(&g, &p, &r, &law, None, &MeasurementNoise::None, &opts).unwrap()
+                    run_trials(&g, &p, &r, law, None, &MeasurementNoise::None, &opts).unwrap()
                 };
                 let (sequential, chunked, auto) =
                     (run(Simulation::Sequential), run(Simulation::Chunked), run(Simulation::Auto));
                 assert_eq!(auto, if auto_is == Simulation::Chunked { chunked.clone() } else { sequential.clone() });
                 let e0 = sequential.error_norm[0];
+                let case = format!("{} seed {seed} N = {n}", law.kind.name());
                 for (a, b) in sequential.error_norm.iter().zip(&chunked.error_norm) {
-                    assert!((a - b).abs() <= 1e-12 * e0, "seed {seed} N = {n}: {a} against {b}");
+                    assert!((a - b).abs() <= 1e-12 * e0, "{case}: {a} against {b}");
                 }
                 let scale = sequential.final_input.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                 for (a, b) in sequential.final_input.iter().zip(&chunked.final_input) {
-                    assert!((a - b).abs() <= 1e-12 * scale, "seed {seed} N = {n}: {a} against {b}");
+                    assert!((a - b).abs() <= 1e-12 * scale, "{case}: {a} against {b}");
                 }
                 assert_eq!(sequential.error_norm.len(), chunked.error_norm.len());
                 differs += usize::from(sequential.final_output != chunked.final_output);
             }
         }
         // The chunked recursion did run: its rounding shows somewhere (a fast-decaying plant's
-        // A^L can vanish, and with it every difference).
+        // A^L can vanish, and with it every difference); and the inverse law was run.
         assert!(differs > 0);
+        assert!(inverse_cases > 0, "no minimum-phase plant among the seeds");
     }
 
     fn run(model: &LiftedOperator, plant: &LiftedOperator, r: &[f64], law: &Law, trials: usize) -> TrialHistory {

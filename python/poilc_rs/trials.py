@@ -136,14 +136,14 @@ def run_trials(
       crate's ``plant::chunked``; the adaptive law's trials 2.2× faster at N = 5000), which
       agrees with the sequential recursion within rounding (a few hundred ulps of
       Σ_k |g_(i−k)| |u_k| at most). ``"auto"`` (the default) is chunked from
-      :data:`CHUNKED_MIN_SAMPLES` (1000) samples on, except for
-      :class:`~poilc_rs.InverseModelILC`, whose next input comes from a recursion of the
-      model's order that the sequential loop runs beside the plant's (chunked, it measured
-      1.19× slower at N = 5000). Where the plant runs chunked, so do
+      :data:`CHUNKED_MIN_SAMPLES` (1000) samples on. Where the plant runs chunked, so do
+      the laws' own recursions of the model's order, within rounding too:
       :class:`~poilc_rs.NormOptimalILC`'s two sweeps (the crate's ``norm_optimal::chunked``,
-      within rounding too; 1.75× faster at N = 5000), for a time-invariant model with a
-      constant Q D. A plant that is time-varying, has more than 4 states or more than 2
-      inputs or outputs runs sequentially whatever is chosen. A row of :func:`poilc_rs.sweep` is its run with
+      for a time-invariant model with a constant Q D; 1.6× faster at N = 5000) and
+      :class:`~poilc_rs.InverseModelILC`'s G⁻¹ E_j without a Q filter (1.6× faster). With
+      a Q filter the inverse model's recursion runs beside the plant's, and ``"auto"`` keeps
+      that law sequential. A plant that is time-varying, has more than 4 states or more than
+      2 inputs or outputs runs sequentially whatever is chosen. A row of :func:`poilc_rs.sweep` is its run with
       ``simulation="sequential"`` bit for bit (the batched lanes run that recursion). The
       law's own products with the model are not affected.
 

@@ -25,6 +25,16 @@
 //! forming it. G⁻ᵀ = R G⁻¹ R (G⁻¹ is lower-triangular Toeplitz too): the same recursion run
 //! backwards.
 //!
+//! The second form is a realisation of its own, input Y, output u, relative degree 0:
+//!
+//! ```text
+//! s(i+1) = A_inv s(i) + (B / g_l) Y_i,   u_i = (1 / g_l) Y_i − (C_l / g_l) s(i),   A_inv = A − B C_l / g_l   (I3)
+//! ```
+//!
+//! which the trial loop runs by `crate::plant`'s chunked recursion where it simulates the plant
+//! chunked ([`InverseModel::solve_chunked`]): the same map as (I2), its arithmetic reordered, so
+//! within rounding of it (A_inv is stable: the model is minimum-phase, below).
+//!
 //! # Non-minimum-phase models: refused
 //!
 //! The eigenvalues of A_inv = A − B C_l / g_l are the zeros of z^l G(z): the plant's finite
@@ -43,7 +53,7 @@ use nalgebra::{linalg::Schur, DMatrix};
 use crate::error::{Error, Result};
 use crate::filters::filter::{Pass, Step};
 use crate::lifted::LinearOperator;
-use crate::plant::{dot, flush_tiny, positive, LiftedRealization, StateSpace};
+use crate::plant::{dot, flush_tiny, positive, Dimensions, LiftedRealization, Output, StateSpace};
 
 /// A model counts as non-minimum-phase when ρ(A − B C A^l / g_l) > 1 − this margin: the
 /// eigenvalues of a zero of multiplicity m are computed only to about ε^(1/m), so a zero on
@@ -64,6 +74,8 @@ pub struct InverseModel {
     g_l: f64,
     spectral_radius: f64,
     dim: usize,
+    /// The inverse system (I3) as a realisation.
+    system: LiftedRealization,
 }
 
 impl InverseModel {
@@ -100,7 +112,23 @@ impl InverseModel {
                 ),
             ));
         }
-        Ok(InverseModel { n, a: a.to_vec(), b: b.to_vec(), c_l: c_l.to_vec(), g_l, spectral_radius, dim })
+        let system = LiftedRealization::invariant(
+            Dimensions { states: n, inputs: 1, outputs: 1 },
+            0,
+            (0..n * n).map(|k| a[k] - b[k / n] * c_l[k % n] / g_l).collect(),
+            b.iter().map(|v| v / g_l).collect(),
+            c_l.iter().map(|v| -v / g_l).collect(),
+            vec![1.0 / g_l],
+        );
+        Ok(InverseModel { n, a: a.to_vec(), b: b.to_vec(), c_l: c_l.to_vec(), g_l, spectral_radius, dim, system })
+    }
+
+    /// G⁻¹ x by the chunked recursion on the inverse system (I3) (`crate::plant`: SIMD lanes
+    /// for n ≤ 4, sequential beyond), within rounding of [`LinearOperator::apply`]: u_i handed
+    /// to `output(i, u_i)` in increasing i.
+    pub(crate) fn solve_chunked(&self, x: &[f64], output: impl Output) {
+        let mut state = vec![0.0; self.n];
+        self.system.stream_chunked(&mut state, x.len(), |k| x[k], output);
     }
 
     /// From a plant (its lifted realisation, eq. 12).
@@ -245,6 +273,48 @@ pub(crate) mod tests {
             u[i] = (x[i] - acc) / at(i, i);
         }
         u
+    }
+
+    #[test]
+    fn the_chunked_inverse_is_the_recursion_within_rounding() {
+        // (I3) by the chunked recursion against (I2): orders 1–4 run in SIMD lanes, 5 falls back
+        // to the sequential recursion of (I3); horizons of one chunk's worth up to several
+        // segments. Relative to Σ_k |(G⁻¹)_(i−k)| |x_k| (the scale of any evaluation's rounding):
+        // a few hundred ulps at most.
+        let mut rng = StdRng::seed_from_u64(1502);
+        let mut differs = false;
+        for trial in 0..30 {
+            let order = 1 + trial % 5;
+            let zeros_count = rng.random_range(0..order);
+            let poles: Vec<f64> = (0..order).map(|_| rng.random_range(-0.9..0.9)).collect();
+            let zeros: Vec<f64> = (0..zeros_count).map(|_| rng.random_range(-0.8..0.8)).collect();
+            let plant = plant_from_tf(&poly_from_roots(&zeros, &[]), &poly_from_roots(&poles, &[]));
+            let n = [40, 1000, 2500][trial % 3];
+            let inv = InverseModel::from_plant(&plant, n).unwrap();
+            let x: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let mut sequential = vec![0.0; n];
+            inv.apply(&x, &mut sequential);
+            let mut chunked = Vec::with_capacity(n);
+            inv.solve_chunked(&x, |i: usize, v: f64| {
+                assert_eq!(i, chunked.len(), "outputs out of order");
+                chunked.push(v);
+            });
+            // |G⁻¹| |x|: the inverse's impulse response in magnitude against |x|.
+            let mut impulse = vec![0.0; n];
+            impulse[0] = 1.0;
+            let mut h = vec![0.0; n];
+            inv.apply(&impulse, &mut h);
+            for i in 0..n {
+                let scale: f64 = (0..=i).map(|k| h[i - k].abs() * x[k].abs()).sum();
+                let error = (sequential[i] - chunked[i]).abs();
+                assert!(
+                    error <= 300.0 * f64::EPSILON * scale,
+                    "trial {trial} (order {order}, N = {n}) entry {i}: {error:e} of {scale:e}"
+                );
+            }
+            differs |= sequential != chunked;
+        }
+        assert!(differs, "the chunked inverse reproduced the recursion bit for bit everywhere");
     }
 
     #[test]

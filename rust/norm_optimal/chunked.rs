@@ -349,6 +349,15 @@ impl ChunkedSweeps {
     }
 }
 
+/// `step` on lane `l` of `state` as an array, written back; its result.
+#[inline(always)]
+fn in_lane<const K: usize, R>(state: &mut [Lanes; K], l: usize, step: impl FnOnce(&mut [f64; K]) -> R) -> R {
+    let mut lane: [f64; K] = reals(|j| state[j][l]);
+    let result = step(&mut lane);
+    (0..K).for_each(|j| state[j][l] = lane[j]);
+    result
+}
+
 /// The backward sweep's steps t = L−1 … 0 of every lane from the costates `x` (left at each
 /// chunk's p̃_a), for r = `errors` and β = −ρ `inputs`: the sequential step
 /// ([`backward_step`]) lane by lane with the lane's own gains, f̃ into `f`; written
@@ -371,16 +380,10 @@ fn backward_lanes<const K: usize, const M: usize, const P: usize>(
         let step = &gains[t * stride..(t + 1) * stride];
         for l in 0..CHUNKS {
             let g = StepFixed::<K, M, P>::from_lanes(step, l);
-            let mut costate: [f64; K] = reals(|j| state[j][l]);
             let ri = reals(|c| errors[t * P + c][l]);
             let bi = reals(|a| -rho * inputs[t * M + a][l]);
-            let fi = backward_step(&g, model, qd, &mut costate, ri, bi);
-            for j in 0..K {
-                state[j][l] = costate[j];
-            }
-            for a in 0..M {
-                f[t * M + a][l] = fi[a];
-            }
+            let fi = in_lane(&mut state, l, |costate| backward_step(&g, model, qd, costate, ri, bi));
+            (0..M).for_each(|a| f[t * M + a][l] = fi[a]);
         }
     }
     *x = state;
@@ -403,14 +406,9 @@ fn forward_lanes<const K: usize, const M: usize, const P: usize>(
         let step = &gains[t * stride..(t + 1) * stride];
         for l in 0..CHUNKS {
             let g = StepFixed::<K, M, P>::from_lanes(step, l);
-            let mut s: [f64; K] = reals(|j| state[j][l]);
-            let d = forward_step(&g, model, &mut s, reals(|a| values[t * M + a][l]));
-            for j in 0..K {
-                state[j][l] = s[j];
-            }
-            for a in 0..M {
-                values[t * M + a][l] = d[a];
-            }
+            let feed = reals(|a| values[t * M + a][l]);
+            let d = in_lane(&mut state, l, |s| forward_step(&g, model, s, feed));
+            (0..M).for_each(|a| values[t * M + a][l] = d[a]);
         }
     }
     *x = state;

@@ -67,7 +67,9 @@
 //! s → Δ → s): h_i and Δ_i branch off the chain. In a run of trials the forward sweep is pulled
 //! by the next trial's simulation ([`NormOptimalUpdate::forward_pulled`]), so that the sweep's
 //! chain and the plant's run side by side in one loop; a trial is then two passes over the
-//! horizon, the backward sweep and the fused forward one.
+//! horizon, the backward sweep and the fused forward one. Where the trial loop simulates the
+//! plant chunked, both sweeps run chunked instead (`chunked.rs` beside this file, eqs. S1–S6),
+//! within rounding.
 //!
 //! (Completing the square in Δ_i: the stage cost plus V_{i+1} is ½ Δᵀ H Δ + Δᵀ (M s − h) + …,
 //! M = DᵀQC + BᵀPA, minimised at Δ = H⁻¹(h − M s) with value −½ (Ms − h)ᵀ H⁻¹ (Ms − h); its

@@ -115,17 +115,18 @@ pub enum Simulation {
 /// save: 300 trials on the HSSV at N = 5000, chunked against sequential, took 1.07× less
 /// time for norm-optimal ILC's pulled forward sweep and 1.19× more for the inverse model's
 /// recursion, against 2.2× less for the adaptive law's update and 1.3× less for a PD filter
-/// law with a first-order Q. Norm-optimal ILC's sweeps are therefore chunked themselves
-/// wherever the plant's simulation is (`crate::norm_optimal::chunked`), the law then writing
-/// its input ([`Inputs::Cheap`]); they stay pulled only where they cannot be chunked.
+/// law with a first-order Q. Those recursions are therefore chunked themselves wherever the
+/// plant's simulation is, the law then writing its input ([`Inputs::Cheap`]): norm-optimal
+/// ILC's two sweeps (`crate::norm_optimal::chunked`) and the inverse model without Q (eq. I3
+/// of `crate::filters::inverse`); they stay pulled only where they cannot be chunked.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Inputs {
     /// Each entry computed on its own (an update U_j + β D, an input already written) or by
     /// a short filter (a filter law's L and Q).
     Cheap,
-    /// Computed by a recursion of the model's order as they are read (norm-optimal ILC's
-    /// pulled forward sweep where its sweeps cannot be chunked, the inverse model's streamed
-    /// update).
+    /// Computed by a recursion of the model's order as they are read, where it cannot be
+    /// chunked (norm-optimal ILC's pulled forward sweep, the inverse model's streamed update
+    /// with a Q filter).
     Recursive,
 }
 
