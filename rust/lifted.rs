@@ -19,7 +19,7 @@ use realfft::num_complex::Complex;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 
 use crate::error::{all_finite, ensure_finite, ensure_len, Error, Result};
-use crate::plant::{positive, LiftedRealization, StateSpace, TimeVaryingStateSpace};
+use crate::plant::{positive, Inputs, LiftedRealization, Simulation, StateSpace, TimeVaryingStateSpace};
 
 /// Largest number of rows or columns for which a dense matrix is formed (8·N² bytes: 800 MB
 /// at this limit).
@@ -475,10 +475,14 @@ impl LiftedOperator {
         ensure_len("x", x, from)?;
         ensure_len("y", y, to)?;
         ensure_finite("x", x)?;
-        if transpose {
-            self.apply_transpose(x, y);
-        } else {
-            self.apply(x, y);
+        // A realisation's products from 1000 samples on by the chunked recursion (within
+        // rounding of `apply`, which the bounds' Lanczos runs and the laws keep using).
+        let chunked = self.realization().filter(|_| Simulation::Auto.chunks(self.horizon(), Inputs::Cheap));
+        match (chunked, transpose) {
+            (Some(r), false) => r.apply_chunked(x, y),
+            (Some(r), true) => r.apply_transpose_chunked(x, y),
+            (None, false) => self.apply(x, y),
+            (None, true) => self.apply_transpose(x, y),
         }
         if all_finite(y) {
             Ok(())

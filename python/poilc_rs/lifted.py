@@ -44,7 +44,12 @@ class LiftedOperator(LiftedOperatorBase):
 
     * ``LiftedOperator.from_plant(plant, n)``: ``G @ U`` is the plant simulated from zero state
       and ``G.T @ E`` the adjoint recursion backwards in time, O(N n (n + m + p)) — the default;
-      a :class:`TimeVaryingStateSpace` gives its own horizon (``n`` may be omitted);
+      a :class:`TimeVaryingStateSpace` gives its own horizon (``n`` may be omitted). From
+      :data:`~poilc_rs.trials.CHUNKED_MIN_SAMPLES` (1000) samples on, a time-invariant
+      plant's products run the chunked recursion of :func:`~poilc_rs.run_trials`'s
+      ``simulation="chunked"`` (``G.T @ E`` as the transposed system run in reversed time),
+      within rounding of the sequential recursion (a few dozen ulps of Σ_j |G_ij| |x_j|);
+      the spectral bounds and the laws' own model products keep the sequential one;
     * ``LiftedOperator.from_markov(g, method="fft")``: block circulant embedding with real FFTs,
       O(p m N log N), for plants known only by (measured) Markov parameters: g of shape (N,) or
       (N, p, m);

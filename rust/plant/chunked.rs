@@ -46,8 +46,9 @@
 //! for the gradient law, so 64 stays.
 //!
 //! Run by [`super::LiftedRealization::stream_chunked`]: the trial loop's simulation of the
-//! plant ([`Simulation`], `crate::trials`), not yet the products (`apply`, whose bits the
-//! bounds' Lanczos runs and the laws' model products depend on).
+//! plant ([`Simulation`], `crate::trials`), the inverse model's G⁻¹ E_j there, and the
+//! products called from Python (`apply_chunked`, `apply_transpose_chunked`); not `apply`,
+//! whose bits the bounds' Lanczos runs and the laws' model products depend on.
 //!
 //! # Measured
 //!
@@ -593,6 +594,58 @@ mod tests {
             let worst4 = compare::<4, 2, 2>(&random_stable_mimo(4, 2, 2, seed, false), [0.0; 4], samples, seed, ULPS);
             println!("MIMO 2×2, N = {samples}: n = 2 worst {worst:.2} ε, n = 4 worst {worst4:.2} ε");
         }
+    }
+
+    #[test]
+    fn chunked_products_are_the_sequential_ones_within_rounding() {
+        // G x and Gᵀ x (the reversed transposed system) against `apply` and `apply_transpose`,
+        // entry by entry within ULPS ε of Σ_j |G_ij| |x_j| (|G| from the Markov parameters):
+        // SISO, square and non-square MIMO (the last runs the dynamic kernel), one segment and
+        // several; a time-varying plant runs the sequential products bit for bit.
+        let mut differs = false;
+        let cases = [(2, 1, 1, 21), (4, 1, 1, 22), (2, 2, 2, 23), (3, 1, 2, 24)];
+        for (n, m, p, seed) in cases {
+            let realization = random_stable_mimo(n, m, p, seed, true).lifted_realization().unwrap();
+            for len in [700, 3001] {
+                let g = realization.markov_parameters(len).unwrap(); // blocks p×m, lag-major
+                let mut next = crate::plant::test_rng(seed + len as u64);
+                for transpose in [false, true] {
+                    let (rows, cols) = if transpose { (len * m, len * p) } else { (len * p, len * m) };
+                    let x: Vec<f64> = (0..cols).map(|_| next()).collect();
+                    let (mut sequential, mut chunked) = (vec![0.0; rows], vec![0.0; rows]);
+                    if transpose {
+                        realization.apply_transpose(&x, &mut sequential);
+                        realization.apply_transpose_chunked(&x, &mut chunked);
+                    } else {
+                        realization.apply(&x, &mut sequential);
+                        realization.apply_chunked(&x, &mut chunked);
+                    }
+                    // |G|_(i r),(j c) = |g_(i−j)|_(r c): row (sample i, channel r) of G or of Gᵀ.
+                    let entry = |lag: usize, r: usize, c: usize| g[lag * p * m + r * m + c].abs();
+                    for (row, (a, b)) in sequential.iter().zip(&chunked).enumerate() {
+                        let scale: f64 = if transpose {
+                            let (i, c) = (row / m, row % m);
+                            (i..len).map(|j| (0..p).map(|r| entry(j - i, r, c) * x[j * p + r].abs()).sum::<f64>()).sum()
+                        } else {
+                            let (i, r) = (row / p, row % p);
+                            (0..=i).map(|j| (0..m).map(|c| entry(i - j, r, c) * x[j * m + c].abs()).sum::<f64>()).sum()
+                        };
+                        let case = format!("n = {n}, {p}×{m}, N = {len}, transpose {transpose}, row {row}");
+                        assert!((a - b).abs() <= ULPS * f64::EPSILON * scale, "{case}: {a} against {b}");
+                    }
+                    differs |= sequential != chunked;
+                }
+            }
+        }
+        assert!(differs, "the chunked products reproduced the sequential ones bit for bit everywhere");
+        let varying = crate::plant::TimeVaryingStateSpace::random_stable(2, 1, 1, 1500, 25);
+        let realization = varying.lifted_realization().unwrap();
+        let len = realization.horizon().unwrap();
+        let x: Vec<f64> = (0..len).map(|i| (i as f64 * 0.1).sin()).collect();
+        let (mut sequential, mut chunked) = (vec![0.0; len], vec![0.0; len]);
+        realization.apply_transpose(&x, &mut sequential);
+        realization.apply_transpose_chunked(&x, &mut chunked);
+        assert_eq!(sequential, chunked);
     }
 
     #[test]

@@ -538,8 +538,9 @@ impl LiftedRealization {
     /// time-invariant plant with n ≤ 4 and m, p ≤ 2 the chunks run side by side in SIMD lanes,
     /// within rounding of [`Self::stream`] (chunk 0 bit for bit); any other plant, or one whose
     /// A^L overflows, runs [`Self::stream`]. The closures see the indices in increasing order.
-    /// The trial loop simulates the plant with it where its [`super::Simulation`] says so; the
-    /// products stay sequential. The measurements are in the module docs of `plant::chunked`
+    /// The trial loop simulates the plant with it where its [`super::Simulation`] says so, and
+    /// the products called from Python use it ([`Self::apply_chunked`]); [`Self::apply`] stays
+    /// sequential. The measurements are in the module docs of `plant::chunked`
     /// (`benches/floor.rs`, `floor/chunked` against `floor/stream` and the floors).
     pub fn stream_chunked(&self, state: &mut [f64], len: usize, input: impl Input, output: impl Output) {
         assert_eq!(state.len(), self.dims.states, "stream_chunked: the state has the wrong length");
@@ -547,6 +548,47 @@ impl LiftedRealization {
             return self.stream(state, len, input, output);
         }
         dispatch!(self.dims, self, chunked_fixed, forward_dynamic(state, len, input, output))
+    }
+
+    /// G x into `y` by [`Self::stream_chunked`] from the zero state: [`Self::apply`] within
+    /// rounding (the products called from Python from `Simulation`'s 1000 samples on).
+    pub(crate) fn apply_chunked(&self, x: &[f64], y: &mut [f64]) {
+        let mut state = vec![0.0; self.dims.states];
+        self.stream_chunked(&mut state, y.len() / self.dims.outputs, |k| x[k], |k, v| y[k] = v);
+    }
+
+    /// Gᵀ x into `y`, [`Self::apply_transpose`] within rounding, for a time-invariant plant by
+    /// the chunked recursion: Gᵀ = R Ĝ R, with R the reversal of the samples and Ĝ the lifted
+    /// map of the transposed system (Aᵀ, C_lᵀ, Bᵀ, D_lᵀ), whose Markov parameters are the
+    /// g_kᵀ (block k of Gᵀ above its diagonal is g_kᵀ). A time-varying plant runs
+    /// [`Self::apply_transpose`].
+    pub(crate) fn apply_transpose_chunked(&self, x: &[f64], y: &mut [f64]) {
+        if self.horizon.is_some() {
+            return self.apply_transpose(x, y);
+        }
+        let Dimensions { states: n, inputs: m, outputs: p } = self.dims;
+        let transpose = |v: &[f64], rows: usize, cols: usize| -> Vec<f64> {
+            (0..rows * cols).map(|k| v[(k % cols) * rows + k / cols]).collect()
+        };
+        let transposed = LiftedRealization::invariant(
+            Dimensions { states: n, inputs: p, outputs: m },
+            self.relative_degree,
+            transpose(&self.a, n, n),
+            transpose(&self.c_l, n, p),
+            transpose(&self.b, m, n),
+            transpose(&self.d_l, m, p),
+        );
+        let len = x.len() / p;
+        let mut state = vec![0.0; n];
+        if (m, p) == (1, 1) {
+            let last = len - 1;
+            transposed.stream_chunked(&mut state, len, |k| x[last - k], |k, v| y[last - k] = v);
+        } else {
+            // Entry k of Ĝ's input is channel k mod p of sample len − 1 − ⌊k/p⌋ of x; the same
+            // for the output and y with m.
+            let reversed = move |k: usize, channels: usize| (len - 1 - k / channels) * channels + k % channels;
+            transposed.stream_chunked(&mut state, len, |k| x[reversed(k, p)], |k, v| y[reversed(k, m)] = v);
+        }
     }
 
     /// The chunked recursion with the coefficients in registers (time-invariant only).
