@@ -735,8 +735,8 @@ impl LawRunner {
     /// Runs the law's own recursions of the model's order chunked from now on, within rounding
     /// of the sequential ones, where they can be (the trial loop's chunked simulation, whose
     /// inputs are then written before it reads them): norm-optimal ILC's two sweeps
-    /// (`crate::norm_optimal::chunked`) and the inverse model's G⁻¹ E_j without Q (eq. I3 of
-    /// `crate::filters::inverse`). [`Self::plan`] then writes U_{j+1} itself
+    /// (`crate::norm_optimal::chunked`) and the inverse model's G⁻¹ E_j (eq. I3 of
+    /// `crate::filters::inverse`; Q, if any, in a pass after it). [`Self::plan`] then writes U_{j+1} itself
     /// ([`InputUpdate::Written`]), and [`Self::streamed_update`] streams no inverse update.
     pub(crate) fn chunk(&mut self) {
         if self.noilc_chunked.is_none() {

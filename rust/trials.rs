@@ -1498,13 +1498,33 @@ mod tests {
         // (its β uses G E, so the simulated errors feed back into every update), norm-optimal
         // ILC (its two sweeps chunked as well) and, on the minimum-phase SISO plants, the
         // inverse model (its G⁻¹ E chunked, eq. I3): every ‖E_j‖ within 1e-12 ‖E_0‖ of the
-        // sequential run's and the final input within 1e-12 of its largest entry; "auto" is
+        // sequential run's and the final input within 1e-12 of its largest entry (with and
+        // without a Q filter for the inverse); "auto" is
         // the chunked run here bit for bit, and the sequential one at N = CHUNKED_MIN_SAMPLES − 1.
         let laws = [
             Law::new(LawKind::OwensFeng { w: 1.0 }, None).unwrap(),
             Law::new(LawKind::NormOptimal { w: 0.5, input_weight: 0.01 }, None).unwrap(),
             Law::new(
                 LawKind::Filtered { learning: Learning::Inverse { gain: 0.5 }, q: None, q_mode: FilterMode::Lead(0) },
+                None,
+            )
+            .unwrap(),
+            // With a causal and a zero-phase Q, run after the chunked G⁻¹ E_j.
+            Law::new(
+                LawKind::Filtered {
+                    learning: Learning::Inverse { gain: 0.5 },
+                    q: Some(crate::filters::Filter::transfer_function("Q", &[0.1], &[1.0, -0.9]).unwrap()),
+                    q_mode: FilterMode::Lead(0),
+                },
+                None,
+            )
+            .unwrap(),
+            Law::new(
+                LawKind::Filtered {
+                    learning: Learning::Inverse { gain: 0.5 },
+                    q: Some(crate::filters::Filter::transfer_function("Q", &[0.2], &[1.0, -0.8]).unwrap()),
+                    q_mode: FilterMode::ZeroPhase,
+                },
                 None,
             )
             .unwrap(),

@@ -140,10 +140,9 @@ def run_trials(
       the laws' own recursions of the model's order, within rounding too:
       :class:`~poilc_rs.NormOptimalILC`'s two sweeps (the crate's ``norm_optimal::chunked``,
       for a time-invariant model with a constant Q D; 1.6× faster at N = 5000) and
-      :class:`~poilc_rs.InverseModelILC`'s G⁻¹ E_j without a Q filter (1.6× faster). With
-      a Q filter the inverse model's recursion runs beside the plant's, and ``"auto"`` keeps
-      that law sequential. A plant that is time-varying, has more than 4 states or more than
-      2 inputs or outputs runs sequentially whatever is chosen. A row of :func:`poilc_rs.sweep` is its run with
+      :class:`~poilc_rs.InverseModelILC`'s G⁻¹ E_j (its Q filter, if any, in a pass after it;
+      1.6× faster without Q). A plant that is time-varying, has more than 4 states or more
+      than 2 inputs or outputs runs sequentially whatever is chosen. A row of :func:`poilc_rs.sweep` is its run with
       ``simulation="sequential"`` bit for bit (the batched lanes run that recursion). The
       law's own products with the model are not affected.
 

@@ -303,24 +303,23 @@ impl FilteredUpdate {
         }
     }
 
-    /// Whether [`Self::chunked_step`] applies: L = γ G⁻¹ without Q.
+    /// Whether [`Self::chunked_step`] applies: L = γ G⁻¹.
     pub(crate) fn chunks(&self) -> bool {
-        matches!(self.stepped, Some(Stepped::Inverse { .. })) && self.q.is_none()
+        matches!(self.stepped, Some(Stepped::Inverse { .. }))
     }
 
     /// (I1) with G⁻¹ by the chunked recursion ([`InverseModel::solve_chunked`]) when
-    /// [`Self::chunks`]: next_i = (G⁻¹ e)_i · γ + u_i (the fused step's formula, within
-    /// rounding of it); `Some(every entry finite)`, `None` (nothing written) otherwise.
+    /// [`Self::chunks`]: next = Q (G⁻¹ e · γ + u), the fused step's formula sample by sample
+    /// and Q after it in a pass of its own (within rounding of the fused step);
+    /// `Some(every entry finite)`, `None` (nothing written) otherwise.
     pub(crate) fn chunked_step(&self, u: &[f64], e: &[f64], next: &mut [f64]) -> Option<bool> {
-        let (Some(Stepped::Inverse { model, gain }), None) = (&self.stepped, &self.q) else { return None };
+        let Some(Stepped::Inverse { model, gain }) = &self.stepped else { return None };
         assert!(u.len() == next.len() && e.len() == next.len());
-        let mut finite = true;
-        model.solve_chunked(e, |i: usize, v: f64| {
-            let x = v * gain + u[i];
-            next[i] = x;
-            finite &= x.is_finite();
-        });
-        Some(finite)
+        model.solve_chunked(e, |i: usize, v: f64| next[i] = v * gain + u[i]);
+        if let Some(q) = &self.q {
+            q.apply_in_place(next);
+        }
+        Some(all_finite(next))
     }
 
     /// L's stepper and lead, Q's forward filter (`None`: no Q) and whether a backward pass

@@ -118,7 +118,7 @@ pub enum Simulation {
 /// recursion, against 2.2× less for the adaptive law's update and 1.3× less for a PD filter
 /// law with a first-order Q. Those recursions are therefore chunked themselves wherever the
 /// plant's simulation is, the law then writing its input ([`Inputs::Cheap`]): norm-optimal
-/// ILC's two sweeps (`crate::norm_optimal::chunked`) and the inverse model without Q (eq. I3
+/// ILC's two sweeps (`crate::norm_optimal::chunked`) and the inverse model's G⁻¹ E_j (eq. I3
 /// of `crate::filters::inverse`); they stay pulled only where they cannot be chunked.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Inputs {
@@ -126,8 +126,8 @@ pub enum Inputs {
     /// a short filter (a filter law's L and Q).
     Cheap,
     /// Computed by a recursion of the model's order as they are read, where it cannot be
-    /// chunked (norm-optimal ILC's pulled forward sweep, the inverse model's streamed update
-    /// with a Q filter).
+    /// chunked (norm-optimal ILC's pulled forward sweep for a time-varying model or Q D; the
+    /// inverse model's streamed update under the sequential simulation).
     Recursive,
 }
 
