@@ -560,13 +560,14 @@ impl LiftedRealization {
     /// Gᵀ x into `y`, [`Self::apply_transpose`] within rounding, for a time-invariant plant by
     /// the chunked recursion: Gᵀ = R Ĝ R, with R the reversal of the samples and Ĝ the lifted
     /// map of the transposed system (Aᵀ, C_lᵀ, Bᵀ, D_lᵀ), whose Markov parameters are the
-    /// g_kᵀ (block k of Gᵀ above its diagonal is g_kᵀ). A time-varying plant runs
-    /// [`Self::apply_transpose`].
+    /// g_kᵀ (block k of Gᵀ above its diagonal is g_kᵀ). A time-varying plant (or an empty x)
+    /// runs [`Self::apply_transpose`].
     pub(crate) fn apply_transpose_chunked(&self, x: &[f64], y: &mut [f64]) {
-        if self.horizon.is_some() {
+        let Dimensions { states: n, inputs: m, outputs: p } = self.dims;
+        let len = x.len() / p;
+        if self.horizon.is_some() || len == 0 {
             return self.apply_transpose(x, y);
         }
-        let Dimensions { states: n, inputs: m, outputs: p } = self.dims;
         let transpose = |v: &[f64], rows: usize, cols: usize| -> Vec<f64> {
             (0..rows * cols).map(|k| v[(k % cols) * rows + k / cols]).collect()
         };
@@ -578,7 +579,6 @@ impl LiftedRealization {
             transpose(&self.b, m, n),
             transpose(&self.d_l, m, p),
         );
-        let len = x.len() / p;
         let mut state = vec![0.0; n];
         if (m, p) == (1, 1) {
             let last = len - 1;
