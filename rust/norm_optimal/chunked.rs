@@ -41,11 +41,18 @@
 //! The steps before `first_varying` (long horizons only: those that repeat the stationary
 //! gain) run sequentially, after the region in the backward sweep and before it in the
 //! forward one. The gains of the region are stored a second time, interleaved a lane a
-//! sample, beside the corrections W_i and V_i: (stride + 2 m n) values a stored step, about
-//! 1.4× the gains' own storage for the HSSV model.
+//! sample, beside the corrections W_i and V_i and f in the lanes' layout: (stride + 2 m n + m)
+//! values a stored step, 1.6× the gains' own storage for the HSSV model (n = 2, m = 1: 14
+//! values against 9).
 //!
 //! Built for time-invariant plants with a constant Q D and fixed-size dimensions (n ≤ 4,
 //! m = p ≤ 2, as the plant's chunked recursion); every other update sweeps sequentially.
+//!
+//! Measured (session 16, HSSV physical, N = 5000, 300 trials, one process): 23.6 ms with the
+//! sequential sweeps (the forward one pulled by the plant's simulation), 14.0 ms chunked.
+//! Written back to index order between the two sweeps (f, then Δ), it took 19.4 ms in a
+//! script where the version kept took 15.3; not vectorised (the lanes' gains built by
+//! `std::array::from_fn`, left out of line), 23.2 ms.
 
 use super::{backward_step, forward_step, NormOptimalUpdate, StepFixed};
 use crate::plant::{chunk, dispatch, dot, flush_tiny, reals, segment_lengths, Fixed, Lanes, CHUNKS};
