@@ -736,8 +736,9 @@ impl LawRunner {
     /// of the sequential ones, where they can be (the trial loop's chunked simulation, whose
     /// inputs are then written before it reads them): norm-optimal ILC's two sweeps
     /// (`crate::norm_optimal::chunked`) and the inverse model's G⁻¹ E_j (eq. I3 of
-    /// `crate::filters::inverse`; Q, if any, in a pass after it). [`Self::plan`] then writes U_{j+1} itself
-    /// ([`InputUpdate::Written`]), and [`Self::streamed_update`] streams no inverse update.
+    /// `crate::filters::inverse`; Q, if any, in a pass after it). [`Self::plan`] then writes
+    /// U_{j+1} itself ([`InputUpdate::Written`]), and [`Self::streamed_update`] streams no
+    /// inverse update.
     pub(crate) fn chunk(&mut self) {
         if self.noilc_chunked.is_none() {
             self.noilc_chunked = self.noilc.as_deref().and_then(ChunkedSweeps::new);
@@ -995,8 +996,9 @@ impl LawRunner {
     pub fn streamed_update(&self) -> Option<(&FilteredUpdate, StepRecord)> {
         match &self.law.kind {
             LawKind::Filtered { learning: learning @ (Learning::Filter { .. } | Learning::Inverse { .. }), .. } => {
-                let chunked = |f: &FilteredUpdate| self.inverse_chunked && f.chunks();
-                self.filtered.as_ref().filter(|f| f.streams() && !chunked(f)).map(|f| (f, filtered_record(learning)))
+                // A chunked inverse update is planned instead (`inverse_chunked` implies it is one).
+                let streams = |f: &&FilteredUpdate| f.streams() && !self.inverse_chunked;
+                self.filtered.as_ref().filter(streams).map(|f| (f, filtered_record(learning)))
             }
             _ => None,
         }

@@ -1499,35 +1499,20 @@ mod tests {
         // ILC (its two sweeps chunked as well) and, on the minimum-phase SISO plants, the
         // inverse model (its G⁻¹ E chunked, eq. I3): every ‖E_j‖ within 1e-12 ‖E_0‖ of the
         // sequential run's and the final input within 1e-12 of its largest entry (with and
-        // without a Q filter for the inverse); "auto" is
-        // the chunked run here bit for bit, and the sequential one at N = CHUNKED_MIN_SAMPLES − 1.
+        // without a Q filter for the inverse); "auto" is the chunked run here bit for bit, and
+        // the sequential one at N = CHUNKED_MIN_SAMPLES − 1.
+        let inverse = |q: Option<(f64, f64)>, q_mode| {
+            let q =
+                q.map(|(gain, pole)| crate::filters::Filter::transfer_function("Q", &[gain], &[1.0, -pole]).unwrap());
+            Law::new(LawKind::Filtered { learning: Learning::Inverse { gain: 0.5 }, q, q_mode }, None).unwrap()
+        };
         let laws = [
             Law::new(LawKind::OwensFeng { w: 1.0 }, None).unwrap(),
             Law::new(LawKind::NormOptimal { w: 0.5, input_weight: 0.01 }, None).unwrap(),
-            Law::new(
-                LawKind::Filtered { learning: Learning::Inverse { gain: 0.5 }, q: None, q_mode: FilterMode::Lead(0) },
-                None,
-            )
-            .unwrap(),
+            inverse(None, FilterMode::Lead(0)),
             // With a causal and a zero-phase Q, run after the chunked G⁻¹ E_j.
-            Law::new(
-                LawKind::Filtered {
-                    learning: Learning::Inverse { gain: 0.5 },
-                    q: Some(crate::filters::Filter::transfer_function("Q", &[0.1], &[1.0, -0.9]).unwrap()),
-                    q_mode: FilterMode::Lead(0),
-                },
-                None,
-            )
-            .unwrap(),
-            Law::new(
-                LawKind::Filtered {
-                    learning: Learning::Inverse { gain: 0.5 },
-                    q: Some(crate::filters::Filter::transfer_function("Q", &[0.2], &[1.0, -0.8]).unwrap()),
-                    q_mode: FilterMode::ZeroPhase,
-                },
-                None,
-            )
-            .unwrap(),
+            inverse(Some((0.1, 0.9)), FilterMode::Lead(0)),
+            inverse(Some((0.2, 0.8)), FilterMode::ZeroPhase),
         ];
         let (mut differs, mut inverse_cases) = (0, 0);
         for (seed, law) in (0..6u64).flat_map(|seed| laws.iter().map(move |law| (seed, law))) {

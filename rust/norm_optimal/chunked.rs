@@ -317,8 +317,8 @@ impl ChunkedSweeps {
             correct_lanes::<K>(corrections, &ends, 1.0, values);
         }
         // The steps before the region: sequential, backward then forward.
-        let rho_u = |k: usize| -rho * u[k];
-        update.backward_fixed_until::<K, M, P>(|k| e[k], rho_u, f, first, carry);
+        let beta = |k: usize| -rho * u[k]; // β = −ρ u (N3), as in the lanes
+        update.backward_fixed_until::<K, M, P>(|k| e[k], beta, f, first, carry);
         let mut carry = update.forward_fixed_until::<K, M, P>(f, |k, d| u_next[k] = u[k] + d, first);
         // The forward sweep over the region.
         for (s, segment) in self.segments.iter().enumerate() {
