@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import poilc_rs
 import pytest
-from helpers.histories import assert_agrees_within_conditioning
+from helpers.histories import assert_agrees_within_conditioning, in_weighted_norm
 from helpers.systems import random_stable_system, stable_systems
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
@@ -46,23 +46,44 @@ def _s2(plant: poilc_rs.StateSpace, n: int, error: Any, change: Any) -> float:
 @settings(max_examples=60, deadline=None)
 @given(system=stable_systems(max_order=4), n=st.integers(2, 50), data=st.data())
 def test_weighted_gradient_laws_match_the_dense_reference(system: Any, n: int, data: Any) -> None:
-    plant = poilc_rs.StateSpace(*system)
     error, change = data.draw(_weights(n))
-    s2 = _s2(plant, n, error, change)
-    assume(s2 > 1e-8)
     which = data.draw(st.sampled_from(["fixed", "poilc", "free-fixed", "free-optimal"]))
+    w = data.draw(st.sampled_from([0.0, 0.1, 2.0])) if which == "poilc" else None
+    assume(_s2(poilc_rs.StateSpace(*system), n, error, change) > 1e-8)
+    _check_weighted_gradient_law(system, n, error, change, which, w)
+
+
+def test_an_optimal_step_at_the_weighted_rounding_floor_is_not_compared() -> None:
+    """The case Hypothesis found: one error weight (2.5 at sample 14), whose error the first
+    optimal step (M2) removes — e(14) = 0 exactly in Rust, −5.6e−17 in the reference, which then
+    steps once more with the scale-invariant β = 19.47 — while the unweighted ‖E_j‖ stays at 5.56.
+    Compared in the weighted norm the law minimises, the runs agree up to its floor."""
+    system = tuple(np.array([[v]]) for v in (0.5, -0.13210486, 0.64042265, 0.10490012))
+    n = 37
+    error = np.zeros(n)
+    error[14] = 2.5
+    _check_weighted_gradient_law(system, n, error, None, "free-optimal", None)
+
+
+def _check_weighted_gradient_law(system: Any, n: int, error: Any, change: Any, which: str, w: float | None) -> None:
+    """Rust against the reference for one weighted gradient-type law, compared in the law's own
+    weighted error norm (:func:`~helpers.histories.in_weighted_norm`)."""
+    plant = poilc_rs.StateSpace(*system)
+    s2 = _s2(plant, n, error, change)
     weights = {"error_weight": error, "change_weight": change}
     law: Any = {
         "fixed": lambda: poilc_rs.GradientILC(1.0 / s2, **weights),
-        "poilc": lambda: poilc_rs.GradientPOILC(w=data.draw(st.sampled_from([0.0, 0.1, 2.0])), **weights),
+        "poilc": lambda: poilc_rs.GradientPOILC(w=w, **weights),
         "free-fixed": lambda: poilc_rs.ModelFreeILC(1.0 / s2, **weights),
         "free-optimal": lambda: poilc_rs.ModelFreeILC(**weights),
     }[which]()
     r = np.sin(np.arange(n) * 0.3) + 0.5
-    history = poilc_rs.run_trials(plant, r, law, TRIALS)
+    history = in_weighted_norm(poilc_rs.run_trials(plant, r, law, TRIALS, record_outputs=True), r, error)
 
     def run_reference(data: dict[str, Any]) -> Any:
-        return reference.run_trials(reference.StateSpace(*data["plant"]), data["r"], law, TRIALS)
+        model = reference.StateSpace(*data["plant"])
+        run = reference.run_trials(model, data["r"], law, TRIALS, record_outputs=True)
+        return in_weighted_norm(run, data["r"], error)
 
     assert_agrees_within_conditioning(history, run_reference, {"r": r, "plant": system})
 

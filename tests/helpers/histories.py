@@ -3,6 +3,7 @@ comparison of two histories up to the rounding floor and the problem's own condi
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from typing import Any
 
@@ -21,6 +22,7 @@ __all__ = [
     "compared_prefix",
     "discrepancy_profile",
     "history_discrepancy",
+    "in_weighted_norm",
     "laws",
     "perturbed",
     "rounding_sensitivity",
@@ -88,6 +90,23 @@ determined to RTOL: as a fraction of ‖G‖₂‖E_j‖, the size of ‖GᵀE_j
 small singular values, two correct implementations' β differ by about 3ε‖G‖‖E_j‖/‖GᵀE_j‖
 relative (measured: 2e−12 at a ratio of 1e−4, 1.2e−9 at 3e−7, while ‖E_j‖ stays at 0.2‖E_0‖,
 far above FLOOR). Comparisons stop once ‖GᵀE_j‖ < DIRECTION_FLOOR·‖G‖‖E_j‖ (2.2e−5)."""
+
+
+def in_weighted_norm(history: Any, r: np.ndarray, error_weight: Any) -> Any:
+    """``history`` with ``error_norm[j]`` = ‖E_j‖_Q = (Σ_t Q_t e_j(t)²)^½, the norm a law with
+    the error weight Q minimises (eq. W1 of rust/filters/weights.rs), from its recorded outputs
+    (run with ``record_outputs=True``); unchanged without a weight.
+
+    The comparison's floor (FLOOR) belongs to that norm: once ‖E_j‖_Q is at the rounding floor,
+    the weighted laws' scale-invariant steps (the optimal step ‖g‖²/‖Gg‖² of (M2), g = GᵀQE_j) are
+    ratios of rounding errors — measured: a single weight 2.5 at one sample, whose error the first
+    optimal step removes, leaves e(14) = 0 exactly in Rust and −5.6e−17 in the reference, which
+    then steps once more with β = 19.47 — while the unweighted ‖E_j‖ stays far above the floor."""
+    if error_weight is None:
+        return history
+    q = np.broadcast_to(np.asarray(error_weight, dtype=float), r.shape)
+    errors = r[None, :] - history.outputs
+    return dataclasses.replace(history, error_norm=np.sqrt(np.sum(q * errors**2, axis=1)))
 
 
 def compared_prefix(a: Any, b: Any, floor: float) -> tuple[int, bool]:
