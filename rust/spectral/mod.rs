@@ -41,7 +41,12 @@
 //! * [`dense`]: faer's dense eigenvalues and singular values, kept for checks and small N.
 //!
 //! This module holds the types (brackets, options, the result), the step budgets and the
-//! driver.
+//! driver. For one input and one output the driver runs its independent parts side by side
+//! (`rayon::join`): S² beside λ(G + Gᵀ), and within the latter the counts below λ_min beside
+//! those above λ_max. Each part has its own Lanczos run or counter, so the bits do not depend
+//! on the number of threads (measured on the HSSV at N = 5000, two cores: 6.4 → 3.8 ms on the
+//! physical model, 6.4 → 5.0 ms on the paper-consistent one, whose λ_min takes 20 counts in
+//! sequence after its Lanczos run).
 
 use crate::error::{ensure_finite, Error, Result};
 use crate::lifted::{fast_even_len, LiftedOperator, LinearOperator};
@@ -453,6 +458,90 @@ impl<'a> MatrixFreeSetup<'a> {
         }
         Ok((s2, applications, counts))
     }
+
+    /// λ_min and λ_max of G + Gᵀ with their brackets, the operator applications and the counts
+    /// run: Lanczos on G + Gᵀ for the Ritz values, then the counts below λ_min and above λ_max
+    /// (side by side, each its own counter), and one at σ = 0 when those two leave the sign
+    /// open. Without counts the outer sides are the symbol's.
+    fn certified_symmetric(
+        &self,
+        op: &dyn LinearOperator,
+        g: &[f64],
+        options: &SpectralOptions,
+    ) -> Result<(SymmetricBounds, usize, usize)> {
+        let n = g.len();
+        let symbol = &self.symbol;
+        let mut applications = 0usize;
+        let mut tmp = vec![0.0; n];
+        let radius_guess = symbol.lambda_lower.abs().max(symbol.lambda_upper.abs());
+        let sym = lanczos_extremes(
+            n,
+            &start_vector(n, &[symbol.omega_real_min, symbol.omega_real_max]),
+            &mut |x, y| {
+                op.apply(x, y);
+                op.apply_transpose(x, &mut tmp);
+                y.iter_mut().zip(&tmp).for_each(|(a, b)| *a += b);
+                applications += 2;
+            },
+            self.sym_steps,
+            0.01 * options.tol * radius_guess,
+            self.watch_min,
+            0,
+        )?;
+        let radius = sym.min.abs().max(sym.max.abs());
+        let margin_sym = RITZ_ROUNDING_FACTOR * f64::EPSILON * (n as f64).sqrt() * radius;
+        let abs_tol = |v: f64| options.tol * v.abs().max(1e-6 * radius);
+        let counters: Option<SymmetricCounts> = match (self.inertia, self.realization) {
+            (InertiaMethod::StateSpace, Some(r)) => {
+                let below = StateSpaceCount::new(r, g, CountedMatrix::SymmetricPart)?;
+                let above = StateSpaceCount::new(r, g, CountedMatrix::NegatedSymmetricPart)?;
+                Some((Box::new(below), Box::new(above)))
+            }
+            (InertiaMethod::Levinson, _) => {
+                let t = symmetric_part_column(g);
+                let neg_t: Vec<f64> = t.iter().map(|v| -v).collect();
+                Some((Box::new(ToeplitzCount::new(&t)?), Box::new(ToeplitzCount::new(&neg_t)?)))
+            }
+            _ => None,
+        };
+        let Some((mut below, mut above)) = counters else {
+            let lambda_min =
+                Bracket { estimate: sym.min, lower: symbol.lambda_lower.min(sym.min), upper: sym.min + margin_sym };
+            let lambda_max =
+                Bracket { estimate: sym.max, lower: sym.max - margin_sym, upper: symbol.lambda_upper.max(sym.max) };
+            let definiteness = definiteness_with_count(&lambda_min, &lambda_max, None, 0.0, n);
+            let bounds = SymmetricBounds { lambda_min, lambda_max, definiteness, negative: None, zero_shift: 0.0 };
+            return Ok((bounds, applications, 0));
+        };
+        let (floor_min, floor_max) = (symbol.lambda_lower, -symbol.lambda_upper);
+        let (mut counts_min, mut counts_max) = (0usize, 0usize);
+        let (lambda_min, lambda_max) = rayon::join(
+            || {
+                let (ritz, tol) = (sym.min, abs_tol(sym.min));
+                certify_min_eigenvalue(below.as_mut(), ritz, margin_sym, floor_min, tol, radius, &mut counts_min)
+            },
+            || {
+                let (ritz, tol) = (-sym.max, abs_tol(sym.max));
+                certify_min_eigenvalue(above.as_mut(), ritz, margin_sym, floor_max, tol, radius, &mut counts_max)
+            },
+        );
+        let (lambda_min, lambda_max) = (lambda_min?, lambda_max?.negated());
+        let mut counts = counts_min + counts_max;
+        // The count at the (possibly nudged-down) shift s ≤ 0: neg = 0 proves λ_min ≥ s only, so
+        // "positive" needs s = 0 exactly; neg = N means every eigenvalue is below s ≤ 0.
+        let (negative, zero_shift) = match definiteness_from(&lambda_min, &lambda_max) {
+            Definiteness::Positive => (0, 0.0),
+            Definiteness::Negative => (n, 0.0),
+            _ => {
+                let at_zero = below.count(0.0)?;
+                counts += 1;
+                (at_zero.negative, at_zero.shift)
+            }
+        };
+        let definiteness = definiteness_with_count(&lambda_min, &lambda_max, Some(negative), zero_shift, n);
+        let bounds = SymmetricBounds { lambda_min, lambda_max, definiteness, negative: Some(negative), zero_shift };
+        Ok((bounds, applications, counts))
+    }
 }
 
 /// The checks of [`spectral_bounds_of`] and [`s2_bounds_of`]: N and the method for it.
@@ -485,7 +574,7 @@ pub fn s2_bounds_of(
 }
 
 /// The counts of G + Gᵀ (below λ_min) and of −(G + Gᵀ) (above λ_max) that certify the brackets.
-type SymmetricCounts = (Box<dyn InertiaCount>, Box<dyn InertiaCount>);
+type SymmetricCounts = (Box<dyn InertiaCount + Send>, Box<dyn InertiaCount + Send>);
 
 /// Spectral bounds of G from any operator, its first column `g` (g_l … g_{l+N−1}) and, when
 /// it has one, its state-space realisation (for the O(N) counts).
@@ -501,96 +590,29 @@ pub fn spectral_bounds_of(
     realization: Option<&LiftedRealization>,
     options: &SpectralOptions,
 ) -> Result<SpectralBounds> {
-    let (n, method) = check_of(op, g, options)?;
+    let (_, method) = check_of(op, g, options)?;
     if method == SpectralMethod::Dense {
         return dense_spectral_bounds(g);
     }
     let setup = MatrixFreeSetup::new(g, realization, options)?;
-    let MatrixFreeSetup { realization, inertia, ref symbol, sym_steps, watch_min } = setup;
-    let stall = |scale: f64| 0.01 * options.tol * scale;
-    let t = symmetric_part_column(g);
-
-    // Lanczos on G + Gᵀ.
-    let mut applications = 0usize;
-    let mut tmp = vec![0.0; n];
-    let radius_guess = symbol.lambda_lower.abs().max(symbol.lambda_upper.abs());
-    let sym = lanczos_extremes(
-        n,
-        &start_vector(n, &[symbol.omega_real_min, symbol.omega_real_max]),
-        &mut |x, y| {
-            op.apply(x, y);
-            op.apply_transpose(x, &mut tmp);
-            y.iter_mut().zip(&tmp).for_each(|(a, b)| *a += b);
-            applications += 2;
-        },
-        sym_steps,
-        stall(radius_guess),
-        watch_min,
-        0,
-    )?;
-    let radius = sym.min.abs().max(sym.max.abs());
-    let margin_sym = RITZ_ROUNDING_FACTOR * f64::EPSILON * (n as f64).sqrt() * radius;
-    let (s2, gram_applications, gram_counts) = setup.certified_s2(op, g, options)?;
-    applications += gram_applications;
-    let abs_tol = |v: f64| options.tol * v.abs().max(1e-6 * radius);
-
-    let mut counts = gram_counts;
-    let symmetric: Option<SymmetricCounts> = match (inertia, realization) {
-        (InertiaMethod::StateSpace, Some(r)) => {
-            let below = StateSpaceCount::new(r, g, CountedMatrix::SymmetricPart)?;
-            let above = StateSpaceCount::new(r, g, CountedMatrix::NegatedSymmetricPart)?;
-            Some((Box::new(below), Box::new(above)))
-        }
-        (InertiaMethod::Levinson, _) => {
-            let neg_t: Vec<f64> = t.iter().map(|v| -v).collect();
-            Some((Box::new(ToeplitzCount::new(&t)?), Box::new(ToeplitzCount::new(&neg_t)?)))
-        }
-        _ => None,
-    };
-    let (lambda_min, lambda_max, negative, zero_shift);
-    if let Some((mut below, mut above)) = symmetric {
-        let (below, above) = (below.as_mut(), above.as_mut());
-        let (floor_min, floor_max) = (symbol.lambda_lower, -symbol.lambda_upper);
-        lambda_min =
-            certify_min_eigenvalue(below, sym.min, margin_sym, floor_min, abs_tol(sym.min), radius, &mut counts)?;
-        lambda_max =
-            certify_min_eigenvalue(above, -sym.max, margin_sym, floor_max, abs_tol(sym.max), radius, &mut counts)?
-                .negated();
-        let decided = definiteness_from(&lambda_min, &lambda_max);
-        if decided == Definiteness::Positive {
-            negative = Some(0);
-            zero_shift = 0.0;
-        } else if decided == Definiteness::Negative {
-            negative = Some(n);
-            zero_shift = 0.0;
-        } else {
-            let at_zero = below.count(0.0)?;
-            counts += 1;
-            negative = Some(at_zero.negative);
-            zero_shift = at_zero.shift;
-        }
-    } else {
-        lambda_min =
-            Bracket { estimate: sym.min, lower: symbol.lambda_lower.min(sym.min), upper: sym.min + margin_sym };
-        lambda_max =
-            Bracket { estimate: sym.max, lower: sym.max - margin_sym, upper: symbol.lambda_upper.max(sym.max) };
-        negative = None;
-        zero_shift = 0.0;
-    }
-    // The count at the (possibly nudged-down) shift s ≤ 0: neg = 0 proves λ_min ≥ s only, so
-    // "positive" needs s = 0 exactly; neg = N means every eigenvalue is below s ≤ 0.
-    let definiteness = definiteness_with_count(&lambda_min, &lambda_max, negative, zero_shift, n);
+    // The two halves share nothing but the setup (each its own Lanczos run and counts), so they
+    // run side by side: the same bits on any number of threads, the error of the symmetric
+    // half first when both fail.
+    let (symmetric, norm) =
+        rayon::join(|| setup.certified_symmetric(op, g, options), || setup.certified_s2(op, g, options));
+    let (sym, sym_applications, sym_counts) = symmetric?;
+    let (s2, gram_applications, gram_counts) = norm?;
     Ok(SpectralBounds {
         s2,
-        lambda_max,
-        lambda_min,
-        definiteness,
+        lambda_max: sym.lambda_max,
+        lambda_min: sym.lambda_min,
+        definiteness: sym.definiteness,
         method,
-        operator_applications: applications,
-        inertia,
-        inertia_counts: counts,
-        negative_eigenvalues: negative,
-        zero_shift,
+        operator_applications: sym_applications + gram_applications,
+        inertia: setup.inertia,
+        inertia_counts: sym_counts + gram_counts,
+        negative_eigenvalues: sym.negative,
+        zero_shift: sym.zero_shift,
     })
 }
 
@@ -1058,6 +1080,31 @@ mod tests {
                     // The public entry answers a SISO G with the S² alone.
                     assert_eq!(s2_bounds(operator, &options).unwrap(), alone);
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn the_bounds_are_the_same_bits_on_one_thread_and_on_several() {
+        // The driver's parts run side by side (rayon::join); each has its own Lanczos run or
+        // counter, so a pool of one thread, which runs them in turn, gives the same result.
+        for (order, seed, n) in [(2, 4u64, 1500), (3, 5, 700)] {
+            let p = random_stable(order, seed);
+            let op = LiftedOperator::from_plant(&p, n).unwrap();
+            let g = op.markov_blocks().unwrap().to_vec();
+            let markov_only = LiftedOperator::from_markov(&g, Method::Fft).unwrap();
+            for operator in [&op, &markov_only] {
+                let on = |threads: usize| {
+                    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                    pool.install(|| spectral_bounds(operator, &matrix_free()).unwrap())
+                };
+                let (one, several) = (on(1), on(3));
+                assert!(one.inertia_counts > 0, "order {order} N = {n}: nothing was counted");
+                let bits = |b: &SpectralBounds| {
+                    [b.s2, b.lambda_min, b.lambda_max].map(|c| [c.estimate, c.lower, c.upper].map(f64::to_bits))
+                };
+                assert_eq!(bits(&one), bits(&several), "order {order} N = {n}");
+                assert_eq!(one, several, "order {order} N = {n}");
             }
         }
     }
