@@ -57,7 +57,7 @@ use crate::filters::{
     q_operator, Filter, FilterMode, FilterOperator, FilteredUpdate, ModelFreeMethod, ModelFreeState, SampleWeights,
     WeightedNorms,
 };
-use crate::lifted::{LiftedOperator, LinearOperator};
+use crate::lifted::{LiftedOperator, LinearOperator, Products};
 use crate::norm_optimal::{ChunkedSweeps, NormOptimalUpdate, NormOptimalWeights, PulledInput};
 use crate::plant::{dot, Dimensions};
 use std::sync::Arc;
@@ -479,6 +479,8 @@ pub struct LawRunner {
     noilc_chunked: Option<ChunkedSweeps>,
     /// The inverse model's recursion runs chunked ([`Self::chunk`]).
     inverse_chunked: bool,
+    /// The model's products G x, Gᵀ x run chunked ([`Self::chunk`]).
+    products_chunked: bool,
     /// Q (U_j + L E_j) with L a filter or γ G⁻¹ (Filtered, but not the gradient law).
     filtered: Option<FilteredUpdate>,
     /// The Q filter of the fixed-step gradient law, whose L = β Gᵀ runs on the model.
@@ -639,6 +641,7 @@ impl LawRunner {
             noilc,
             noilc_chunked: None,
             inverse_chunked: false,
+            products_chunked: false,
             filtered,
             gradient_q,
             model_free,
@@ -738,12 +741,14 @@ impl LawRunner {
     /// (`crate::norm_optimal::chunked`) and the inverse model's G⁻¹ E_j (eq. I3 of
     /// `crate::filters::inverse`; Q, if any, in a pass after it). [`Self::plan`] then writes
     /// U_{j+1} itself ([`InputUpdate::Written`]), and [`Self::streamed_update`] streams no
-    /// inverse update.
+    /// inverse update. The model's products (G E_j, Gᵀ E_j of the step-size and gradient laws)
+    /// run chunked too ([`Products`]).
     pub(crate) fn chunk(&mut self) {
         if self.noilc_chunked.is_none() {
             self.noilc_chunked = self.noilc.as_deref().and_then(ChunkedSweeps::new);
         }
         self.inverse_chunked = self.filtered.as_ref().is_some_and(FilteredUpdate::chunks);
+        self.products_chunked = true;
     }
 
     /// The forward sweep of a planned [`InputUpdate::NormOptimal`] pulled by `consumer` (the
@@ -775,6 +780,8 @@ impl LawRunner {
         u_next: &mut [f64],
     ) -> std::result::Result<(StepRecord, InputUpdate), Step> {
         debug_assert_eq!(u.len(), self.cols);
+        let products = Products::new(model, self.products_chunked);
+        let model = &products;
         let along_error = |beta| InputUpdate::Axpy { beta, along_error: true };
         let planned = match self.law.kind {
             LawKind::PType { gain } => (StepRecord { beta: Some(gain), ..Default::default() }, along_error(gain)),
@@ -1135,6 +1142,52 @@ mod tests {
         assert!(adaptive_f(3.0, 0.0, -1.0).is_err()); // F = −λ_min = 0
         assert!(adaptive_f(0.0, -1.0, 1.0).is_err()); // F = −λ_max = 0
         assert!(adaptive_f(-1.0, 1.0, 1.0).is_err()); // λ_min > λ_max
+    }
+
+    #[test]
+    fn a_chunked_runner_plans_with_the_chunked_products_within_rounding() {
+        // Owens–Feng (G E_j) and gradient POILC (Gᵀ E_j, G Gᵀ E_j) at N = 1500 on random
+        // stable SISO and 2×2 plants: after `chunk` the step and the next input agree with the
+        // sequential runner's within rounding, and differ from them in their last bits
+        // somewhere (the chunked products did run).
+        let laws = [
+            Law::new(LawKind::OwensFeng { w: 0.3 }, None).unwrap(),
+            Law::new(LawKind::Gradient { w: 0.3 }, None).unwrap(),
+        ];
+        let mut differs = 0;
+        for seed in 0..6u64 {
+            let plant = if seed % 2 == 0 {
+                crate::plant::random_stable_plant(1 + seed as usize % 4, seed, 0.3)
+            } else {
+                crate::plant::random_stable_mimo(2 + seed as usize % 3, 2, 2, seed, true)
+            };
+            let n = 1500;
+            let model = LiftedOperator::from_plant(&plant, n).unwrap();
+            let rows = model.rows();
+            let e: Vec<f64> = (0..rows).map(|i| (i as f64 * 0.011).sin() + 0.3).collect();
+            let u: Vec<f64> = (0..rows).map(|i| 0.2 * (i as f64 * 0.004).cos()).collect();
+            let e2 = e.iter().map(|v| v * v).sum();
+            for law in &laws {
+                let plan = |chunked: bool| {
+                    let mut runner = LawRunner::new(law, &model).unwrap();
+                    if chunked {
+                        runner.chunk();
+                    }
+                    let mut next = vec![0.0; rows];
+                    let Step::Updated(record) = runner.step(&model, &u, &e, &e, e2, &mut next) else { panic!() };
+                    (record.beta.unwrap(), next)
+                };
+                let ((beta, next), (beta_c, next_c)) = (plan(false), plan(true));
+                let case = format!("{} seed {seed}", law.kind.name());
+                assert!((beta - beta_c).abs() <= 1e-12 * beta.abs(), "{case}: β {beta} against {beta_c}");
+                let scale = next.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for (a, b) in next.iter().zip(&next_c) {
+                    assert!((a - b).abs() <= 1e-12 * scale, "{case}: {a} against {b}");
+                }
+                differs += usize::from(beta.to_bits() != beta_c.to_bits());
+            }
+        }
+        assert!(differs > 0, "the chunked runner's products were the sequential ones bit for bit");
     }
 
     #[test]

@@ -44,5 +44,5 @@ pub mod uncertainty;
 mod python;
 
 pub use error::{Error, Result};
-pub use lifted::{LiftedOperator, LinearOperator, Method};
+pub use lifted::{LiftedOperator, LinearOperator, Method, Products};
 pub use plant::StateSpace;

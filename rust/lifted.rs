@@ -475,14 +475,12 @@ impl LiftedOperator {
         ensure_len("x", x, from)?;
         ensure_len("y", y, to)?;
         ensure_finite("x", x)?;
-        // A realisation's products from 1000 samples on by the chunked recursion (within
-        // rounding of `apply`, which the bounds' Lanczos runs and the laws keep using).
-        let chunked = self.realization().filter(|_| Simulation::Auto.chunks(self.horizon(), Inputs::Cheap));
-        match (chunked, transpose) {
-            (Some(r), false) => r.apply_chunked(x, y),
-            (Some(r), true) => r.apply_transpose_chunked(x, y),
-            (None, false) => self.apply(x, y),
-            (None, true) => self.apply_transpose(x, y),
+        // From 1000 samples on by the chunked recursion (`Simulation::Auto`).
+        let products = Products::new(self, Simulation::Auto.chunks(self.horizon(), Inputs::Cheap));
+        if transpose {
+            products.apply_transpose(x, y);
+        } else {
+            products.apply(x, y);
         }
         if all_finite(y) {
             Ok(())
@@ -516,6 +514,50 @@ fn dense_by_columns(op: &dyn LinearOperator) -> Result<Mat<f64>> {
         }
     }
     Ok(matrix)
+}
+
+/// The products G x and Gᵀ x of an operator in one of two ways: its
+/// [`LinearOperator::apply`] (the sequential recursion, whose bits the bounds' Lanczos runs and
+/// `spectral::siso_records` depend on), or, for a realisation, the chunked recursion
+/// (`LiftedRealization::apply_chunked`, `apply_transpose_chunked`; eqs. C1–C3 of
+/// `plant::chunked`), within rounding of it: the products from Python from 1000 samples on, and
+/// a run's model products and plant experiments where its simulation is chunked.
+#[derive(Clone, Copy)]
+pub struct Products<'a> {
+    operator: &'a dyn LinearOperator,
+    chunked: Option<&'a LiftedRealization>,
+}
+
+impl<'a> Products<'a> {
+    /// `operator`'s products by the chunked recursion when `chunked` and it has a realisation,
+    /// else by its [`LinearOperator::apply`].
+    pub fn new(operator: &'a dyn LinearOperator, chunked: bool) -> Self {
+        Products { operator, chunked: if chunked { operator.realization() } else { None } }
+    }
+}
+
+impl LinearOperator for Products<'_> {
+    fn rows(&self) -> usize {
+        self.operator.rows()
+    }
+    fn cols(&self) -> usize {
+        self.operator.cols()
+    }
+    fn apply(&self, x: &[f64], y: &mut [f64]) {
+        match self.chunked {
+            Some(r) => r.apply_chunked(x, y),
+            None => self.operator.apply(x, y),
+        }
+    }
+    fn apply_transpose(&self, x: &[f64], y: &mut [f64]) {
+        match self.chunked {
+            Some(r) => r.apply_transpose_chunked(x, y),
+            None => self.operator.apply_transpose(x, y),
+        }
+    }
+    fn realization(&self) -> Option<&LiftedRealization> {
+        self.operator.realization()
+    }
 }
 
 impl LinearOperator for LiftedOperator {

@@ -42,7 +42,7 @@ use std::cell::RefCell;
 use crate::error::{all_finite, ensure_finite, ensure_len, try_with_capacity, Error, Result};
 use crate::filters::AfterAdjoint;
 use crate::laws::{updated_input, InputUpdate, Law, LawRunner, Precomputed, Step, StepRecord, FILTERED_OVERFLOW};
-use crate::lifted::{LiftedOperator, LinearOperator};
+use crate::lifted::{LiftedOperator, LinearOperator, Products};
 use crate::noise::{MeasurementNoise, TrialNoise};
 use crate::norm_optimal::PulledInput;
 use crate::plant::{dot, AnySize, FixedSize, Input, Inputs, Kernel, LiftedRealization, Output, Simulation};
@@ -101,8 +101,9 @@ pub struct TrialOptions {
     /// Samples of the run-in window at the start of the horizon, excluded from the reported
     /// norms (T1); 0 for none.
     pub run_in: usize,
-    /// The recursion the plant is simulated with (each trial's Y = G_plant U + d); the law's
-    /// own model products are not affected.
+    /// The recursion the plant is simulated with (each trial's Y = G_plant U + d). Where it
+    /// is chunked, so are the law's model products and a model-free law's experiments
+    /// ([`crate::lifted::Products`]).
     pub simulation: Simulation,
 }
 
@@ -249,9 +250,12 @@ pub fn run_trials_precomputed(
     // Where the plant's simulation runs chunked, so do the law's own recursions of the model's
     // order where they can (norm-optimal ILC's sweeps, the inverse model): the law then writes
     // U_{j+1}, not pulled by the simulation, which reads a segment's inputs first.
-    if options.simulation.chunks(model.horizon(), Inputs::Cheap) {
+    let chunked = options.simulation.chunks(model.horizon(), Inputs::Cheap);
+    if chunked {
         runner.chunk();
     }
+    // A model-free law's experiments are simulations of the plant too.
+    let experiments_run = Products::new(plant.operator, chunked);
     // Measures trial j with input u into y, e; returns (‖E_j‖², ‖E_j‖²_cmd) (non-finite on
     // overflow).
     let measure =
@@ -285,7 +289,7 @@ pub fn run_trials_precomputed(
             let trial_noise = sensor.trial_noise(j, n, &mut drawn);
             let mut count = 0u32;
             let experiment = |x: &[f64], out: &mut [f64]| {
-                plant.operator.apply(x, out);
+                experiments_run.apply(x, out);
                 count += 1;
                 if let Some(q) = noise.for_experiment_in(j, count, out.len(), &mut experiment_noise) {
                     add_experiment_noise(out, q, trial_noise);
@@ -1495,8 +1499,10 @@ mod tests {
     #[test]
     fn the_chunked_simulation_is_the_sequential_run_within_rounding() {
         // Random stable SISO and 2×2 plants over two segments (N = 1500): Owens–Feng POILC
-        // (its β uses G E, so the simulated errors feed back into every update), norm-optimal
-        // ILC (its two sweeps chunked as well) and, on the minimum-phase SISO plants, the
+        // (its β uses G E, so the simulated errors feed back into every update), gradient
+        // POILC (Gᵀ E and G Gᵀ E; both model products chunked as well), norm-optimal ILC (its
+        // two sweeps chunked as well), on the SISO plants model-free ILC (its experiments
+        // chunked) and, on the minimum-phase SISO plants, the
         // inverse model (its G⁻¹ E chunked, eq. I3): every ‖E_j‖ within 1e-12 ‖E_0‖ of the
         // sequential run's and the final input within 1e-12 of its largest entry (with and
         // without a Q filter for the inverse); "auto" is the chunked run here bit for bit, and
@@ -1508,6 +1514,9 @@ mod tests {
         };
         let laws = [
             Law::new(LawKind::OwensFeng { w: 1.0 }, None).unwrap(),
+            Law::new(LawKind::Gradient { w: 0.5 }, None).unwrap(),
+            Law::new(LawKind::ModelFree { step: None, method: crate::filters::ModelFreeMethod::Gradient }, None)
+                .unwrap(),
             Law::new(LawKind::NormOptimal { w: 0.5, input_weight: 0.01 }, None).unwrap(),
             inverse(None, FilterMode::Lead(0)),
             // With a causal and a zero-phase Q, run after the chunked G⁻¹ E_j.
@@ -1521,6 +1530,9 @@ mod tests {
             } else {
                 crate::plant::random_stable_mimo(2 + seed as usize % 3, 2, 2, seed, true)
             };
+            if matches!(law.kind, LawKind::ModelFree { .. }) && plant.inputs() > 1 {
+                continue; // its adjoint experiment (G2) needs one input and one output
+            }
             if matches!(law.kind, LawKind::Filtered { .. }) {
                 let g = LiftedOperator::from_plant(&plant, 100).unwrap();
                 if LawRunner::new(law, &g).is_err() {

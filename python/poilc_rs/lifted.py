@@ -49,7 +49,7 @@ class LiftedOperator(LiftedOperatorBase):
       plant's products run the chunked recursion of :func:`~poilc_rs.run_trials`'s
       ``simulation="chunked"`` (``G.T @ E`` as the transposed system run in reversed time),
       within rounding of the sequential recursion (a few dozen ulps of Σ_j |G_ij| |x_j|);
-      the spectral bounds and the laws' own model products keep the sequential one;
+      the spectral bounds keep the sequential one (a chunked run's model products do not);
     * ``LiftedOperator.from_markov(g, method="fft")``: block circulant embedding with real FFTs,
       O(p m N log N), for plants known only by (measured) Markov parameters: g of shape (N,) or
       (N, p, m);

@@ -46,9 +46,10 @@
 //! for the gradient law, so 64 stays.
 //!
 //! Run by [`super::LiftedRealization::stream_chunked`]: the trial loop's simulation of the
-//! plant ([`Simulation`], `crate::trials`), the inverse model's G⁻¹ E_j there, and the
-//! products called from Python (`apply_chunked`, `apply_transpose_chunked`); not `apply`,
-//! whose bits the bounds' Lanczos runs and the laws' model products depend on.
+//! plant ([`Simulation`], `crate::trials`), the inverse model's G⁻¹ E_j there, the laws'
+//! model products and a model-free law's experiments there, and the products called from
+//! Python (`apply_chunked`, `apply_transpose_chunked`, through `crate::lifted::Products`); not
+//! `apply`, whose bits the bounds' Lanczos runs depend on.
 //!
 //! # Measured
 //!

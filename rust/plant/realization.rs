@@ -580,14 +580,20 @@ impl LiftedRealization {
             transpose(&self.d_l, m, p),
         );
         let mut state = vec![0.0; n];
+        // Ĝ's input is x reversed by samples (entry k: channel k mod p of sample
+        // len − 1 − ⌊k/p⌋); its output is written in index order and reversed after, since
+        // reversed writes in the recursion's output cost about 1.4 ns a sample at N = 5000 (the
+        // reads do not: 5.6 → 4.2 ns a sample for Gᵀ x from Python, 5.4 → 4.5 at 10⁶).
         if (m, p) == (1, 1) {
             let last = len - 1;
-            transposed.stream_chunked(&mut state, len, |k| x[last - k], |k, v| y[last - k] = v);
+            transposed.stream_chunked(&mut state, len, |k| x[last - k], |k, v| y[k] = v);
         } else {
-            // Entry k of Ĝ's input is channel k mod p of sample len − 1 − ⌊k/p⌋ of x; the same
-            // for the output and y with m.
-            let reversed = move |k: usize, channels: usize| (len - 1 - k / channels) * channels + k % channels;
-            transposed.stream_chunked(&mut state, len, |k| x[reversed(k, p)], |k, v| y[reversed(k, m)] = v);
+            let reversed = move |k: usize| (len - 1 - k / p) * p + k % p;
+            transposed.stream_chunked(&mut state, len, |k| x[reversed(k)], |k, v| y[k] = v);
+        }
+        y.reverse();
+        if m > 1 {
+            y.chunks_exact_mut(m).for_each(<[f64]>::reverse); // each sample's channels back in order
         }
     }
 
