@@ -25,8 +25,9 @@ Rows:
   reference loop and a Python loop of ``lfilter`` trials; and one trial against the bare G u.
 * ``convergence``: the certified bracket of ‖Q (I − L G_p)‖₂ for one perturbed plant
   (``poilc_rs.convergence``) against the dense SVD of the reference (N ≤ 2000).
-* ``laws300``: 300 trials of norm-optimal ILC, Owens–Feng and gradient POILC (HSSV,
-  paper-consistent, w = 1), each checked to run all 300 updates before it is timed.
+* ``laws300``: 300 trials of every law (HSSV; norm-optimal ILC, Owens–Feng and gradient POILC
+  on the paper-consistent preset, w = 1, the others on the physical one), each checked to run
+  all 300 updates before it is timed, with the recursions a trial needs.
 * ``paper``: the whole paper case, bounds + 300 trials of the adaptive law, HSSV (both presets).
 * ``memory``: peak RSS of 300 trials at the largest N in a fresh process, against its inputs.
 * ``sweep`` (not in the default set: about two minutes): README's robustness sweep, as
@@ -271,24 +272,48 @@ def rows_trials(n: int, repeat: int, preset: str = "physical") -> list[dict[str,
     ]
 
 
-def rows_laws300(n: int, repeat: int, preset: str = "paper-consistent") -> list[dict[str, object]]:
-    """300 trials of norm-optimal ILC, Owens–Feng and gradient POILC (w = 1) on the HSSV, the
-    plant also the model; each must run all 300 updates (checked before it is timed). Issue 19:
-    norm-optimal ILC at N = 5000 in at most 15 ms."""
-    plant, r, x0 = hssv_case(n, preset)
-    G = poilc_rs.LiftedOperator.from_plant(plant, n)
-    laws = {
-        "norm-optimal ILC": poilc_rs.NormOptimalILC(w=1.0),
-        "Owens–Feng POILC": poilc_rs.OwensFengPOILC(w=1.0),
-        "gradient POILC": poilc_rs.GradientPOILC(w=1.0),
-    }
+def rows_laws300(n: int, repeat: int) -> list[dict[str, object]]:
+    """300 trials of every law on the HSSV, the plant also the model: norm-optimal ILC,
+    Owens–Feng and gradient POILC (w = 1) on the paper-consistent preset, the others on the
+    physical one (InverseModelILC needs a minimum-phase model; the PD gains, Q and steps are
+    those of ``rows_laws``). Each must run all 300 updates (checked before it is timed) and
+    says how many recursions of N samples a trial needs (``recursions``: the plant's
+    simulation, the model's products, the sweeps, the inverse model, each pass of Q, a
+    model-free law's experiments), which :func:`print_per_sample` weighs the floor by (issue 19:
+    a trial within recursions × the n = 2 latency floor × 1.3; norm-optimal ILC at N = 5000 in
+    at most 15 ms)."""
+    cases = {preset: hssv_case(n, preset) for preset in ("paper-consistent", "physical")}
+    operators = {preset: poilc_rs.LiftedOperator.from_plant(case[0], n) for preset, case in cases.items()}
+    physical = cases["physical"][0]
+    s2 = poilc_rs.spectral_bounds(operators["physical"]).s2.upper
+    g1 = float(physical.markov_parameters(1)[0])
+    low_pass = ([0.05], [1.0, -0.95])
+    laws: list[tuple[str, str, object, int]] = [
+        ("norm-optimal ILC", "paper-consistent", poilc_rs.NormOptimalILC(w=1.0), 3),
+        ("Owens–Feng POILC", "paper-consistent", poilc_rs.OwensFengPOILC(w=1.0), 2),
+        ("gradient POILC", "paper-consistent", poilc_rs.GradientPOILC(w=1.0), 3),
+        ("adaptive POILC, Ψ of eq. 48", "physical", poilc_rs.AdaptiveWeightPOILC(w=1.0, psi="model"), 2),
+        ("GradientILC", "physical", poilc_rs.GradientILC(1.0 / s2), 2),
+        ("GradientILC, causal Q", "physical", poilc_rs.GradientILC(1.0 / s2, Q=low_pass), 3),
+        (
+            "FilteredILC.pd_type, zero-phase Q",
+            "physical",
+            poilc_rs.FilteredILC.pd_type(0.01 / g1, 0.001 / g1, Q=low_pass),
+            3,
+        ),
+        ("InverseModelILC", "physical", poilc_rs.InverseModelILC(0.5), 2),
+        ("InverseModelILC, causal Q", "physical", poilc_rs.InverseModelILC(0.5, Q=low_pass), 3),
+        ("InverseModelILC, zero-phase Q", "physical", poilc_rs.InverseModelILC(0.5, Q=low_pass, q_zero_phase=True), 4),
+        ("ModelFreeILC, fixed step", "physical", poilc_rs.ModelFreeILC(1.0 / s2), 2),
+        ("ModelFreeILC, optimal step", "physical", poilc_rs.ModelFreeILC(), 3),
+    ]
     rows: list[dict[str, object]] = []
-    for name, law in laws.items():
-        run = functools.partial(poilc_rs.run_trials, G, r, law, TRIALS, plant=plant, x0=x0)
+    for name, preset, law, recursions in laws:
+        plant, r, x0 = cases[preset]
+        run = functools.partial(poilc_rs.run_trials, operators[preset], r, law, TRIALS, plant=plant, x0=x0)
         measured = full_run(f"300 trials, {name} ({preset}), N = {n}", run, TRIALS)
-        rows.append(
-            {"work": f"300 trials, {name}", "N": n, "poilc_rs": median_time(run, repeat), "samples": n * measured}
-        )
+        row = {"work": f"300 trials, {name}", "N": n, "poilc_rs": median_time(run, repeat), "samples": n * measured}
+        rows.append(row | {"recursions": recursions})
     return rows
 
 
@@ -546,7 +571,8 @@ def rows_memory(n: int) -> list[dict[str, object]]:
 
 def print_table(rows: list[dict[str, object]]) -> None:
     columns = sorted(
-        {k for r in rows for k in r} - {"work", "N", "n_vectors", "samples"}, key=lambda c: (c != "poilc_rs", c)
+        {k for r in rows for k in r} - {"work", "N", "n_vectors", "samples", "recursions"},
+        key=lambda c: (c != "poilc_rs", c),
     )
     header = f"{'work':<34}{'N':>9}" + "".join(f"{c:>26}" for c in columns)
     print(header)
@@ -584,15 +610,22 @@ ROWS = (
 
 def print_per_sample(rows: list[dict[str, object]]) -> None:
     """poilc_rs's time of every row that says how many samples it recurses (``samples``: N per
-    trial, simulation or product), in ns a sample and as a multiple of the n = 2 latency floor."""
+    trial, simulation or product), in ns a sample and as a multiple of the n = 2 latency floor;
+    for a row that says how many recursions it needs (``recursions``, the laws' trials), also
+    that multiple over the recursions (issue 19's target: at most 1.3)."""
     floor = next((r["poilc_rs"] for r in rows if r["work"] == "floor: latency n2" and r["N"] == FLOOR_SAMPLES), None)
-    print(f"\n{'work':<58}{'N':>9}{'ns/sample':>12}{'× floor n2':>12}")
+    print(f"\n{'work':<58}{'N':>9}{'ns/sample':>12}{'× floor n2':>12}{'recursions':>12}{'× each':>9}")
     for r in rows:
         if "samples" not in r or r.get("poilc_rs") is None:
             continue
-        ns = r["poilc_rs"] / r["samples"] * 1e9  # type: ignore[operator]
-        ratio = f"{r['poilc_rs'] / r['samples'] / (floor / FLOOR_SAMPLES):>12.2f}" if floor else f"{'—':>12}"  # type: ignore[operator]
-        print(f"{r['work']:<58}{r['N']:>9}{ns:>12.2f}{ratio}")
+        ns = float(r["poilc_rs"]) / int(r["samples"]) * 1e9  # type: ignore[call-overload]
+        multiple = ns / (float(floor) / FLOOR_SAMPLES * 1e9) if floor else None  # type: ignore[arg-type]
+        ratio = f"{multiple:>12.2f}" if multiple is not None else f"{'—':>12}"
+        recursions = r.get("recursions")
+        each = ""
+        if isinstance(recursions, int):
+            each = f"{recursions:>12}" + (f"{multiple / recursions:>9.2f}" if multiple is not None else f"{'—':>9}")
+        print(f"{r['work']:<58}{r['N']:>9}{ns:>12.2f}{ratio}{each}")
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -121,7 +121,7 @@ def spectral_bounds(
     ``G`` may have several inputs and outputs, or be time-varying, if square (m = p); a
     non-square G raises ``ValueError`` naming m and p (its S² is in :func:`s2_bounds`).
 
-    Matrix-free on one input and one output, S² and the bounds of G + Gᵀ (and within those,
+    Matrix-free, S² and the bounds of G + Gᵀ (and within those,
     the counts below λ_min and above λ_max) are found side by side on the threads of the
     core's pool (two on a 2-core machine; ``RAYON_NUM_THREADS`` sets them), with the GIL
     released: the result is the same bits on any number of threads.

@@ -41,9 +41,9 @@
 //! * [`dense`]: faer's dense eigenvalues and singular values, kept for checks and small N.
 //!
 //! This module holds the types (brackets, options, the result), the step budgets and the
-//! driver. For one input and one output the driver runs its independent parts side by side
-//! (`rayon::join`): S² beside λ(G + Gᵀ), and within the latter the counts below λ_min beside
-//! those above λ_max. Each part has its own Lanczos run or counter, so the bits do not depend
+//! driver. The driver runs its independent parts side by side (`rayon::join`): S² beside
+//! λ(G + Gᵀ), and within the latter the counts below λ_min beside those above λ_max
+//! ([`certify_extremes`], for one input and output and for the block path alike). Each part has its own Lanczos run or counter, so the bits do not depend
 //! on the number of threads (measured on the HSSV at N = 5000, two cores: 6.4 → 3.8 ms on the
 //! physical model, 6.4 → 5.0 ms on the paper-consistent one, whose λ_min takes 20 counts in
 //! sequence after its Lanczos run).
@@ -488,9 +488,6 @@ impl<'a> MatrixFreeSetup<'a> {
             self.watch_min,
             0,
         )?;
-        let radius = sym.min.abs().max(sym.max.abs());
-        let margin_sym = RITZ_ROUNDING_FACTOR * f64::EPSILON * (n as f64).sqrt() * radius;
-        let abs_tol = |v: f64| options.tol * v.abs().max(1e-6 * radius);
         let counters: Option<SymmetricCounts> = match (self.inertia, self.realization) {
             (InertiaMethod::StateSpace, Some(r)) => {
                 let below = StateSpaceCount::new(r, g, CountedMatrix::SymmetricPart)?;
@@ -504,44 +501,62 @@ impl<'a> MatrixFreeSetup<'a> {
             }
             _ => None,
         };
-        let Some((mut below, mut above)) = counters else {
-            let lambda_min =
-                Bracket { estimate: sym.min, lower: symbol.lambda_lower.min(sym.min), upper: sym.min + margin_sym };
-            let lambda_max =
-                Bracket { estimate: sym.max, lower: sym.max - margin_sym, upper: symbol.lambda_upper.max(sym.max) };
-            let definiteness = definiteness_with_count(&lambda_min, &lambda_max, None, 0.0, n);
-            let bounds = SymmetricBounds { lambda_min, lambda_max, definiteness, negative: None, zero_shift: 0.0 };
-            return Ok((bounds, applications, 0));
-        };
-        let (floor_min, floor_max) = (symbol.lambda_lower, -symbol.lambda_upper);
-        let (mut counts_min, mut counts_max) = (0usize, 0usize);
-        let (lambda_min, lambda_max) = rayon::join(
-            || {
-                let (ritz, tol) = (sym.min, abs_tol(sym.min));
-                certify_min_eigenvalue(below.as_mut(), ritz, margin_sym, floor_min, tol, radius, &mut counts_min)
-            },
-            || {
-                let (ritz, tol) = (-sym.max, abs_tol(sym.max));
-                certify_min_eigenvalue(above.as_mut(), ritz, margin_sym, floor_max, tol, radius, &mut counts_max)
-            },
-        );
-        let (lambda_min, lambda_max) = (lambda_min?, lambda_max?.negated());
-        let mut counts = counts_min + counts_max;
-        // The count at the (possibly nudged-down) shift s ≤ 0: neg = 0 proves λ_min ≥ s only, so
-        // "positive" needs s = 0 exactly; neg = N means every eigenvalue is below s ≤ 0.
-        let (negative, zero_shift) = match definiteness_from(&lambda_min, &lambda_max) {
-            Definiteness::Positive => (0, 0.0),
-            Definiteness::Negative => (n, 0.0),
-            _ => {
-                let at_zero = below.count(0.0)?;
-                counts += 1;
-                (at_zero.negative, at_zero.shift)
-            }
-        };
-        let definiteness = definiteness_with_count(&lambda_min, &lambda_max, Some(negative), zero_shift, n);
-        let bounds = SymmetricBounds { lambda_min, lambda_max, definiteness, negative: Some(negative), zero_shift };
+        let floors = (symbol.lambda_lower, symbol.lambda_upper);
+        let (bounds, counts) = certify_extremes(counters, &sym, floors, options.tol, n)?;
         Ok((bounds, applications, counts))
     }
+}
+
+/// λ_min and λ_max of a symmetric n×n M (G + Gᵀ) from Lanczos' extreme Ritz values `ritz` and
+/// rigorous outer bounds `floors` = (below λ_min, above λ_max), with the counts run. With
+/// `counters` (of M − σI, and of −M − σI) the counts below λ_min run beside those above λ_max
+/// ([`certify_min_eigenvalue`] each, `rayon::join`: each its own counter, so the bits do not
+/// depend on the threads), then one at σ = 0 when the two brackets leave the sign open;
+/// without, the outer sides are the floors. The bracket tolerance is `tol` relative to
+/// max(|λ|, 1e-6 ρ), ρ = max |Ritz value|.
+fn certify_extremes(
+    counters: Option<SymmetricCounts>,
+    ritz: &LanczosExtremes,
+    floors: (f64, f64),
+    tol: f64,
+    n: usize,
+) -> Result<(SymmetricBounds, usize)> {
+    let radius = ritz.min.abs().max(ritz.max.abs());
+    let margin = RITZ_ROUNDING_FACTOR * f64::EPSILON * (n as f64).sqrt() * radius;
+    let abs_tol = |v: f64| tol * v.abs().max(1e-6 * radius);
+    let (floor_min, floor_max) = floors;
+    let Some((mut below, mut above)) = counters else {
+        let lambda_min = Bracket { estimate: ritz.min, lower: floor_min.min(ritz.min), upper: ritz.min + margin };
+        let lambda_max = Bracket { estimate: ritz.max, lower: ritz.max - margin, upper: floor_max.max(ritz.max) };
+        let definiteness = definiteness_with_count(&lambda_min, &lambda_max, None, 0.0, n);
+        return Ok((SymmetricBounds { lambda_min, lambda_max, definiteness, negative: None, zero_shift: 0.0 }, 0));
+    };
+    let (mut counts_min, mut counts_max) = (0usize, 0usize);
+    let (lambda_min, lambda_max) = rayon::join(
+        || {
+            let (r, t) = (ritz.min, abs_tol(ritz.min));
+            certify_min_eigenvalue(below.as_mut(), r, margin, floor_min, t, radius, &mut counts_min)
+        },
+        || {
+            let (r, t) = (-ritz.max, abs_tol(ritz.max));
+            certify_min_eigenvalue(above.as_mut(), r, margin, -floor_max, t, radius, &mut counts_max)
+        },
+    );
+    let (lambda_min, lambda_max) = (lambda_min?, lambda_max?.negated());
+    let mut counts = counts_min + counts_max;
+    // The count at the (possibly nudged-down) shift s ≤ 0: neg = 0 proves λ_min ≥ s only, so
+    // "positive" needs s = 0 exactly; neg = n means every eigenvalue is below s ≤ 0.
+    let (negative, zero_shift) = match definiteness_from(&lambda_min, &lambda_max) {
+        Definiteness::Positive => (0, 0.0),
+        Definiteness::Negative => (n, 0.0),
+        _ => {
+            let at_zero = below.count(0.0)?;
+            counts += 1;
+            (at_zero.negative, at_zero.shift)
+        }
+    };
+    let definiteness = definiteness_with_count(&lambda_min, &lambda_max, Some(negative), zero_shift, n);
+    Ok((SymmetricBounds { lambda_min, lambda_max, definiteness, negative: Some(negative), zero_shift }, counts))
 }
 
 /// The checks of [`spectral_bounds_of`] and [`s2_bounds_of`]: N and the method for it.
@@ -574,7 +589,7 @@ pub fn s2_bounds_of(
 }
 
 /// The counts of G + Gᵀ (below λ_min) and of −(G + Gᵀ) (above λ_max) that certify the brackets.
-type SymmetricCounts = (Box<dyn InertiaCount + Send>, Box<dyn InertiaCount + Send>);
+type SymmetricCounts = (Box<dyn InertiaCount>, Box<dyn InertiaCount>);
 
 /// Spectral bounds of G from any operator, its first column `g` (g_l … g_{l+N−1}) and, when
 /// it has one, its state-space realisation (for the O(N) counts).
@@ -895,45 +910,53 @@ fn block_bounds(
         InertiaMethod::StateSpace => (options.max_iterations.min(STATE_SPACE_LANCZOS_STEPS), 0),
         _ => (options.max_iterations, S2_MIN_STEPS),
     };
-    let mut applications = 0usize;
-    let mut counts = 0usize;
+    let BlockCounters { symmetric: symmetric_counters, gram, g_norm, rigorous } = counters;
 
-    // S²: Lanczos on GᵀG, certified by the count of −GᵀG.
-    let mut gx = vec![0.0; rows];
-    let stall_s2 = if counters.rigorous { 0.01 * options.tol * counters.g_norm.powi(2) } else { 0.0 };
-    let gram_ritz = lanczos_extremes(
-        cols,
-        &start_vector(cols, &[]),
-        &mut |x, y| {
-            g.apply(x, &mut gx);
-            g.apply_transpose(&gx, y);
-            applications += 2;
-        },
-        lanczos_steps,
-        stall_s2,
-        false,
-        (2 * cols + 10).min(min_steps),
-    )?;
-    let ritz = gram_ritz.max.max(0.0);
-    let margin = RITZ_ROUNDING_FACTOR * f64::EPSILON * (cols as f64).sqrt() * ritz;
-    let s2_upper = floor_scale * floor_scale;
-    let mut s2 = Bracket { estimate: ritz, lower: (ritz - margin).max(0.0), upper: s2_upper.max(ritz) };
-    if let Some((mut gram, _)) = counters.gram {
-        s2 = certify_min_eigenvalue(gram.as_mut(), -ritz, margin, -s2_upper, options.tol * ritz, ritz, &mut counts)?
-            .negated();
-        s2.lower = s2.lower.max(0.0);
-    }
-    ensure_finite_brackets(&[s2])?;
+    // S²: Lanczos on GᵀG, certified by the count of −GᵀG (applications, counts).
+    let norm = || -> Result<(Bracket, usize, usize)> {
+        let (mut applications, mut counts) = (0usize, 0usize);
+        let mut gx = vec![0.0; rows];
+        let stall_s2 = if rigorous { 0.01 * options.tol * g_norm.powi(2) } else { 0.0 };
+        let gram_ritz = lanczos_extremes(
+            cols,
+            &start_vector(cols, &[]),
+            &mut |x, y| {
+                g.apply(x, &mut gx);
+                g.apply_transpose(&gx, y);
+                applications += 2;
+            },
+            lanczos_steps,
+            stall_s2,
+            false,
+            (2 * cols + 10).min(min_steps),
+        )?;
+        let ritz = gram_ritz.max.max(0.0);
+        let margin = RITZ_ROUNDING_FACTOR * f64::EPSILON * (cols as f64).sqrt() * ritz;
+        let s2_upper = floor_scale * floor_scale;
+        let mut s2 = Bracket { estimate: ritz, lower: (ritz - margin).max(0.0), upper: s2_upper.max(ritz) };
+        if let Some((mut gram, _)) = gram {
+            let tol = options.tol * ritz;
+            s2 = certify_min_eigenvalue(gram.as_mut(), -ritz, margin, -s2_upper, tol, ritz, &mut counts)?.negated();
+            s2.lower = s2.lower.max(0.0);
+        }
+        ensure_finite_brackets(&[s2])?;
+        Ok((s2, applications, counts))
+    };
 
-    let sym = if symmetric {
+    // λ_min, λ_max of G + Gᵀ (m = p): Lanczos, then the counts (applications, counts).
+    let symmetric_part = || -> Result<Option<(SymmetricBounds, usize, usize)>> {
+        if !symmetric {
+            return Ok(None);
+        }
         debug_assert_eq!(m, p);
+        let mut applications = 0usize;
         let mut tmp = vec![0.0; cols];
         let (steps, watch_min) = match sym_inertia {
             InertiaMethod::StateSpace => (options.max_iterations.min(STATE_SPACE_LANCZOS_STEPS), false),
             InertiaMethod::Levinson => (options.max_iterations.min(CERTIFIED_LANCZOS_MIN_CAP.max(cols / 8)), true),
             InertiaMethod::None => (options.max_iterations, true),
         };
-        let stall = if counters.rigorous { 0.01 * options.tol * 2.0 * counters.g_norm } else { 0.0 };
+        let stall = if rigorous { 0.01 * options.tol * 2.0 * g_norm } else { 0.0 };
         let ext = lanczos_extremes(
             cols,
             &start_vector(cols, &[0.0, std::f64::consts::PI]),
@@ -948,42 +971,22 @@ fn block_bounds(
             watch_min,
             0,
         )?;
-        let radius = ext.min.abs().max(ext.max.abs());
-        let margin_sym = RITZ_ROUNDING_FACTOR * f64::EPSILON * (cols as f64).sqrt() * radius;
-        let abs_tol = |v: f64| options.tol * v.abs().max(1e-6 * radius);
-        let floor = -2.0 * floor_scale;
-        let (lambda_min, lambda_max, negative, zero_shift) = match counters.symmetric {
-            Some((mut below, mut above, _)) => {
-                let (below, above) = (below.as_mut(), above.as_mut());
-                let lambda_min =
-                    certify_min_eigenvalue(below, ext.min, margin_sym, floor, abs_tol(ext.min), radius, &mut counts)?;
-                let lambda_max =
-                    certify_min_eigenvalue(above, -ext.max, margin_sym, floor, abs_tol(ext.max), radius, &mut counts)?
-                        .negated();
-                let (negative, zero_shift) = match definiteness_from(&lambda_min, &lambda_max) {
-                    Definiteness::Positive => (0, 0.0),
-                    Definiteness::Negative => (cols, 0.0),
-                    _ => {
-                        let at_zero = below.count(0.0)?;
-                        counts += 1;
-                        (at_zero.negative, at_zero.shift)
-                    }
-                };
-                (lambda_min, lambda_max, Some(negative), zero_shift)
-            }
-            None => (
-                Bracket { estimate: ext.min, lower: floor.min(ext.min), upper: ext.min + margin_sym },
-                Bracket { estimate: ext.max, lower: ext.max - margin_sym, upper: (-floor).max(ext.max) },
-                None,
-                0.0,
-            ),
-        };
-        ensure_finite_brackets(&[lambda_min, lambda_max])?;
-        let definiteness = definiteness_with_count(&lambda_min, &lambda_max, negative, zero_shift, cols);
-        Some(SymmetricBounds { lambda_min, lambda_max, definiteness, negative, zero_shift })
-    } else {
-        None
+        let floor = 2.0 * floor_scale;
+        let counters = symmetric_counters.map(|(below, above, _)| (below, above));
+        let (bounds, counts) = certify_extremes(counters, &ext, (-floor, floor), options.tol, cols)?;
+        ensure_finite_brackets(&[bounds.lambda_min, bounds.lambda_max])?;
+        Ok(Some((bounds, applications, counts)))
     };
+
+    // The two share nothing (each its own Lanczos run and counters): side by side, the same
+    // bits on any number of threads, the error of S² first when both fail.
+    let (norm, symmetric_part) = rayon::join(norm, symmetric_part);
+    let (s2, mut applications, mut counts) = norm?;
+    let sym = symmetric_part?.map(|(bounds, sym_applications, sym_counts)| {
+        applications += sym_applications;
+        counts += sym_counts;
+        bounds
+    });
     let norm = NormBounds { s2, method, operator_applications: applications, inertia, inertia_counts: counts };
     Ok((norm, sym))
 }
@@ -1088,12 +1091,17 @@ mod tests {
     fn the_bounds_are_the_same_bits_on_one_thread_and_on_several() {
         // The driver's parts run side by side (rayon::join); each has its own Lanczos run or
         // counter, so a pool of one thread, which runs them in turn, gives the same result.
-        for (order, seed, n) in [(2, 4u64, 1500), (3, 5, 700)] {
-            let p = random_stable(order, seed);
-            let op = LiftedOperator::from_plant(&p, n).unwrap();
-            let g = op.markov_blocks().unwrap().to_vec();
-            let markov_only = LiftedOperator::from_markov(&g, Method::Fft).unwrap();
-            for operator in [&op, &markov_only] {
+        // One input and one output (state-space and Levinson counts), and 2×2 (the block path).
+        for (order, seed, n) in [(2, 4u64, 1500), (3, 5, 700), (3, 6, 400)] {
+            let (op, markov_only) = if seed == 6 {
+                let p = crate::plant::random_stable_mimo(order, 2, 2, seed, true);
+                (LiftedOperator::from_plant(&p, n).unwrap(), None)
+            } else {
+                let op = LiftedOperator::from_plant(&random_stable(order, seed), n).unwrap();
+                let g = op.markov_blocks().unwrap().to_vec();
+                (op, Some(LiftedOperator::from_markov(&g, Method::Fft).unwrap()))
+            };
+            for operator in std::iter::once(&op).chain(markov_only.as_ref()) {
                 let on = |threads: usize| {
                     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
                     pool.install(|| spectral_bounds(operator, &matrix_free()).unwrap())

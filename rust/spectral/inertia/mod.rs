@@ -74,8 +74,9 @@ pub struct Inertia {
     pub shift: f64,
 }
 
-/// A symmetric matrix M (implicitly, N×N) whose inertia of M − σI can be counted.
-pub trait InertiaCount {
+/// A symmetric matrix M (implicitly, N×N) whose inertia of M − σI can be counted (`Send`: the
+/// counts below λ_min and above λ_max run on two threads).
+pub trait InertiaCount: Send {
     /// What is counted, for error messages ("the Levinson count of G + Gᵀ − σI", …).
     fn describe(&self) -> &'static str;
 
