@@ -43,10 +43,11 @@
 //! This module holds the types (brackets, options, the result), the step budgets and the
 //! driver. The driver runs its independent parts side by side (`rayon::join`): S² beside
 //! λ(G + Gᵀ), and within the latter the counts below λ_min beside those above λ_max
-//! ([`certify_extremes`], for one input and output and for the block path alike). Each part has its own Lanczos run or counter, so the bits do not depend
-//! on the number of threads (measured on the HSSV at N = 5000, two cores: 6.4 → 3.8 ms on the
-//! physical model, 6.4 → 5.0 ms on the paper-consistent one, whose λ_min takes 20 counts in
-//! sequence after its Lanczos run).
+//! (`certify_extremes`, for one input and output and for the block path alike). Each part
+//! has its own Lanczos run or counter, so the bits do not depend on the number of threads
+//! (measured on the HSSV at N = 5000, two cores: 6.4 → 3.8 ms on the physical model,
+//! 6.4 → 5.0 ms on the paper-consistent one, whose λ_min takes 20 counts in sequence after
+//! its Lanczos run).
 
 use crate::error::{ensure_finite, Error, Result};
 use crate::lifted::{fast_even_len, LiftedOperator, LinearOperator};
