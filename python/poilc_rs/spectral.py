@@ -121,10 +121,9 @@ def spectral_bounds(
     ``G`` may have several inputs and outputs, or be time-varying, if square (m = p); a
     non-square G raises ``ValueError`` naming m and p (its S² is in :func:`s2_bounds`).
 
-    Matrix-free, S² and the bounds of G + Gᵀ (and within those,
-    the counts below λ_min and above λ_max) are found side by side on the threads of the
-    core's pool (two on a 2-core machine; ``RAYON_NUM_THREADS`` sets them), with the GIL
-    released: the result is the same bits on any number of threads.
+    Matrix-free, S² and the bounds of G + Gᵀ (and within those, the counts below λ_min and
+    above λ_max) are found side by side on two threads, with the GIL released
+    (``RAYON_NUM_THREADS=1`` runs them in turn): the result is the same bits either way.
 
     Raises ``ValueError`` for an empty, non-finite or zero operator (F_j of eq. 28 would be 0),
     ``MemoryError`` for a dense request beyond ``DENSE_MAX_DIM``.

@@ -41,7 +41,7 @@
 //! * [`dense`]: faer's dense eigenvalues and singular values, kept for checks and small N.
 //!
 //! This module holds the types (brackets, options, the result), the step budgets and the
-//! driver. The driver runs its independent parts side by side (`rayon::join`): S² beside
+//! driver. The driver runs its independent parts side by side (`side_by_side`): S² beside
 //! λ(G + Gᵀ), and within the latter the counts below λ_min beside those above λ_max
 //! (`certify_extremes`, for one input and output and for the block path alike). Each part
 //! has its own Lanczos run or counter, so the bits do not depend on the number of threads
@@ -334,6 +334,24 @@ fn definiteness_from(lambda_min: &Bracket, lambda_max: &Bracket) -> Definiteness
     }
 }
 
+/// `(a(), b())`, with `b` on a scoped thread of its own when the core may use more than one
+/// (`rayon::current_num_threads`, so `RAYON_NUM_THREADS=1` runs them in turn). The same bits
+/// either way, since neither sees the other. Not `rayon::join`: measured on this project's
+/// 2-core VM, the pool's second worker, asleep after the single-threaded trials of the paper
+/// case (6 ms), joined about 2 ms late, and the bounds at N = 5000 took 5.9 ms instead of 3.9;
+/// an OS thread starts within about 50 µs.
+fn side_by_side<RA, RB: Send>(a: impl FnOnce() -> RA, b: impl FnOnce() -> RB + Send) -> (RA, RB) {
+    if rayon::current_num_threads() < 2 {
+        let first = a();
+        return (first, b());
+    }
+    std::thread::scope(|scope| {
+        let second = scope.spawn(b);
+        let first = a();
+        (first, second.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)))
+    })
+}
+
 /// S² = λ_max(GᵀG) by Lanczos on GᵀG (inner bound, the estimate) and the symbol (outer).
 /// `min_steps`: see [`S2_MIN_STEPS`] (0 when counts will certify the result).
 fn s2_from_symbol(
@@ -511,8 +529,8 @@ impl<'a> MatrixFreeSetup<'a> {
 /// λ_min and λ_max of a symmetric n×n M (G + Gᵀ) from Lanczos' extreme Ritz values `ritz` and
 /// rigorous outer bounds `floors` = (below λ_min, above λ_max), with the counts run. With
 /// `counters` (of M − σI, and of −M − σI) the counts below λ_min run beside those above λ_max
-/// ([`certify_min_eigenvalue`] each, `rayon::join`: each its own counter, so the bits do not
-/// depend on the threads), then one at σ = 0 when the two brackets leave the sign open;
+/// ([`certify_min_eigenvalue`] each, [`side_by_side`]: each its own counter, so the bits do
+/// not depend on the threads), then one at σ = 0 when the two brackets leave the sign open;
 /// without, the outer sides are the floors. The bracket tolerance is `tol` relative to
 /// max(|λ|, 1e-6 ρ), ρ = max |Ritz value|.
 fn certify_extremes(
@@ -533,7 +551,7 @@ fn certify_extremes(
         return Ok((SymmetricBounds { lambda_min, lambda_max, definiteness, negative: None, zero_shift: 0.0 }, 0));
     };
     let (mut counts_min, mut counts_max) = (0usize, 0usize);
-    let (lambda_min, lambda_max) = rayon::join(
+    let (lambda_min, lambda_max) = side_by_side(
         || {
             let (r, t) = (ritz.min, abs_tol(ritz.min));
             certify_min_eigenvalue(below.as_mut(), r, margin, floor_min, t, radius, &mut counts_min)
@@ -615,7 +633,7 @@ pub fn spectral_bounds_of(
     // run side by side: the same bits on any number of threads, the error of the symmetric
     // half first when both fail.
     let (symmetric, norm) =
-        rayon::join(|| setup.certified_symmetric(op, g, options), || setup.certified_s2(op, g, options));
+        side_by_side(|| setup.certified_symmetric(op, g, options), || setup.certified_s2(op, g, options));
     let (sym, sym_applications, sym_counts) = symmetric?;
     let (s2, gram_applications, gram_counts) = norm?;
     Ok(SpectralBounds {
@@ -981,7 +999,7 @@ fn block_bounds(
 
     // The two share nothing (each its own Lanczos run and counters): side by side, the same
     // bits on any number of threads, the error of S² first when both fail.
-    let (norm, symmetric_part) = rayon::join(norm, symmetric_part);
+    let (norm, symmetric_part) = side_by_side(norm, symmetric_part);
     let (s2, mut applications, mut counts) = norm?;
     let sym = symmetric_part?.map(|(bounds, sym_applications, sym_counts)| {
         applications += sym_applications;
