@@ -285,7 +285,8 @@ def rows_laws300(n: int, repeat: int) -> list[dict[str, object]]:
     cases = {preset: hssv_case(n, preset) for preset in ("paper-consistent", "physical")}
     operators = {preset: poilc_rs.LiftedOperator.from_plant(case[0], n) for preset, case in cases.items()}
     physical = cases["physical"][0]
-    s2 = poilc_rs.spectral_bounds(operators["physical"]).s2.upper
+    bounds = poilc_rs.spectral_bounds(operators["physical"])  # the adaptive law's, given as in ``trials``
+    s2 = bounds.s2.upper
     g1 = float(physical.markov_parameters(1)[0])
     low_pass = ([0.05], [1.0, -0.95])
     laws: list[tuple[str, str, object, int]] = [
@@ -294,7 +295,7 @@ def rows_laws300(n: int, repeat: int) -> list[dict[str, object]]:
         ("gradient POILC", "paper-consistent", poilc_rs.GradientPOILC(w=1.0), 3),
         ("adaptive POILC, Ψ of eq. 48", "physical", poilc_rs.AdaptiveWeightPOILC(w=1.0, psi="model"), 2),
         ("GradientILC", "physical", poilc_rs.GradientILC(1.0 / s2), 2),
-        ("GradientILC, causal Q", "physical", poilc_rs.GradientILC(1.0 / s2, Q=low_pass), 3),
+        ("GradientILC, zero-phase Q", "physical", poilc_rs.GradientILC(1.0 / s2, Q=low_pass), 4),
         (
             "FilteredILC.pd_type, zero-phase Q",
             "physical",
@@ -302,7 +303,7 @@ def rows_laws300(n: int, repeat: int) -> list[dict[str, object]]:
             3,
         ),
         ("InverseModelILC", "physical", poilc_rs.InverseModelILC(0.5), 2),
-        ("InverseModelILC, causal Q", "physical", poilc_rs.InverseModelILC(0.5, Q=low_pass), 3),
+        ("InverseModelILC, causal Q", "physical", poilc_rs.InverseModelILC(0.5, Q=low_pass, q_zero_phase=False), 3),
         ("InverseModelILC, zero-phase Q", "physical", poilc_rs.InverseModelILC(0.5, Q=low_pass, q_zero_phase=True), 4),
         ("ModelFreeILC, fixed step", "physical", poilc_rs.ModelFreeILC(1.0 / s2), 2),
         ("ModelFreeILC, optimal step", "physical", poilc_rs.ModelFreeILC(), 3),
@@ -310,7 +311,8 @@ def rows_laws300(n: int, repeat: int) -> list[dict[str, object]]:
     rows: list[dict[str, object]] = []
     for name, preset, law, recursions in laws:
         plant, r, x0 = cases[preset]
-        run = functools.partial(poilc_rs.run_trials, operators[preset], r, law, TRIALS, plant=plant, x0=x0)
+        given = {"bounds": bounds} if isinstance(law, poilc_rs.AdaptiveWeightPOILC) else {}
+        run = functools.partial(poilc_rs.run_trials, operators[preset], r, law, TRIALS, plant=plant, x0=x0, **given)
         measured = full_run(f"300 trials, {name} ({preset}), N = {n}", run, TRIALS)
         row = {"work": f"300 trials, {name}", "N": n, "poilc_rs": median_time(run, repeat), "samples": n * measured}
         rows.append(row | {"recursions": recursions})

@@ -742,7 +742,8 @@ impl LawRunner {
     /// `crate::filters::inverse`; Q, if any, in a pass after it). [`Self::plan`] then writes
     /// U_{j+1} itself ([`InputUpdate::Written`]), and [`Self::streamed_update`] streams no
     /// inverse update. The model's products (G E_j, Gᵀ E_j of the step-size and gradient laws)
-    /// run chunked too ([`Products`]).
+    /// run chunked too ([`Products`]), and so do the Q passes of the inverse and gradient laws
+    /// ([`FilterOperator::apply_chunked`]).
     pub(crate) fn chunk(&mut self) {
         if self.noilc_chunked.is_none() {
             self.noilc_chunked = self.noilc.as_deref().and_then(ChunkedSweeps::new);
@@ -860,8 +861,13 @@ impl LawRunner {
                 match &self.gradient_q {
                     None => (record, InputUpdate::Axpy { beta: step, along_error: false }),
                     Some(q) => {
-                        u_next.iter_mut().zip(u).zip(gte.iter()).for_each(|((o, ui), di)| *o = ui + step * di);
-                        q.apply_in_place(u_next);
+                        // U_j + β G* E_j over G* E_j, then Q into U_{j+1}: chunked where the run
+                        // is (within rounding), else in place.
+                        gte.iter_mut().zip(u).for_each(|(d, ui)| *d = ui + step * *d);
+                        if !(self.products_chunked && q.apply_chunked(gte, u_next)) {
+                            u_next.copy_from_slice(gte);
+                            q.apply_in_place(u_next);
+                        }
                         if !all_finite(u_next) {
                             return Err(Step::NonFinite("the learning update Q (U_j + β Gᵀ E_j) overflowed"));
                         }
@@ -876,7 +882,8 @@ impl LawRunner {
             }
             LawKind::Filtered { ref learning, .. } => {
                 let update = self.filtered.as_ref().expect("LawRunner::new builds the filter law");
-                let finite = match self.inverse_chunked.then(|| update.chunked_step(u, e, u_next)).flatten() {
+                let scratch = &mut self.scratch[..u.len()];
+                let finite = match self.inverse_chunked.then(|| update.chunked_step(u, e, u_next, scratch)).flatten() {
                     Some(finite) => finite,
                     None => update.step(u, e, u_next).is_ok(),
                 };
@@ -1146,13 +1153,21 @@ mod tests {
 
     #[test]
     fn a_chunked_runner_plans_with_the_chunked_products_within_rounding() {
-        // Owens–Feng (G E_j) and gradient POILC (Gᵀ E_j, G Gᵀ E_j) at N = 1500 on random
-        // stable SISO and 2×2 plants: after `chunk` the step and the next input agree with the
-        // sequential runner's within rounding, and differ from them in their last bits
+        // Owens–Feng (G E_j), gradient POILC (Gᵀ E_j, G Gᵀ E_j) and, on the SISO plants,
+        // GradientILC with a zero-phase Q (Gᵀ E_j and Q's two passes chunked) at N = 1500 on
+        // random stable SISO and 2×2 plants: after `chunk` the step and the next input agree
+        // with the sequential runner's within rounding, and differ from them in their last bits
         // somewhere (the chunked products did run).
+        let q = crate::filters::Filter::transfer_function("Q", &[0.1], &[1.0, -0.9]).unwrap();
+        let gradient_q = LawKind::Filtered {
+            learning: Learning::Gradient { step: 0.05 },
+            q: Some(q),
+            q_mode: crate::filters::FilterMode::ZeroPhase,
+        };
         let laws = [
             Law::new(LawKind::OwensFeng { w: 0.3 }, None).unwrap(),
             Law::new(LawKind::Gradient { w: 0.3 }, None).unwrap(),
+            Law::new(gradient_q, None).unwrap(),
         ];
         let mut differs = 0;
         for seed in 0..6u64 {
@@ -1168,6 +1183,10 @@ mod tests {
             let u: Vec<f64> = (0..rows).map(|i| 0.2 * (i as f64 * 0.004).cos()).collect();
             let e2 = e.iter().map(|v| v * v).sum();
             for law in &laws {
+                if LawRunner::new(law, &model).is_err() {
+                    assert!(plant.inputs() > 1, "seed {seed}: refused on one input and one output");
+                    continue; // a Q filter on several channels
+                }
                 let plan = |chunked: bool| {
                     let mut runner = LawRunner::new(law, &model).unwrap();
                     if chunked {

@@ -141,10 +141,11 @@ def run_trials(
       :class:`~poilc_rs.NormOptimalILC`'s two sweeps (the crate's ``norm_optimal::chunked``,
       for a time-invariant model with a constant Q D; 1.6× faster at N = 5000) and
       :class:`~poilc_rs.InverseModelILC`'s G⁻¹ E_j (its Q filter, if any, in a pass after it;
-      1.6× faster without Q), and the laws' products with the model (G E_j, Gᵀ E_j) and
-      :class:`~poilc_rs.ModelFreeILC`'s experiments on the plant (Owens–Feng, the gradient
-      laws, the adaptive law with ``psi="model"`` and model-free ILC 1.3–1.45× faster at
-      N = 5000). A plant that is time-varying, has more than 4 states or more
+      1.6× faster without Q), the Q filter's passes of the inverse law and of
+      :class:`~poilc_rs.GradientILC` (1.2–1.5× faster with a first-order Q), and the laws'
+      products with the model (G E_j, Gᵀ E_j) and :class:`~poilc_rs.ModelFreeILC`'s experiments
+      on the plant (Owens–Feng, the gradient laws, the adaptive law with ``psi="model"`` and
+      model-free ILC 1.3–1.45× faster at N = 5000). A plant that is time-varying, has more than 4 states or more
       than 2 inputs or outputs runs sequentially whatever is chosen. A row of
       :func:`poilc_rs.sweep` is its run with ``simulation="sequential"`` bit for bit (the
       batched lanes run that recursion).

@@ -47,7 +47,7 @@ use faer::Mat;
 
 use crate::error::{ensure_finite, try_zeros, Error, Result};
 use crate::lifted::{lower_toeplitz, LinearOperator};
-use crate::plant::{dot, flush_tiny, positive, StateSpace};
+use crate::plant::{dot, flush_tiny, positive, Dimensions, LiftedRealization, StateSpace};
 
 /// A discrete LTI filter (L4), causal, from the zero state.
 #[derive(Debug, Clone, PartialEq)]
@@ -307,6 +307,19 @@ impl Filter {
     }
 }
 
+impl Filter {
+    /// [`Self::realization`] as a lifted realisation of relative degree 0 (`crate::plant`:
+    /// Y_i = D x_i + C s(i), s(i+1) = A s(i) + B x_i), for the chunked recursion; `None` for a
+    /// static gain (no state).
+    fn lifted_realization(&self) -> Option<LiftedRealization> {
+        let states = self.order();
+        (states > 0).then(|| {
+            let (a, b, c, d) = self.realization();
+            LiftedRealization::invariant(Dimensions { states, inputs: 1, outputs: 1 }, 0, a, b, c, vec![d])
+        })
+    }
+}
+
 /// `buf ← T(h) buf`.
 struct Forward<'b>(&'b mut [f64]);
 
@@ -429,6 +442,43 @@ impl FilterOperator {
         }
     }
 
+    /// `out ← M x` by the chunked recursion (`LiftedRealization::stream_chunked`, eqs. C1–C3
+    /// of `crate::plant::chunked`), within rounding of [`Self::apply_in_place`], for the causal
+    /// mode and both zero-phase orders (Tᵀ = R T R: the reversed signal read in index order);
+    /// `x` is overwritten. `false`, with nothing written, for a lead or a static gain.
+    pub(crate) fn apply_chunked(&self, x: &mut [f64], out: &mut [f64]) -> bool {
+        assert!(x.len() == self.dim && out.len() == self.dim, "FilterOperator: the signal has the wrong length");
+        let Some(system) =
+            self.filter.lifted_realization().filter(|_| !matches!(self.mode, FilterMode::Lead(k) if k > 0))
+        else {
+            return false;
+        };
+        let (n, last) = (self.dim, self.dim - 1);
+        let mut state = vec![0.0; system.order()];
+        let mut pass = |from: &[f64], to: &mut [f64], reversed: bool| {
+            state.fill(0.0);
+            if reversed {
+                system.stream_chunked(&mut state, n, |k| from[last - k], |k, v| to[k] = v);
+            } else {
+                system.stream_chunked(&mut state, n, |k| from[k], |k, v| to[k] = v);
+            }
+        };
+        match self.mode {
+            FilterMode::Lead(_) => pass(x, out, false),
+            FilterMode::ZeroPhase => {
+                pass(x, out, false); // T x
+                pass(out, x, true); // T R (T x) = R Tᵀ T x
+                out.iter_mut().zip(x.iter().rev()).for_each(|(o, v)| *o = *v);
+            }
+            FilterMode::ZeroPhaseReversed => {
+                pass(x, out, true); // T R x = R Tᵀ x
+                pass(out, x, true); // T Tᵀ x
+                out.copy_from_slice(x);
+            }
+        }
+        true
+    }
+
     /// `buf ← Mᵀ buf`.
     pub fn apply_transpose_in_place(&self, buf: &mut [f64]) {
         assert_eq!(buf.len(), self.dim, "FilterOperator: the signal has the wrong length");
@@ -544,6 +594,48 @@ pub(crate) mod tests {
             assert!((g - w).abs() <= rtol * scale, "{what}: entry {i}: {g} vs {w} (scale {scale})");
         }
         assert_eq!(got.len(), want.len(), "{what}: lengths");
+    }
+
+    #[test]
+    fn the_chunked_pass_is_the_sequential_one_within_rounding() {
+        // Random stable filters of order 0–6 (beyond 4 the chunked recursion runs sequentially)
+        // and a state-space filter, N = 40 (one short segment) and 3001 (several), in the causal
+        // mode and both zero-phase orders: every entry within 1e-12 of the largest; a lead or a
+        // static gain has no chunked pass (nothing written); and the chunks do run somewhere
+        // (some entry differs in its bits).
+        let mut rng = StdRng::seed_from_u64(17);
+        let plant = StateSpace::siso(&[0.9, 0.2, -0.1, 0.6], &[1.0, 0.5], &[0.3, -0.2], 0.1, None).unwrap();
+        let mut filters: Vec<Filter> = (0..12)
+            .map(|_| {
+                let (num, den) = random_filter(&mut rng);
+                Filter::transfer_function("Q", &num, &den).unwrap()
+            })
+            .collect();
+        filters.push(Filter::state_space(&plant));
+        let mut differs = 0;
+        for filter in &filters {
+            for n in [40usize, 3001] {
+                let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin() + 0.1 * (i % 7) as f64).collect();
+                for mode in
+                    [FilterMode::Lead(0), FilterMode::ZeroPhase, FilterMode::ZeroPhaseReversed, FilterMode::Lead(2)]
+                {
+                    let op = FilterOperator::new(filter.clone(), mode, n).unwrap();
+                    let mut want = x.clone();
+                    op.apply_in_place(&mut want);
+                    let (mut scratch, mut got) = (x.clone(), vec![f64::NAN; n]);
+                    let chunked = op.apply_chunked(&mut scratch, &mut got);
+                    let case = format!("order {} N = {n} {mode:?}", filter.order());
+                    if matches!(mode, FilterMode::Lead(2)) || filter.order() == 0 {
+                        assert!(!chunked && got.iter().all(|v| v.is_nan()), "{case}: a chunked pass ran");
+                        continue;
+                    }
+                    assert!(chunked, "{case}");
+                    assert_close(&got, &want, 1e-12, &case);
+                    differs += usize::from(got != want);
+                }
+            }
+        }
+        assert!(differs > 0, "every chunked pass was the sequential one bit for bit");
     }
 
     #[test]
