@@ -477,10 +477,10 @@ pub struct LawRunner {
     noilc: Option<Arc<NormOptimalUpdate>>,
     /// Its sweeps chunked ([`Self::chunk`]: the trial loop's chunked simulation).
     noilc_chunked: Option<ChunkedSweeps>,
-    /// The inverse model's recursion runs chunked ([`Self::chunk`]).
-    inverse_chunked: bool,
-    /// The model's products G x, Gᵀ x run chunked ([`Self::chunk`]).
-    products_chunked: bool,
+    /// The law's recursions of the model's order run chunked ([`Self::chunk`]): the model's
+    /// products, the inverse model and the Q passes (norm-optimal ILC's sweeps are
+    /// `noilc_chunked`).
+    chunked: bool,
     /// Q (U_j + L E_j) with L a filter or γ G⁻¹ (Filtered, but not the gradient law).
     filtered: Option<FilteredUpdate>,
     /// The Q filter of the fixed-step gradient law, whose L = β Gᵀ runs on the model.
@@ -640,8 +640,7 @@ impl LawRunner {
             f_current,
             noilc,
             noilc_chunked: None,
-            inverse_chunked: false,
-            products_chunked: false,
+            chunked: false,
             filtered,
             gradient_q,
             model_free,
@@ -743,13 +742,12 @@ impl LawRunner {
     /// U_{j+1} itself ([`InputUpdate::Written`]), and [`Self::streamed_update`] streams no
     /// inverse update. The model's products (G E_j, Gᵀ E_j of the step-size and gradient laws)
     /// run chunked too ([`Products`]), and so do the Q passes of the inverse and gradient laws
-    /// ([`FilterOperator::apply_chunked`]).
+    /// ([`FilterOperator::apply_into`]).
     pub(crate) fn chunk(&mut self) {
         if self.noilc_chunked.is_none() {
             self.noilc_chunked = self.noilc.as_deref().and_then(ChunkedSweeps::new);
         }
-        self.inverse_chunked = self.filtered.as_ref().is_some_and(FilteredUpdate::chunks);
-        self.products_chunked = true;
+        self.chunked = true;
     }
 
     /// The forward sweep of a planned [`InputUpdate::NormOptimal`] pulled by `consumer` (the
@@ -781,7 +779,7 @@ impl LawRunner {
         u_next: &mut [f64],
     ) -> std::result::Result<(StepRecord, InputUpdate), Step> {
         debug_assert_eq!(u.len(), self.cols);
-        let products = Products::new(model, self.products_chunked);
+        let products = Products::new(model, self.chunked);
         let model = &products;
         let along_error = |beta| InputUpdate::Axpy { beta, along_error: true };
         let planned = match self.law.kind {
@@ -861,13 +859,9 @@ impl LawRunner {
                 match &self.gradient_q {
                     None => (record, InputUpdate::Axpy { beta: step, along_error: false }),
                     Some(q) => {
-                        // U_j + β G* E_j over G* E_j, then Q into U_{j+1}: chunked where the run
-                        // is (within rounding), else in place.
+                        // U_j + β G* E_j over G* E_j, then Q into U_{j+1}.
                         gte.iter_mut().zip(u).for_each(|(d, ui)| *d = ui + step * *d);
-                        if !(self.products_chunked && q.apply_chunked(gte, u_next)) {
-                            u_next.copy_from_slice(gte);
-                            q.apply_in_place(u_next);
-                        }
+                        q.apply_into(gte, u_next, self.chunked);
                         if !all_finite(u_next) {
                             return Err(Step::NonFinite("the learning update Q (U_j + β Gᵀ E_j) overflowed"));
                         }
@@ -883,7 +877,7 @@ impl LawRunner {
             LawKind::Filtered { ref learning, .. } => {
                 let update = self.filtered.as_ref().expect("LawRunner::new builds the filter law");
                 let scratch = &mut self.scratch[..u.len()];
-                let finite = match self.inverse_chunked.then(|| update.chunked_step(u, e, u_next, scratch)).flatten() {
+                let finite = match self.chunked.then(|| update.chunked_step(u, e, u_next, scratch)).flatten() {
                     Some(finite) => finite,
                     None => update.step(u, e, u_next).is_ok(),
                 };
@@ -1010,8 +1004,8 @@ impl LawRunner {
     pub fn streamed_update(&self) -> Option<(&FilteredUpdate, StepRecord)> {
         match &self.law.kind {
             LawKind::Filtered { learning: learning @ (Learning::Filter { .. } | Learning::Inverse { .. }), .. } => {
-                // A chunked inverse update is planned instead (`inverse_chunked` implies it is one).
-                let streams = |f: &&FilteredUpdate| f.streams() && !self.inverse_chunked;
+                // A chunked inverse update is planned instead.
+                let streams = |f: &&FilteredUpdate| f.streams() && !(self.chunked && f.chunks());
                 self.filtered.as_ref().filter(streams).map(|f| (f, filtered_record(learning)))
             }
             _ => None,

@@ -145,10 +145,10 @@ def run_trials(
       :class:`~poilc_rs.GradientILC` (1.2–1.5× faster with a first-order Q), and the laws'
       products with the model (G E_j, Gᵀ E_j) and :class:`~poilc_rs.ModelFreeILC`'s experiments
       on the plant (Owens–Feng, the gradient laws, the adaptive law with ``psi="model"`` and
-      model-free ILC 1.3–1.45× faster at N = 5000). A plant that is time-varying, has more than 4 states or more
-      than 2 inputs or outputs runs sequentially whatever is chosen. A row of
-      :func:`poilc_rs.sweep` is its run with ``simulation="sequential"`` bit for bit (the
-      batched lanes run that recursion).
+      model-free ILC 1.3–1.45× faster at N = 5000). A plant that is time-varying, has more
+      than 4 states or more than 2 inputs or outputs runs sequentially whatever is chosen. A
+      row of :func:`poilc_rs.sweep` is its run with ``simulation="sequential"`` bit for bit
+      (the batched lanes run that recursion).
 
     The final signals come back in the reference's shapes: inputs (N, m), outputs and errors
     (N, p), 1-D for one channel; ``outputs`` is (K+1, N) or (K+1, N, p).

@@ -445,8 +445,9 @@ impl FilterOperator {
     /// `out ← M x` by the chunked recursion (`LiftedRealization::stream_chunked`, eqs. C1–C3
     /// of `crate::plant::chunked`), within rounding of [`Self::apply_in_place`], for the causal
     /// mode and both zero-phase orders (Tᵀ = R T R: the reversed signal read in index order);
-    /// `x` is overwritten. `false`, with nothing written, for a lead or a static gain.
-    pub(crate) fn apply_chunked(&self, x: &mut [f64], out: &mut [f64]) -> bool {
+    /// `x` is overwritten. `false`, with nothing written, for a lead or a static gain (the
+    /// callers use [`Self::apply_into`]).
+    fn apply_chunked(&self, x: &mut [f64], out: &mut [f64]) -> bool {
         assert!(x.len() == self.dim && out.len() == self.dim, "FilterOperator: the signal has the wrong length");
         let Some(system) =
             self.filter.lifted_realization().filter(|_| !matches!(self.mode, FilterMode::Lead(k) if k > 0))
@@ -477,6 +478,15 @@ impl FilterOperator {
             }
         }
         true
+    }
+
+    /// `out ← M x`: by [`Self::apply_chunked`] when `chunked` and it has a chunked pass, else
+    /// by [`Self::apply_in_place`] on `out`; `x` is overwritten either way (scratch).
+    pub(crate) fn apply_into(&self, x: &mut [f64], out: &mut [f64], chunked: bool) {
+        if !(chunked && self.apply_chunked(x, out)) {
+            out.copy_from_slice(x);
+            self.apply_in_place(out);
+        }
     }
 
     /// `buf ← Mᵀ buf`.

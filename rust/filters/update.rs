@@ -310,7 +310,7 @@ impl FilteredUpdate {
 
     /// (I1) with G⁻¹ by the chunked recursion ([`InverseModel::solve_chunked`]) when
     /// [`Self::chunks`]: next = Q (G⁻¹ e · γ + u), the fused step's formula sample by sample
-    /// and Q after it, chunked too where it can be ([`FilterOperator::apply_chunked`], through
+    /// and Q after it, chunked too where it can be ([`FilterOperator::apply_into`], through
     /// `scratch`, N entries), within rounding of the fused step; `Some(every entry finite)`,
     /// `None` (nothing written) otherwise.
     pub(crate) fn chunked_step(&self, u: &[f64], e: &[f64], next: &mut [f64], scratch: &mut [f64]) -> Option<bool> {
@@ -320,10 +320,7 @@ impl FilteredUpdate {
             None => model.solve_chunked(e, |i: usize, v: f64| next[i] = v * gain + u[i]),
             Some(q) => {
                 model.solve_chunked(e, |i: usize, v: f64| scratch[i] = v * gain + u[i]);
-                if !q.apply_chunked(scratch, next) {
-                    next.copy_from_slice(scratch);
-                    q.apply_in_place(next);
-                }
+                q.apply_into(scratch, next, true);
             }
         }
         Some(all_finite(next))
